@@ -1,0 +1,237 @@
+"""Compiled scalar kernels of the lumped LuGre model, one wheel at a time.
+
+These are the formulas of :mod:`lugre_estimator.tyre` written per wheel and compiled with
+numba: the EKF evaluates them tens of thousands of times a second, where numpy's per-call
+overhead on 4-element arrays would cost ten times more than the arithmetic. The numpy-
+facing API in ``tyre.py`` broadcasts its arguments and loops over them here.
+
+Parameters travel as one packed float64 vector (see :func:`pack`), indices below.
+Equation numbers: Velenis et al. 2005.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Packed parameter vector layout.
+S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
+    P1, P2, P3, C1, C2, C3 = range(20)
+N_PACKED = 20
+
+# Series below u = 0.5: 14 terms (0.5^14 / 17! ~ 2e-19); closed forms above.
+U_SERIES = 0.5
+F3_C = np.array([(-1.0) ** j / math.factorial(j + 3) for j in range(14)])
+R_C = np.array([(m + 2) * (-1.0) ** m / math.factorial(m + 4) for m in range(14)])
+
+
+def pack(tp, shape) -> np.ndarray:
+    """Pack a TyreParams and its LoadShape into the kernels' parameter vector."""
+    out = np.empty(N_PACKED)
+    out[S0X], out[S0Y] = tp.sigma0_x, tp.sigma0_y
+    out[S1X], out[S1Y] = tp.sigma1_x, tp.sigma1_y
+    out[S2X], out[S2Y] = tp.sigma2_x, tp.sigma2_y
+    out[MKX], out[MKY] = tp.mu_k_x, tp.mu_k_y
+    out[MSX], out[MSY] = tp.mu_s_x, tp.mu_s_y
+    out[VS], out[GAM] = tp.stribeck_velocity, tp.stribeck_exponent
+    out[L], out[G] = shape.L, shape.G
+    out[P1:P3 + 1] = shape.p
+    out[C1:C3 + 1] = shape.c
+    return out
+
+
+@njit(cache=True)
+def f3(u):
+    """(1 - u + u^2/2 - e^-u) / u^3, u >= 0; f3(0) = 1/6, f3(inf) = 0."""
+    if u < U_SERIES:
+        s = F3_C[13]
+        for j in range(12, -1, -1):
+            s = s * u + F3_C[j]
+        return s
+    iu = 1.0 / u
+    return iu * (iu * (iu * (1.0 - math.exp(-u)) - 1.0) + 0.5)
+
+
+@njit(cache=True)
+def r_fun(u):
+    """(f3(0) - f3(u)) / u - f3'(u), u >= 0; r(0) = 1/12, r(u) ~ 1/(6u)."""
+    if u < U_SERIES:
+        s = R_C[13]
+        for j in range(12, -1, -1):
+            s = s * u + R_C[j]
+        return s
+    iu = 1.0 / u
+    e = math.exp(-u)
+    f = iu * (iu * (iu * (1.0 - e) - 1.0) + 0.5)
+    fp = iu * iu * iu * (u - 1.0 + e) - 3.0 * f * iu
+    return (1.0 / 6.0 - f) * iu - fp
+
+
+@njit(cache=True)
+def phi1(u):
+    """(1 - e^-u) / u, u >= 0; phi1(0) = 1."""
+    if u < 1e-8:
+        return 1.0 - 0.5 * u
+    return -math.expm1(-u) / u
+
+
+@njit(cache=True)
+def c0(vrx, vry, theta, P):
+    """(C0x, C0y) of eq. (27) with lambda (18) and g (23); friction scaled by theta."""
+    mkx, mky = theta * P[MKX], theta * P[MKY]
+    msx, msy = theta * P[MSX], theta * P[MSY]
+    nk1 = math.sqrt((mkx * vrx) ** 2 + (mky * vry) ** 2)
+    if nk1 == 0.0:
+        return 0.0, 0.0
+    nk2 = math.sqrt((mkx * mkx * vrx) ** 2 + (mky * mky * vry) ** 2)
+    ns1 = math.sqrt((msx * vrx) ** 2 + (msy * vry) ** 2)
+    ns2 = math.sqrt((msx * msx * vrx) ** 2 + (msy * msy * vry) ** 2)
+    speed = math.sqrt(vrx * vrx + vry * vry)
+    rk = nk2 / nk1
+    g = rk + (ns2 / ns1 - rk) * math.exp(-(speed / P[VS]) ** P[GAM])
+    lam = nk2 / g
+    return lam * P[S0X] / (mkx * mkx), lam * P[S0Y] / (mky * mky)
+
+
+@njit(cache=True)
+def _s3(x, P):
+    """sum_k c_k p_k^3 f3(x p_k) = int f_n (1 - e^{-x zeta}) dzeta / (x Fn), m."""
+    s = 0.0
+    for k in range(3):
+        p = P[P1 + k]
+        s += P[C1 + k] * p * p * p * f3(x * p)
+    return s
+
+
+@njit(cache=True)
+def _s4(x, P):
+    """sum_k c_k p_k^4 r(x p_k) = int f_n zeta (1 - e^{-x zeta}) dzeta / (x Fn), m^2."""
+    s = 0.0
+    for k in range(3):
+        p = P[P1 + k]
+        s += P[C1 + k] * p * p * p * p * r_fun(x * p)
+    return s
+
+
+@njit(cache=True)
+def rates(cx, cy, wr, P):
+    """(a_x, a_y, b): a_i = C0i + kappa_i^ss |wr| (51), b = C0y + nu^ss |wr| (63), 1/s.
+
+    Exact rewriting: a_i = |wr| / S3(C0i/|wr|), b = |wr| (G + S3(x_y)) / S4(x_y).
+    Below |wr| = 1e-12 L C0 they equal C0 to ~1e-12 (the point model at omega = 0).
+    """
+    cmax = cx if cx > cy else cy
+    if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
+        return cx, cy, cy
+    xx, xy = cx / wr, cy / wr
+    s3y = _s3(xy, P)
+    return wr / _s3(xx, P), wr / s3y, wr * (P[G] + s3y) / _s4(xy, P)
+
+
+@njit(cache=True)
+def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
+    """Exact solution of (46), (60) over h seconds for frozen (vrx, vry, |wr|, theta)."""
+    cx, cy = c0(vrx, vry, theta, P)
+    ax, ay, b = rates(cx, cy, wr, P)
+    zx1 = zx * math.exp(-ax * h) + vrx * h * phi1(ax * h)
+    zy1 = zy * math.exp(-ay * h) + vry * h * phi1(ay * h)
+    zy_ss = vry / ay if ay > 0.0 else 0.0
+    lo = ay if ay < b else b
+    dd = h * math.exp(-lo * h) * phi1(abs(b - ay) * h)
+    hb = h * phi1(b * h)
+    zh1 = (zh * math.exp(-b * h) + P[G] / P[L] * vry * hb
+           + wr / P[L] * (zy_ss * hb + (zy - zy_ss) * dd))
+    return zx1, zy1, zh1
+
+
+@njit(cache=True)
+def step_linear(zx, zy, zh, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
+    """First-order hold: inputs move linearly from (vrx0, ...) to (vrx1, ...) over h; n
+    exact substeps, each frozen at the interpolated input of its midpoint."""
+    hs = h / n
+    for k in range(n):
+        w = (k + 0.5) / n
+        zx, zy, zh = step(zx, zy, zh, vrx0 + w * (vrx1 - vrx0), vry0 + w * (vry1 - vry0),
+                          wr0 + w * (wr1 - wr0), hs, theta, P)
+    return zx, zy, zh
+
+
+@njit(cache=True)
+def derivative(zx, zy, zh, vrx, vry, wr, theta, P):
+    """Right-hand side of (46) and (60)."""
+    cx, cy = c0(vrx, vry, theta, P)
+    ax, ay, b = rates(cx, cy, wr, P)
+    return (vrx - ax * zx, vry - ay * zy,
+            P[G] / P[L] * vry - b * zh + wr * zy / P[L])
+
+
+@njit(cache=True)
+def forces(zx, zy, zh, vrx, vry, wr, fz, theta, P):
+    """(Fx, Fy, Mz) of (47) and (61) in the INTERFACE.md sign (road on tyre)."""
+    if P[S1X] != 0.0 or P[S1Y] != 0.0:
+        dzx, dzy, dzh = derivative(zx, zy, zh, vrx, vry, wr, theta, P)
+    else:
+        dzx = dzy = dzh = 0.0
+    # The paper's friction force (47) is minus the road's force: flip here, once.
+    fx = fz * (P[S0X] * zx + P[S1X] * dzx + P[S2X] * vrx)
+    fy = fz * (P[S0Y] * zy + P[S1Y] * dzy + P[S2Y] * vry)
+    mz = fz * P[L] * (P[S0Y] * (0.5 * zy - zh) + P[S1Y] * (0.5 * dzy - dzh)
+                      + P[S2Y] * vry * (0.5 - P[G] / P[L]))
+    return fx, fy, mz
+
+
+@njit(cache=True)
+def steady_states(vrx, vry, wr, theta, P):
+    """(zbar_x, zbar_y, zhat_y) at steady state, (48), (50), (62)."""
+    cx, cy = c0(vrx, vry, theta, P)
+    ax, ay, b = rates(cx, cy, wr, P)
+    zx = vrx / ax if ax > 0.0 else 0.0
+    zy = vry / ay if ay > 0.0 else 0.0
+    zh = (P[G] * vry + wr * zy) / (P[L] * b) if b > 0.0 else 0.0
+    return zx, zy, zh
+
+
+# ---- loops over flattened, broadcast arrays -----------------------------------------
+
+@njit(cache=True)
+def step_many(z, vrx, vry, wr, h, theta, P, out):
+    for i in range(vrx.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = step(z[i, 0], z[i, 1], z[i, 2], vrx[i], vry[i],
+                                               wr[i], h[i], theta[i], P)
+
+
+@njit(cache=True)
+def step_linear_many(z, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, out):
+    for i in range(vrx0.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = step_linear(
+            z[i, 0], z[i, 1], z[i, 2], vrx0[i], vry0[i], wr0[i], vrx1[i], vry1[i], wr1[i],
+            h[i], n, theta[i], P)
+
+
+@njit(cache=True)
+def forces_many(z, vrx, vry, wr, fz, theta, P, out):
+    for i in range(vrx.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = forces(z[i, 0], z[i, 1], z[i, 2], vrx[i], vry[i],
+                                                 wr[i], fz[i], theta[i], P)
+
+
+@njit(cache=True)
+def derivative_many(z, vrx, vry, wr, theta, P, out):
+    for i in range(vrx.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = derivative(z[i, 0], z[i, 1], z[i, 2], vrx[i],
+                                                     vry[i], wr[i], theta[i], P)
+
+
+@njit(cache=True)
+def steady_many(vrx, vry, wr, theta, P, out):
+    for i in range(vrx.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = steady_states(vrx[i], vry[i], wr[i], theta[i], P)
+
+
+@njit(cache=True)
+def rates_many(vrx, vry, wr, theta, P, out):
+    for i in range(vrx.shape[0]):
+        cx, cy = c0(vrx[i], vry[i], theta[i], P)
+        out[i, 0], out[i, 1], out[i, 2] = rates(cx, cy, wr[i], P)
+        out[i, 3], out[i, 4] = cx, cy

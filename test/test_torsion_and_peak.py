@@ -1,0 +1,58 @@
+"""Steering-rate torsional model (64)-(76) and the peak friction coefficient."""
+import numpy as np
+
+from lugre_estimator import tyre
+from lugre_estimator.params import TyreParams
+from lugre_estimator.torsion_fit import fit_torsion
+
+
+def test_table3_reidentified_defaults_fit_eq75():
+    tp = TyreParams()
+    fitted, rms = fit_torsion(tp)
+    for name in ('mu_k_z', 'mu_s_z', 'spin_velocity', 'spin_exponent'):
+        np.testing.assert_allclose(getattr(tp, name), getattr(fitted, name), rtol=2e-3,
+                                   err_msg=name)
+    assert fitted.sigma2_z < 1e-6
+    rates = np.linspace(0.5, 400, 400)
+    target = tyre.distributed_torsion_steady_state(rates, 2000.0, tp)
+    assert rms < 0.005 * np.max(np.abs(target))
+    # (75)'s limits, in units of Fn L: -mu_sy / 4 (slow) and -mu_ky / 4 (fast).
+    slow = tyre.distributed_torsion_steady_state(1e-3, 2000.0, tp) / (2000.0 * tp.patch_length)
+    fast = tyre.distributed_torsion_steady_state(1e5, 2000.0, tp) / (2000.0 * tp.patch_length)
+    np.testing.assert_allclose([slow, fast], [-tp.mu_s_y / 4, -tp.mu_k_y / 4], rtol=2e-3)
+
+
+def test_torsional_dynamics_reach_eq76():
+    tp = TyreParams()
+    zz = 0.0
+    for _ in range(200):
+        zz = tyre.torsional_step(zz, 2.0, 0.05, tp)
+    m = tyre.torsional_moment(zz, 2.0, 3000.0, tp)
+    np.testing.assert_allclose(m, tyre.torsional_steady_state(2.0, 3000.0, tp), rtol=1e-9)
+    assert m < 0                           # opposes the rim's counter-clockwise rotation
+    assert tyre.torsional_moment(0.0, 0.0, 3000.0, tp) == 0
+
+
+def test_peak_friction_matches_dense_search():
+    tp = TyreParams()
+    for theta, v in ((1.0, 16.67), (0.5, 16.67), (0.25, 30.0), (1.0, 3.0)):
+        mu, s_peak = tyre.peak_friction(tp, theta, v)
+        s = np.concatenate([-np.linspace(1e-4, 0.999, 20001), np.linspace(1e-4, 0.999, 20001)])
+        brute = np.max(np.abs(tyre.steady_state_slip(s, 0.0, v, 1.0, tp, theta).fx))
+        assert brute <= mu * (1 + 1e-9)
+        np.testing.assert_allclose(mu, brute, rtol=1e-5)
+        # The peak lies below the static and above the kinetic coefficient of the road.
+        assert theta * tp.mu_k_x < mu < theta * tp.mu_s_x
+
+
+def test_peak_friction_grows_with_theta_but_not_proportionally():
+    """theta scales mu_k and mu_s, but C0 ~ 1/theta moves the peak to smaller slip
+    velocities where the Stribeck term keeps g near mu_s: on a slippery road the peak is
+    a larger fraction of the dry one than theta itself (18 % more at theta = 0.2)."""
+    tp = TyreParams()
+    thetas = np.array([0.1, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0, 1.2])
+    mus = np.array([tyre.peak_friction(tp, th, 20.0)[0] for th in thetas])
+    assert np.all(np.diff(mus) > 0)
+    ratio = mus / (thetas * mus[thetas == 1.0])
+    assert np.all(np.diff(ratio) < 0)
+    assert np.all(thetas * tp.mu_k_x < mus) and np.all(mus < thetas * tp.mu_s_x)

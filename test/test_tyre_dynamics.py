@@ -1,0 +1,212 @@
+"""Exact step vs a 1 us reference integration; explicit Euler diverges at IMU rate;
+limits at standstill, locked wheel, pure spin and reversing."""
+import numpy as np
+from numba import njit
+
+from lugre_estimator import _kernels as K
+from lugre_estimator import tyre
+
+
+@njit(cache=True)
+def _inputs(t, fast):
+    """A braking manoeuvre with continuously varying inputs at v = 20 m/s: slip ramping to
+    -0.3 and back, slip angle oscillating. ``fast``: 0.4 s slip cycle and a 3.3 Hz,
+    0.1 rad slip-angle swing (violent); else 0.8 s and 1 Hz, 0.08 rad (a hard manoeuvre).
+    Returns the wheel-frame relative velocity (v_rx, v_ry) and |omega r|."""
+    v = 20.0
+    if fast:
+        s = -0.3 * np.sin(np.pi * t / 0.4) ** 2
+        a = 0.1 * np.sin(2 * np.pi * t / 0.3)
+    else:
+        s = -0.3 * np.sin(np.pi * t / 0.8) ** 2
+        a = 0.08 * np.sin(2 * np.pi * t / 1.0)
+    wr = v * np.cos(a) * (1 + s)
+    return wr - v * np.cos(a), -v * np.sin(a), abs(wr)
+
+
+@njit(cache=True)
+def _rk4_reference(t_end, h, hold, fast, P):
+    """Classic RK4 at step h on (46), (60). With ``hold`` > 0 the inputs are held over
+    intervals of ``hold`` seconds at their value at the interval's end (a sampled input,
+    newest value held); with hold = 0 they vary continuously within each RK stage."""
+    n = int(round(t_end / h))
+    z = np.zeros(3)
+    k = np.empty((4, 3))
+    for i in range(n):
+        t = i * h
+        for j in range(4):
+            dt = 0.0 if j == 0 else (1.0 if j == 3 else 0.5)
+            if hold > 0:
+                ts = (np.floor((t + 0.5 * h) / hold) + 1.0) * hold
+            else:
+                ts = t + dt * h
+            vrx, vry, wr = _inputs(ts, fast)
+            zz = z if j == 0 else z + dt * h * k[j - 1]
+            k[j, 0], k[j, 1], k[j, 2] = K.derivative(zz[0], zz[1], zz[2], vrx, vry, wr, 1.0, P)
+        z = z + h / 6 * (k[0] + 2 * k[1] + 2 * k[2] + k[3])
+    return z
+
+
+def _exact_held(t_end, h, fast, tp, linear):
+    """The step under test, sampling the inputs every h seconds: either each step holds
+    the newest sample (:func:`tyre.step`) or it interpolates between the previous and the
+    newest sample (:func:`tyre.step_linear`)."""
+    z = np.zeros(3)
+    for i in range(int(round(t_end / h))):
+        u1 = _inputs((i + 1) * h, fast)
+        if linear:
+            z = tyre.step_linear(z, _inputs(i * h, fast), u1, h, tp)
+        else:
+            z = tyre.step(z, *u1, h, tp)
+    return z
+
+
+def _force_error(t_end, hold, fast, tp, fz=3000.0, linear=False):
+    ref = _rk4_reference(t_end, 1e-6, hold, fast, tyre.packed(tp))
+    got = _exact_held(t_end, 0.01, fast, tp, linear)
+    vrx, vry, wr = _inputs(t_end, fast)
+    f_ref = np.array(tyre.forces(ref, vrx, vry, wr, fz, tp))
+    f_got = np.array(tyre.forces(got, vrx, vry, wr, fz, tp))
+    return f_got - f_ref, f_ref
+
+
+def test_10ms_exact_step_matches_1us_reference(table2):
+    """Sampled inputs held over 10 ms: the exact step equals the 1 us RK4 integration."""
+    for t_end in (0.1, 0.2, 0.3, 0.35):
+        err, ref = _force_error(t_end, 0.01, True, table2)
+        assert np.all(np.abs(err) <= 0.01 * np.abs(ref) + 1e-6 * 3000.0), (t_end, err, ref)
+
+
+def test_10ms_step_tracks_continuous_inputs_within_1_percent_of_load(table2):
+    """Inputs varying within the step (a hard braking-and-steering manoeuvre), sampled
+    every 10 ms: the linear-hold step stays within 1 % of the load in Fx and Fy of the
+    1 us integration of the continuous inputs. Holding the newest sample instead lags
+    the truth by about the tyre's time constant: measurably worse, but still bounded."""
+    worst_linear = worst_held = 0.0
+    for t_end in np.arange(0.05, 0.81, 0.05):
+        err, ref = _force_error(t_end, 0.0, False, table2, linear=True)
+        worst_linear = max(worst_linear, np.max(np.abs(err[:2])) / 3000.0)
+        err, ref = _force_error(t_end, 0.0, False, table2, linear=False)
+        worst_held = max(worst_held, np.max(np.abs(err[:2])) / 3000.0)
+    assert worst_linear <= 0.01
+    assert worst_linear < 0.5 * worst_held < 0.025
+
+
+def test_frozen_inputs_step_is_exact_for_any_length(table2):
+    vrx, vry, wr = -2.0, -1.5, 18.0
+    P = tyre.packed(table2)
+    ref = np.zeros(3)
+    for _ in range(20000):                          # 20 ms at 1 us, RK4
+        k1 = np.array(K.derivative(*ref, vrx, vry, wr, 1.0, P))
+        k2 = np.array(K.derivative(*(ref + 5e-7 * k1), vrx, vry, wr, 1.0, P))
+        k3 = np.array(K.derivative(*(ref + 5e-7 * k2), vrx, vry, wr, 1.0, P))
+        k4 = np.array(K.derivative(*(ref + 1e-6 * k3), vrx, vry, wr, 1.0, P))
+        ref = ref + 1e-6 / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    one = tyre.step(np.zeros(3), vrx, vry, wr, 0.02, table2)
+    two = tyre.step(tyre.step(np.zeros(3), vrx, vry, wr, 0.013, table2), vrx, vry, wr, 0.007,
+                    table2)
+    np.testing.assert_allclose(one, ref, rtol=1e-9)
+    np.testing.assert_allclose(two, ref, rtol=1e-9)
+
+
+def test_euler_diverges_where_exact_step_stays_bounded(table2):
+    h = 0.005                                        # 200 Hz IMU rate
+    z_e = np.zeros(3)
+    z_x = np.zeros(3)
+    for i in range(40):
+        vrx, vry, wr = _inputs((i + 1) * h, False)
+        z_e = z_e + h * tyre.rhs(z_e, vrx, vry, wr, table2)
+        z_x = tyre.step(z_x, vrx, vry, wr, h, table2)
+    # The bristle deflection can never exceed mu_s / sigma_0 (|F| <= mu_s Fz).
+    bound = max(table2.mu_s_x / table2.sigma0_x, table2.mu_s_y / table2.sigma0_y)
+    assert np.all(np.abs(z_x[:2]) <= bound)
+    assert np.max(np.abs(z_e)) > 1e3 * bound
+    # The time constants really are milliseconds at an ordinary slip.
+    r = tyre.rates(-1.0, -0.5, 19.0, table2)
+    assert 1.0 / r.ax < 5e-3 and 1.0 / r.ay < 5e-3
+
+
+def test_standstill_and_edges_are_finite(table2):
+    v = np.array([0.0, 0.0, 10.0, 0.0, -10.0, 1e-9, 40.0])
+    wr = np.array([0.0, 5.0, 0.0, 0.0, -9.0, 0.0, 1e-300])
+    alpha = np.array([0.0, 0.0, 0.1, 0.0, 0.05, 0.0, 0.3])
+    vrx, vry = tyre.relative_velocity(v, alpha, wr)
+    z = np.zeros((7, 3))
+    for _ in range(5):
+        z = tyre.step(z, vrx, vry, np.abs(wr), 0.01, table2)
+    f = tyre.forces(z, vrx, vry, np.abs(wr), 3000.0, table2)
+    ss = tyre.steady_state(vrx, vry, np.abs(wr), 3000.0, table2)
+    for arr in (*f, *ss, z, *tyre.rates(vrx, vry, np.abs(wr), table2)):
+        assert np.all(np.isfinite(arr))
+    assert f.fx[0] == 0 and f.fy[0] == 0 and f.mz[0] == 0     # standstill: no force
+
+
+def test_locked_wheel_reduces_to_point_model(table2):
+    """omega = 0: the patch translates rigidly; (29a) is the point model (26a)."""
+    vrx, vry = tyre.relative_velocity(12.0, 0.1, 0.0)
+    r0 = tyre.rates(vrx, vry, 0.0, table2)
+    cx, cy = tyre.c0(vrx, vry, table2)
+    assert r0.ax == cx and r0.ay == cy and r0.b == cy
+    # Continuity as omega -> 0 and point-model steady state F = Fn sigma0 v_r / C0.
+    for wr in (1e-3, 1e-6, 1e-9):
+        r = tyre.rates(vrx, vry, wr, table2)
+        np.testing.assert_allclose([r.ax, r.ay, r.b], [cx, cy, cy], rtol=1e-2 * wr / 1e-3 + 1e-9)
+    ss = tyre.steady_state(vrx, vry, 0.0, 1000.0, table2)
+    g = tyre.g_function(vrx, vry, table2)
+    np.testing.assert_allclose(ss.fx, 1000.0 * table2.sigma0_x * vrx / cx, rtol=1e-12)
+    # Sliding point contact: |mu| follows g (eq. (21)), the friction ellipse of (9).
+    lam = tyre.lambda_function(vrx, vry, table2)
+    mux = table2.mu_k_x ** 2 * vrx / lam
+    muy = table2.mu_k_y ** 2 * vry / lam
+    np.testing.assert_allclose([ss.fx / 1000.0, ss.fy / 1000.0], [mux, muy], rtol=1e-12)
+    assert g > 0
+
+
+def test_pure_rolling_limit(table2):
+    """v_r -> 0 at speed: the mean-state rate tends to |omega r| / zeta_centroid."""
+    shape = tyre.load_shape(table2)
+    for vr in (1e-4, 1e-8, 0.0):
+        r = tyre.rates(vr, 0.0, 20.0, table2)
+        np.testing.assert_allclose(r.ax, 20.0 / shape.G, rtol=1e-3)
+
+
+def test_reversing_mirrors_forward(table2):
+    fwd = tyre.steady_state(*tyre.relative_velocity(10.0, 0.05, 9.0), 9.0, 2000.0, table2)
+    # Reversing: travel and spin both negative -> v_r flips sign, forces flip.
+    vrx, vry = tyre.relative_velocity(-10.0, 0.05, -9.0)
+    rev = tyre.steady_state(vrx, vry, 9.0, 2000.0, table2)
+    np.testing.assert_allclose([rev.fx, rev.fy], [-fwd.fx, -fwd.fy], rtol=1e-12)
+    assert fwd.fx < 0 and rev.fx > 0      # braking while reversing pushes forward
+
+
+def test_pure_spin_at_standstill(table2):
+    """v = 0, omega > 0 (spinning on the spot): the road pushes forward, |Fx| -> mu Fz."""
+    ss = tyre.steady_state(5.0, 0.0, 5.0, 2000.0, table2)
+    assert 0 < ss.fx <= table2.mu_s_x * 2000.0 and ss.fy == 0
+
+
+def test_kernel_c0_equals_paper_formulas(table2):
+    rng = np.random.default_rng(3)
+    vrx, vry = rng.normal(0, 3, 50), rng.normal(0, 3, 50)
+    theta = rng.uniform(0.2, 1.3, 50)
+    cx, cy = tyre.c0(vrx, vry, table2, theta)
+    lam = tyre.lambda_function(vrx, vry, table2, theta)
+    np.testing.assert_allclose(cx, lam * table2.sigma0_x / (theta * table2.mu_k_x) ** 2,
+                               rtol=1e-13)
+    np.testing.assert_allclose(cy, lam * table2.sigma0_y / (theta * table2.mu_k_y) ** 2,
+                               rtol=1e-13)
+
+
+def test_kappa_and_nu_are_the_papers_definitions(table2):
+    """kappa_ss of (51) and nu_ss of (63) recomputed from the steady states (50), (62)."""
+    vrx, vry = tyre.relative_velocity(15.0, 0.1, 14.0)
+    wr = 14.0
+    z = tyre.steady_state_states(vrx, vry, wr, table2)
+    cx, cy = tyre.c0(vrx, vry, table2)
+    kx, ky = tyre.kappa_ss(vrx, vry, wr, table2)
+    np.testing.assert_allclose(kx, (vrx / z[0] - cx) / wr, rtol=1e-12)
+    np.testing.assert_allclose(ky, (vry / z[1] - cy) / wr, rtol=1e-12)
+    shape = tyre.load_shape(table2)
+    nu = tyre.nu_ss(vrx, vry, wr, table2)
+    expected = ((shape.G * vry / shape.L + wr * z[1] / shape.L) / z[2] - cy) / wr   # (63)
+    np.testing.assert_allclose(nu, expected, rtol=1e-12)
