@@ -1,0 +1,463 @@
+"""An independent vehicle simulator that produces the estimator's inputs and the truth.
+
+Deliberately *not* the estimator's model (no inverse crime): the tyres are Magic Formula
+tyres (Bakker, Nyborg and Pacejka 1987 form) with combined slip through the theoretical
+slip vector, load sensitivity and a relaxation-length lag; the estimator runs the lumped
+LuGre model. The car is a two-track model with wheel spin dynamics, roll and pitch load
+transfer with their own dynamics (second-order, so that the loads follow the body's
+roll rather than the instantaneous acceleration), aerodynamic drag, a brake system with
+a 70/30 balance and a simple ABS, and a speed controller driving one axle.
+
+Sensors: wheel speeds at 100 Hz, steering at 50 Hz, IMU at 200 Hz, each with noise, a
+small timing jitter and, for the IMU, constant biases. Truth (forces in the wheel frames,
+normal loads, velocity, the road's peak friction coefficient) is returned separately.
+
+No ROS import; :mod:`lugre_estimator.bags` writes the results as MCAP.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .params import VehicleParams
+
+G = 9.80665
+WHEELS = ('fl', 'fr', 'rl', 'rr')
+
+
+@dataclass(frozen=True)
+class MFTyre:
+    """Magic Formula tyre, coefficients per unit load at the nominal load ``fz0``.
+
+    ``B*`` are per unit slip (x) and per rad (y), so that the slip stiffness B C D is
+    proportional to the load; D = mu (1 + d_mu dfz) Fz with dfz = (Fz - fz0) / fz0.
+    Defaults: Table 1 of Velenis et al. 2005 (Bakker et al. 1987), re-expressed per unit
+    load at 2 kN and per unit slip / rad.
+    """
+
+    bx: float = 17.8          # 0.178 per % slip
+    cx: float = 1.55
+    mux: float = 1.0965       # 2193 N / 2000 N
+    ex: float = 0.432
+    by: float = 13.98         # 0.244 per deg
+    cy: float = 1.5
+    muy: float = 0.968        # 1936 N / 2000 N
+    ey: float = -0.132
+    d_mu: float = -0.06       # load sensitivity of the friction coefficient
+    fz0: float = 3700.0       # N
+    relax_x: float = 0.12     # m, longitudinal relaxation length
+    relax_y: float = 0.35     # m, lateral relaxation length
+    trail: float = 0.035      # m, pneumatic trail at small slip angles (for Mz truth)
+
+
+#: A tyre of a different shape from Table 1: sharper peak, stiffer, lower sliding level.
+#: With the estimator on Table 2's defaults this is the "car whose tyre is different".
+SPORT_TYRE = MFTyre(bx=22.0, cx=1.75, mux=1.15, ex=0.2, by=16.0, cy=1.35, muy=1.10,
+                    ey=-0.6, d_mu=-0.1, relax_x=0.10, relax_y=0.45)
+
+
+@dataclass(frozen=True)
+class CarTruth:
+    """Properties of the simulated car beyond INTERFACE.md's vehicle block."""
+
+    tyre: MFTyre = field(default_factory=MFTyre)
+    brake_front_share: float = 0.7
+    drive_front: bool = True
+    drag_coef: float = 0.42         # N / (m/s)^2: 0.5 rho Cd A
+    roll_freq: float = 1.4          # Hz, roll mode of the load transfer
+    roll_damping: float = 0.45
+    roll_front_share: float = 0.58  # share of lateral load transfer on the front axle
+    pitch_freq: float = 1.8         # Hz
+    pitch_damping: float = 0.6
+    rolling_radius_scale: tuple = (1.0, 1.0, 1.0, 1.0)
+
+
+@dataclass
+class Scenario:
+    """Inputs of a simulated run, all as functions of time sampled at ``dt``.
+
+    steer: road-wheel angle, rad. brake_demand: deceleration the driver asks, m/s^2.
+    speed_target: speed the drive controller holds (nan: no drive torque), m/s.
+    drive_torque: open-loop drive torque per driven wheel, N m (added to the controller).
+    mu_scale: the road's friction scale lambda_mu (1 = the tyre's own coefficients).
+    """
+
+    name: str
+    duration: float
+    v0: float
+    steer: callable
+    brake_demand: callable = lambda t: 0.0
+    speed_target: callable = lambda t: math.nan
+    drive_torque: callable = lambda t: 0.0
+    mu_scale: callable = lambda t: 1.0
+    abs_enabled: bool = True
+    description: str = ''
+
+
+# --------------------------------------------------------------------------------------
+# Compiled dynamics
+# --------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _mf(x, b, c, d, e):
+    bx = b * x
+    return d * math.sin(c * math.atan(bx - e * (bx - math.atan(bx))))
+
+
+@njit(cache=True)
+def _tyre_forces(kappa, tan_alpha, fz, lam, T):
+    """Steady-state combined-slip forces (wheel frame, road on tyre) of the MF tyre.
+
+    Theoretical slips sx = k/(1+k), sy = tan(a)/(1+k); each pure curve is evaluated at
+    the combined magnitude and projected on the slip direction (Pacejka, combined slip
+    by the similarity method). T: the packed tyre coefficients.
+    """
+    if fz <= 0.0:
+        return 0.0, 0.0
+    den = 1.0 + kappa
+    if den < 0.05:
+        den = 0.05
+    sx = kappa / den
+    sy = tan_alpha / den
+    s = math.sqrt(sx * sx + sy * sy)
+    if s < 1e-12:
+        return 0.0, 0.0
+    dfz = (fz - T[9]) / T[9]
+    scale = lam * fz * (1.0 + T[8] * dfz)
+    # B scales with 1/lam: the slip stiffness does not depend on the road's friction.
+    fx0 = _mf(s, T[0] / lam, T[1], T[2] * scale, T[3])
+    fy0 = _mf(math.atan(s), T[4] / lam, T[5], T[6] * scale, T[7])
+    # The road's force opposes the tread's slip: slip (sx, sy) in the sense of the
+    # wheel's slip velocity relative to the road.
+    return fx0 * sx / s, -fy0 * sy / s
+
+
+@njit(cache=True)
+def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out):
+    """Integrate the car; write the truth at every step into ``out`` (n, 40)."""
+    m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
+    L = a + b
+    xw = np.array([a, a, -b, -b])
+    yw = np.array([tf / 2, -tf / 2, tr / 2, -tr / 2])
+    rscale = CP[9:13]
+    vx, vy, r = v0, 0.0, 0.0
+    omega = np.empty(4)
+    for i in range(4):
+        omega[i] = v0 / (R * rscale[i])
+    fx = np.zeros(4)
+    fy = np.zeros(4)
+    gain = np.ones(4)          # ABS torque gain per wheel
+    tgain = np.ones(4)         # traction-control torque gain per wheel
+    release = 1.0
+    lat, lat_d, lon, lon_d = 0.0, 0.0, 0.0, 0.0   # load-transfer filter states
+    ax_f, ay_f = 0.0, 0.0
+    integ = 0.0
+    wr_, zr_ = 2 * math.pi * CP[4], CP[5]
+    wp_, zp_ = 2 * math.pi * CP[6], CP[7]
+    fz = np.empty(4)
+    for k in range(n):
+        t = k * dt
+        delta = steer[k]
+        # Normal loads: static + dynamic transfers (second-order lag of the quasi-static).
+        lat_qs = m * ay_f * h          # total roll moment, N m
+        lon_qs = m * ax_f * h / L      # N moved from front axle to rear axle (> 0 when ax > 0)
+        lat_dd = wr_ * wr_ * (lat_qs - lat) - 2 * zr_ * wr_ * lat_d
+        lon_dd = wp_ * wp_ * (lon_qs - lon) - 2 * zp_ * wp_ * lon_d
+        lat_d += dt * lat_dd
+        lat += dt * lat_d
+        lon_d += dt * lon_dd
+        lon += dt * lon_d
+        ff = CP[8]
+        fz[0] = m * G * b / (2 * L) - lon / 2 - ff * lat / tf
+        fz[1] = m * G * b / (2 * L) - lon / 2 + ff * lat / tf
+        fz[2] = m * G * a / (2 * L) + lon / 2 - (1 - ff) * lat / tr
+        fz[3] = m * G * a / (2 * L) + lon / 2 + (1 - ff) * lat / tr
+        for i in range(4):
+            if fz[i] < 0.0:
+                fz[i] = 0.0
+        # Drive controller (PI on speed) and brakes.
+        drive = tdrive[k]
+        if not math.isnan(vtarget[k]):
+            err = vtarget[k] - vx
+            integ += err * dt
+            drive += 400.0 * err + 60.0 * integ
+            if drive < 0.0:
+                drive = 0.0
+        # The scenarios release the brake (over ~0.3 s) before the car stops.
+        if vx < 3.5:
+            release = max(release - 3.0 * dt, 0.0)
+        tb_total = brake[k] * m * R * release
+        braking = tb_total > 0.0
+        if braking:
+            drive = 0.0
+            integ = 0.0
+        # Wheels.
+        fxb, fyb, mzs = 0.0, 0.0, 0.0
+        for i in range(4):
+            d_i = delta if i < 2 else 0.0
+            cd, sd = math.cos(d_i), math.sin(d_i)
+            vxi = vx - r * yw[i]
+            vyi = vy + r * xw[i]
+            vwx = vxi * cd + vyi * sd
+            vwy = -vxi * sd + vyi * cd
+            re = R * rscale[i]
+            wr = omega[i] * re
+            denom = max(abs(vwx), 0.5)
+            kappa = (wr - vwx) / denom
+            tan_a = vwy / denom
+            fxs, fys = _tyre_forces(kappa, tan_a, fz[i], lam[k], T)
+            # Relaxation: first-order lag with time constant relax / speed (the speed
+            # floored at 2 m/s: tyres are damped at low speed, where the lag vanishes).
+            spd = max(math.sqrt(vwx * vwx + vwy * vwy), 2.0)
+            fx[i] += dt * spd / CP[13] * (fxs - fx[i])
+            fy[i] += dt * spd / CP[14] * (fys - fy[i])
+            # Brake torque with ABS (release below -0.14 slip, reapply above -0.06).
+            share = CP[0] if i < 2 else 1.0 - CP[0]
+            tb = tb_total * share / 2 * gain[i]
+            if abs_on and braking:
+                if kappa < -0.14:
+                    gain[i] = max(gain[i] - 9.0 * dt, 0.05)
+                elif kappa > -0.06:
+                    gain[i] = min(gain[i] + 3.0 * dt, 1.0)
+            else:
+                gain[i] = 1.0
+            td = 0.0
+            if (CP[1] > 0.5 and i < 2) or (CP[1] <= 0.5 and i >= 2):
+                # Traction control: cut the torque above 0.15 slip, restore below 0.08.
+                if kappa > 0.15:
+                    tgain[i] = max(tgain[i] - 6.0 * dt, 0.1)
+                elif kappa < 0.08:
+                    tgain[i] = min(tgain[i] + 2.0 * dt, 1.0)
+                td = drive / 2 * tgain[i]
+            # Wheel spin, J w' = T - r Fx; a brake cannot reverse the wheel.
+            wdot = (td - re * fx[i]) / J
+            w_new = omega[i] + dt * wdot
+            if tb > 0.0:
+                w_b = w_new - dt * tb / J * (1.0 if omega[i] >= 0 else -1.0)
+                if omega[i] >= 0.0 and w_b < 0.0:
+                    w_b = 0.0
+                w_new = w_b
+            omega[i] = w_new
+            fxb += fx[i] * cd - fy[i] * sd
+            fyb += fx[i] * sd + fy[i] * cd
+            mzs += xw[i] * (fx[i] * sd + fy[i] * cd) - yw[i] * (fx[i] * cd - fy[i] * sd)
+            out[k, 4 + i] = fx[i]
+            out[k, 8 + i] = fy[i]
+            out[k, 12 + i] = fz[i]
+            out[k, 16 + i] = omega[i]
+            # Aligning moment truth: pneumatic trail that collapses with the lateral slip.
+            out[k, 20 + i] = -fy[i] * T[12] * max(1.0 - abs(tan_a) / 0.15, -0.3)
+            out[k, 24 + i] = kappa
+            out[k, 28 + i] = math.atan(tan_a)
+        drag = CP[2] * vx * abs(vx)
+        axs = (fxb - drag) / m                 # specific force, body x
+        ays = fyb / m
+        out[k, 0] = t
+        out[k, 1] = vx
+        out[k, 2] = vy
+        out[k, 3] = r
+        out[k, 32] = axs
+        out[k, 33] = ays
+        out[k, 34] = delta
+        out[k, 35] = lam[k]
+        # Body, semi-implicit Euler (forces already at this step).
+        vx += dt * (axs + r * vy)
+        vy += dt * (ays - r * vx)
+        r += dt * mzs / iz
+        ax_f += dt * 40.0 * (axs - ax_f)       # the body's acceleration felt by the transfer
+        ay_f += dt * 40.0 * (ays - ay_f)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Python side
+# --------------------------------------------------------------------------------------
+
+SIM_DT = 2.5e-4      # s, integration step
+
+COLS = dict(t=0, vx=1, vy=2, r=3, fx=slice(4, 8), fy=slice(8, 12), fz=slice(12, 16),
+            omega=slice(16, 20), mz=slice(20, 24), kappa=slice(24, 28), alpha=slice(28, 32),
+            ax=32, ay=33, steer=34, mu_scale=35)
+
+
+def _pack_vehicle(vp: VehicleParams):
+    return np.array([vp.mass, vp.yaw_inertia, vp.cg_to_front_axle, vp.cg_to_rear_axle,
+                     vp.track_front, vp.track_rear, vp.cg_height, vp.wheel_radius,
+                     vp.wheel_inertia])
+
+
+def _pack_car(car: CarTruth):
+    return np.array([car.brake_front_share, 1.0 if car.drive_front else 0.0, car.drag_coef,
+                     0.0, car.roll_freq, car.roll_damping, car.pitch_freq, car.pitch_damping,
+                     car.roll_front_share, *car.rolling_radius_scale, car.tyre.relax_x,
+                     car.tyre.relax_y])
+
+
+def _pack_tyre(t: MFTyre):
+    return np.array([t.bx, t.cx, t.mux, t.ex, t.by, t.cy, t.muy, t.ey, t.d_mu, t.fz0,
+                     0.0, 0.0, t.trail])
+
+
+def peak_mu(tyre: MFTyre, lam: float, fz: float | None = None) -> float:
+    """The road's peak friction coefficient for this tyre: max |Fx| / Fz over slip."""
+    fz = tyre.fz0 if fz is None else fz
+    s = np.linspace(0.0, 1.0, 4001)
+    T = _pack_tyre(tyre)
+    return max(abs(_tyre_forces(k, 0.0, fz, lam, T)[0]) for k in -s) / fz
+
+
+@dataclass
+class Run:
+    """A simulated run: truth sampled at the integration rate and the sensor messages."""
+
+    scenario: Scenario
+    vehicle: VehicleParams
+    car: CarTruth
+    truth: np.ndarray               # (n, 36), columns in COLS
+    wheel_msgs: list                # (stamp_ns, names, velocities)
+    steer_msgs: list                # (stamp_ns, angle)
+    imu_msgs: list                  # (stamp_ns, ax, ay, az, gx, gy, gz)
+    mu_peak: np.ndarray             # truth peak friction per truth row
+
+    def truth_at(self, stamps_ns):
+        """Truth rows at the given stamps (nearest earlier integration step)."""
+        t = np.asarray(stamps_ns) * 1e-9
+        idx = np.clip(np.searchsorted(self.truth[:, 0], t, side='right') - 1, 0,
+                      len(self.truth) - 1)
+        return self.truth[idx]
+
+
+def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth | None = None,
+             seed: int = 0, imu_bias=(0.12, -0.08, 0.0015), noise: dict | None = None,
+             t0_ns: int = 1_700_000_000_000_000_000) -> Run:
+    """Run a scenario; return the truth and the sensor messages (stamps in ns)."""
+    vehicle = vehicle or VehicleParams()
+    car = car or CarTruth()
+    noise = dict(dict(wheel=0.04, steer=0.0008, acc=0.06, gyro=0.0015, jitter=0.8e-3),
+                 **(noise or {}))
+    rng = np.random.default_rng(seed)
+    n = int(round(scn.duration / SIM_DT))
+    t = np.arange(n) * SIM_DT
+    steer = np.array([scn.steer(x) for x in t])
+    brake = np.array([scn.brake_demand(x) for x in t])
+    vtarget = np.array([scn.speed_target(x) for x in t])
+    tdrive = np.array([scn.drive_torque(x) for x in t])
+    lam = np.array([scn.mu_scale(x) for x in t])
+    out = np.zeros((n, 36))
+    _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
+              _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out)
+    peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
+    mu_peak = np.array([peaks[v] for v in lam])
+    run = Run(scn, vehicle, car, out, [], [], [], mu_peak)
+
+    def sample_times(rate, phase):
+        k = np.arange(int(scn.duration * rate))
+        ts = (k + phase) / rate + rng.uniform(-noise['jitter'], noise['jitter'], k.size)
+        return np.clip(ts, 0.0, scn.duration - SIM_DT)
+
+    names = [f'wheel_{w}' for w in WHEELS]
+    for ts in sample_times(100.0, 0.3):
+        row = run.truth_at([int(ts * 1e9)])[0]
+        order = rng.permutation(4)          # INTERFACE.md: any order, matched by name
+        vel = row[COLS['omega']] + rng.normal(0, noise['wheel'], 4)
+        run.wheel_msgs.append((t0_ns + int(ts * 1e9), [names[i] for i in order],
+                               [float(vel[i]) for i in order]))
+    for ts in sample_times(50.0, 0.6):
+        row = run.truth_at([int(ts * 1e9)])[0]
+        run.steer_msgs.append((t0_ns + int(ts * 1e9),
+                               float(row[COLS['steer']] + rng.normal(0, noise['steer']))))
+    bx, by, bg = imu_bias
+    for ts in sample_times(200.0, 0.1):
+        row = run.truth_at([int(ts * 1e9)])[0]
+        run.imu_msgs.append((t0_ns + int(ts * 1e9),
+                             float(row[COLS['ax']] + bx + rng.normal(0, noise['acc'])),
+                             float(row[COLS['ay']] + by + rng.normal(0, noise['acc'])),
+                             float(G + rng.normal(0, noise['acc'])),
+                             float(rng.normal(0, noise['gyro'])),
+                             float(rng.normal(0, noise['gyro'])),
+                             float(row[COLS['r']] + bg + rng.normal(0, noise['gyro']))))
+    run.t0_ns = t0_ns
+    return run
+
+
+# --------------------------------------------------------------------------------------
+# Scenarios
+# --------------------------------------------------------------------------------------
+
+def _ramp(t, t0, t1, v0, v1):
+    if t <= t0:
+        return v0
+    if t >= t1:
+        return v1
+    return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+def _pulse(t, t_on, t_full, t_off, level, ramp_off=0.3):
+    """0 before t_on, ramps to ``level`` by t_full, holds, ramps back to 0 after t_off."""
+    if t < t_off:
+        return _ramp(t, t_on, t_full, 0.0, level)
+    return _ramp(t, t_off, t_off + ramp_off, level, 0.0)
+
+
+def _sine_dwell(t, t0, amp, freq=0.7):
+    """NHTSA-style sine with dwell: 3/4 of a sine, a 0.5 s dwell at the second peak."""
+    tt = t - t0
+    quarter = 0.25 / freq
+    if tt < 0:
+        return 0.0
+    if tt < 3 * quarter:
+        return amp * math.sin(2 * math.pi * freq * tt)
+    if tt < 3 * quarter + 0.5:
+        return -amp
+    if tt < 4 * quarter + 0.5:
+        return amp * math.sin(2 * math.pi * freq * (tt - 0.5))
+    return 0.0
+
+
+def scenarios() -> dict[str, Scenario]:
+    """The standard scenarios (ids are bag names)."""
+    s = [
+        Scenario('brake_dry', 7.0, 25.0, lambda t: 0.0,
+                 brake_demand=lambda t: _pulse(t, 1.5, 1.9, 5.2, 9.5),
+                 speed_target=lambda t: 25.0 if t < 1.5 else math.nan,
+                 description='straight braking on a dry road, ABS active'),
+        Scenario('brake_wet', 7.0, 25.0, lambda t: 0.0, mu_scale=lambda t: 0.6,
+                 brake_demand=lambda t: _pulse(t, 1.5, 1.9, 6.0, 7.5),
+                 speed_target=lambda t: 25.0 if t < 1.5 else math.nan,
+                 description='straight braking on a wet road (mu scale 0.6), ABS active'),
+        Scenario('brake_snow', 8.0, 18.0, lambda t: 0.0, mu_scale=lambda t: 0.3,
+                 brake_demand=lambda t: _pulse(t, 1.5, 2.0, 7.0, 4.5),
+                 speed_target=lambda t: 18.0 if t < 1.5 else math.nan,
+                 description='straight braking on snow (mu scale 0.3), ABS active'),
+        Scenario('mu_drop_brake', 7.0, 27.0, lambda t: 0.0,
+                 mu_scale=lambda t: 1.0 if t < 3.0 else 0.55,
+                 brake_demand=lambda t: _pulse(t, 1.5, 1.9, 6.0, 9.5),
+                 speed_target=lambda t: 27.0 if t < 1.5 else math.nan,
+                 description='hard braking, the road turns from dry to wet at 3 s'),
+        Scenario('step_steer', 6.0, 22.0, lambda t: _ramp(t, 1.5, 1.65, 0.0, 0.035),
+                 speed_target=lambda t: 22.0,
+                 description='step steer at 22 m/s to about 0.6 g'),
+        Scenario('sine_dwell', 6.0, 22.0, lambda t: _sine_dwell(t, 1.5, 0.045),
+                 speed_target=lambda t: 22.0,
+                 description='sine with dwell at 22 m/s, 0.7 Hz'),
+        Scenario('brake_in_turn', 7.0, 20.0, lambda t: _ramp(t, 1.0, 1.5, 0.0, 0.03),
+                 brake_demand=lambda t: _pulse(t, 3.0, 3.4, 6.2, 5.0),
+                 speed_target=lambda t: 20.0 if t < 3.0 else math.nan,
+                 description='steady turn at about 0.45 g, then braking at 0.5 g'),
+        Scenario('cruise', 10.0, 20.0, lambda t: 0.004 * math.sin(2 * math.pi * 0.2 * t),
+                 speed_target=lambda t: 20.0 + 1.0 * math.sin(2 * math.pi * 0.1 * t),
+                 description='gentle cruising: lane keeping, small speed changes (low '
+                             'excitation)'),
+        Scenario('traction_low_speed', 7.0, 2.0, lambda t: 0.0, mu_scale=lambda t: 0.6,
+                 drive_torque=lambda t: _ramp(t, 1.0, 1.6, 0.0, 1600.0),
+                 description='full throttle from 2 m/s on a wet road, front-wheel drive'),
+    ]
+    return {x.name: x for x in s}
+
+
+def replace_tyre(car: CarTruth, tyre: MFTyre) -> CarTruth:
+    return dataclasses.replace(car, tyre=tyre)
