@@ -133,6 +133,86 @@ class VehicleParams:
         return self.cg_to_front_axle + self.cg_to_rear_axle
 
 
+@dataclass(frozen=True)
+class FilterTuning:
+    """Estimator tuning (the ``estimator`` block). Noise as one-sigma values in physical units.
+
+    [ADVANCED] marks knobs that rarely need changing.
+    """
+
+    imu_accel_std: float = _f(0.12, 'One-sigma IMU specific-force noise on x and y, m/s^2, '
+                              'including what the planar model leaves out (vibration, '
+                              'pitch and roll, grade changes).', 0.0, lo_open=True)
+    imu_yaw_rate_std: float = _f(0.004, 'One-sigma IMU yaw-rate noise, rad/s.', 0.0,
+                                 lo_open=True)
+    wheel_speed_std: float = _f(0.06, 'One-sigma wheel-speed noise, rad/s; propagated into '
+                                'the process noise of the tyre states.', 0.0, lo_open=True)
+    steering_std: float = _f(0.001, 'One-sigma road-wheel angle noise, rad; propagated into '
+                             'the process noise.', 0.0, lo_open=True)
+    velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
+                             0.0, lo_open=True)
+    accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled body acceleration (wind, grade '
+                                  'changes), m/s^2 per sqrt(s).', 0.0, lo_open=True)
+    yaw_accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled yaw acceleration, rad/s^2 '
+                                      'per sqrt(s).', 0.0, lo_open=True)
+    force_model_rel: float = _f(0.03, '[ADVANCED] Tyre-model mismatch per step: relative part '
+                                'of the force uncertainty, -.', 0.0)
+    force_model_abs: float = _f(0.005, '[ADVANCED] Tyre-model mismatch per step: part of the '
+                                'force uncertainty proportional to the load, -.', 0.0,
+                                lo_open=True)
+    theta_init: float = _f(1.0, 'Initial road friction scale theta (1 = the tyre '
+                           'parameters\' road).', 0.0, lo_open=True)
+    theta_init_std: float = _f(0.4, 'One-sigma uncertainty of the initial theta.', 0.0,
+                               lo_open=True)
+    theta_walk_std: float = _f(0.03, 'Random walk of theta, 1/sqrt(s): how fast the road may '
+                               'change.', 0.0, lo_open=True)
+    theta_min: float = _f(0.05, '[ADVANCED] Lower bound of theta.', 0.0, lo_open=True)
+    theta_max: float = _f(1.6, '[ADVANCED] Upper bound of theta.', 0.0, lo_open=True)
+    accel_bias_init_std: float = _f(0.2, 'One-sigma initial accelerometer bias (x and y; '
+                                    'road grade, mounting), m/s^2.', 0.0, lo_open=True)
+    accel_bias_walk_std: float = _f(0.01, '[ADVANCED] Accelerometer bias random walk, m/s^2 '
+                                    'per sqrt(s).', 0.0, lo_open=True)
+    stiffness_init_std: float = _f(0.3, 'One-sigma initial uncertainty of the slip-stiffness '
+                                   'scales k_x, k_y (1 = the tyre parameters), -.', 0.0,
+                                   lo_open=True)
+    stiffness_walk_std: float = _f(0.005, '[ADVANCED] Random walk of the stiffness scales, '
+                                   '1/sqrt(s).', 0.0, lo_open=True)
+    stiffness_accel_off: float = _f(0.08, '[ADVANCED] Below this |a|/g in a direction the data '
+                                    'do not move that direction\'s stiffness scale, -.', 0.0)
+    stiffness_accel_on: float = _f(0.2, '[ADVANCED] Above this |a|/g the stiffness scale takes '
+                                   'its full gain, -.', 0.0, lo_open=True)
+    theta_reopen_std: float = _f(0.25, '[ADVANCED] Standard deviation theta is given back '
+                                 'when a persistent innovation at the limit says the road '
+                                 'changed.', 0.0, lo_open=True)
+    roll_front_share: float = _f(0.55, 'Share of the lateral load transfer on the front axle '
+                                 '(front roll stiffness share), -.', 0.0, 1.0)
+    drag_coef: float = _f(0.4, 'Aerodynamic drag 0.5 rho Cd A, N/(m/s)^2 (0 to ignore).', 0.0)
+    theta_elasticity_off: float = _f(0.5, '[ADVANCED] Below this elasticity of the tyre '
+                                     'forces in theta (0 linear range, 1 at the limit) the '
+                                     'data do not move theta.', 0.0)
+    theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
+                                    'full Kalman gain.', 0.0, lo_open=True)
+    mu_bound_margin: float = _f(0.05, '[ADVANCED] Margin below |a|/g for the lower bound on '
+                                'the peak friction (the road grips at least what the car '
+                                'uses).', 0.0)
+    max_least_slip: float = _f(0.25, '[ADVANCED] At least one wheel slips less than this (ABS '
+                               'and traction control keep it so); an estimate beyond it pulls '
+                               'vx back. -.', 0.0, lo_open=True)
+    gate_nis: float = _f(30.0, '[ADVANCED] IMU updates whose normalised innovation squared '
+                         'exceeds this are rejected as outliers (3 dof).', 0.0, lo_open=True)
+    substeps: float = _f(4.0, '[ADVANCED] Exact sub-steps per prediction (linear hold of the '
+                         'inputs between samples).', 1.0, 32.0)
+    shape_uncertainty: float = _f(0.15, 'Relative uncertainty of the peak friction that comes '
+                                  'from the assumed tyre-curve shape, at low utilisation; it '
+                                  'shrinks as the tyres approach their limit. -.', 0.0)
+    mu_sigma_cap: float = _f(1.0, 'Largest published sigma of mu, -.', 0.0, lo_open=True)
+
+    def __post_init__(self):
+        validate(self, 'estimator')
+        if self.theta_min >= self.theta_max:
+            raise ParameterError('estimator.theta_min must be < estimator.theta_max')
+
+
 def validate(obj: Any, prefix: str) -> None:
     """Check every float field of a parameter dataclass: a finite number inside its range."""
     for f in dataclasses.fields(obj):
@@ -209,6 +289,14 @@ def load_vehicle(path: str | None, node_name: str = NODE_NAME) -> VehicleParams:
         return VehicleParams()
     params = ros_parameters(load_yaml(path), node_name)
     return from_mapping(VehicleParams, params.get('vehicle'), 'vehicle')
+
+
+def load_tuning(path: str | None, node_name: str = NODE_NAME) -> FilterTuning:
+    """Filter tuning from a ROS 2 parameters file (documented defaults elsewhere)."""
+    if path is None:
+        return FilterTuning()
+    params = ros_parameters(load_yaml(path), node_name)
+    return from_mapping(FilterTuning, params.get('estimator'), 'estimator')
 
 
 def to_ros_yaml(tyre: TyreParams | None = None, vehicle: VehicleParams | None = None,

@@ -1,0 +1,596 @@
+"""The estimator: the lumped LuGre model of four wheels inside an Extended Kalman Filter.
+
+State vector x (named indices below), n = 14:
+
+    VX, VY   body velocity at the CG, m/s          (body axes, x forward, y left)
+    R        yaw rate, rad/s
+    ZX[i]    mean longitudinal bristle deflection zbar_x of wheel i, m   (eq. (41))
+    ZY[i]    mean lateral bristle deflection zbar_y of wheel i, m
+    TH       road friction scale theta, -          (mu_k and mu_s times theta)
+    BAX, BAY accelerometer biases, m/s^2           (road grade, mounting offsets)
+    KX, KY   slip-stiffness scales, -              (sigma_0x and sigma_0y times k)
+
+The stiffness scales are the nuisance parameters that make the filter robust to a tyre
+that is not the parameter set's: scaling sigma_0 scales the force at small slip and
+leaves the sliding force unchanged, so a stiffness mismatch is absorbed by k in the
+tyres' linear range instead of dragging theta, which the data move only when the forces
+are elastic in it (near the limit).
+
+The aligning-moment state zhat_y of each wheel is propagated beside the filter with the
+same exact step (it does not feed back into the body or the IMU), as is nothing else.
+
+Inputs, held between their messages: the four wheel spin rates, the front road-wheel angle
+and (for the load transfer) the bias-corrected, lightly filtered accelerations.
+
+Prediction (to every IMU stamp): each wheel's tyre states advance with the exact
+linear-hold step of :func:`lugre_estimator._kernels.step_linear` between the inputs held
+at the previous and the current stamp; the body then advances with the forces of the
+new tyre states (Newton-Euler in body axes, :mod:`lugre_estimator.vehicle`), a
+semi-implicit step that stays stable at any speed. The Jacobian combines per-wheel
+central differences of the tyre step with the analytic kinematics and force sums. The
+noise of the inputs (wheel speeds, steering) is propagated into the process noise through
+the same derivatives.
+
+Measurements: IMU (a_x, a_y, yaw rate) = (sum F^b / m - drag / m + b, r); optional ground
+velocity (v_x, v_y). Updates use filterpy's ExtendedKalmanFilter (Joseph form), after a
+gate on the normalised innovation squared (NIS).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+from numba import njit
+
+from . import _kernels as K
+from . import tyre as tyre_mod
+from . import vehicle as V
+from .params import FilterTuning, TyreParams, VehicleParams
+
+VX, VY, R = 0, 1, 2
+ZX = (3, 4, 5, 6)
+ZY = (7, 8, 9, 10)
+TH, BAX, BAY, KX, KY = 11, 12, 13, 14, 15
+N_STATE = 16
+STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy_fr',
+               'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y')
+
+# Packed tuning for the compiled prediction.
+T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK = range(10)
+
+
+def _pack_tuning(t: FilterTuning):
+    return np.array([t.force_model_rel, t.force_model_abs, t.wheel_speed_std, t.steering_std,
+                     t.accel_process_std ** 2, t.yaw_accel_process_std ** 2,
+                     t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
+                     t.stiffness_walk_std ** 2])
+
+
+@njit(cache=True)
+def _scaled(TP, kx, ky):
+    """Tyre parameters with sigma_0x, sigma_0y scaled by the stiffness states."""
+    out = TP.copy()
+    out[K.S0X] *= kx
+    out[K.S0Y] *= ky
+    return out
+
+
+@njit(cache=True)
+def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
+    """x_out = f(x, u0 -> u1, dt); F = df/dx; Q the process noise (inputs included).
+
+    u = (omega_fl, omega_fr, omega_rl, omega_rr, delta, ax_lt, ay_lt).
+    Returns the force-weighted elasticity of the tyre forces with respect to theta,
+    sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the tyres, near 1
+    at their limit. It measures how much the data can say about theta.
+    """
+    e_num = 0.0
+    e_den = 1e-9
+    kxs, kys = x[14], x[15]
+    TPn = TP
+    TP = _scaled(TPn, kxs, kys)
+    ek = 1e-5
+    TPxp, TPxm = _scaled(TPn, kxs + ek, kys), _scaled(TPn, kxs - ek, kys)
+    TPyp, TPym = _scaled(TPn, kxs, kys + ek), _scaled(TPn, kxs, kys - ek)
+    V.k_normal_loads(u1[5], u1[6], VP, fz)
+    vx, vy, r, th = x[0], x[1], x[2], x[11]
+    m = VP[V.M]
+    nsub = int(TU[T_NSUB])
+    F[:, :] = 0.0
+    Q[:, :] = 0.0
+    for j in range(16):
+        F[j, j] = 1.0
+    x_out[:] = x
+    sfx = 0.0
+    sfy = 0.0
+    smz = 0.0
+    dbody = np.zeros((3, 16))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
+    for i in range(4):
+        d0 = u0[4] if i < 2 else 0.0
+        d1 = u1[4] if i < 2 else 0.0
+        vrx0, vry0, wr0 = V.k_relative_velocity(vx, vy, r, d0, u0[i], i, VP)
+        vrx1, vry1, wr1 = V.k_relative_velocity(vx, vy, r, d1, u1[i], i, VP)
+        zx, zy = x[3 + i], x[7 + i]
+        zx1, zy1, _ = K.step_linear(zx, zy, 0.0, vrx0, vry0, wr0, vrx1, vry1, wr1, dt, nsub,
+                                    th, TP)
+        x_out[3 + i] = zx1
+        x_out[7 + i] = zy1
+        # Central differences of the frozen-input step at the newest input.
+        ez = 1e-7
+        ev = 1e-5
+        et = 1e-5
+        a = K.step(zx + ez, zy, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        b = K.step(zx - ez, zy, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        dzx_zx, dzy_zx = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
+        a = K.step(zx, zy + ez, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        b = K.step(zx, zy - ez, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
+        a = K.step(zx, zy, 0.0, vrx1 + ev, vry1, wr1, dt, th, TP)
+        b = K.step(zx, zy, 0.0, vrx1 - ev, vry1, wr1, dt, th, TP)
+        dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
+        a = K.step(zx, zy, 0.0, vrx1, vry1 + ev, wr1, dt, th, TP)
+        b = K.step(zx, zy, 0.0, vrx1, vry1 - ev, wr1, dt, th, TP)
+        dzx_vy, dzy_vy = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
+        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th + et, TP)
+        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th - et, TP)
+        dzx_th, dzy_th = (a[0] - b[0]) / (2 * et), (a[1] - b[1]) / (2 * et)
+        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPxp)
+        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPxm)
+        dzx_kx, dzy_kx = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
+        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPyp)
+        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPym)
+        dzx_ky, dzy_ky = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
+        F[3 + i, 14], F[3 + i, 15] = dzx_kx, dzx_ky
+        F[7 + i, 14], F[7 + i, 15] = dzy_kx, dzy_ky
+        # Kinematics: d(v_rx, v_ry)/d(vx, vy, r) and /d(delta).
+        xw, yw = V.k_wheel_xy(i, VP)
+        c, s = math.cos(d1), math.sin(d1)
+        dvrx = (-c, -s, yw * c - xw * s)
+        dvry = (s, -c, -(yw * s + xw * c))
+        vwx, vwy = V.k_wheel_velocity(vx, vy, r, d1, i, VP)
+        for k in range(3):
+            F[3 + i, k] = dzx_vx * dvrx[k] + dzx_vy * dvry[k]
+            F[7 + i, k] = dzy_vx * dvrx[k] + dzy_vy * dvry[k]
+        F[3 + i, 3 + i], F[3 + i, 7 + i], F[3 + i, 11] = dzx_zx, dzx_zy, dzx_th
+        F[7 + i, 3 + i], F[7 + i, 7 + i], F[7 + i, 11] = dzy_zx, dzy_zy, dzy_th
+        # Process noise of the tyre states: model mismatch per step, plus the wheel-speed
+        # and steering noise pushed through the step.
+        fzi = fz[i]
+        sx = TU[T_QREL] * abs(TP[K.S0X] * zx1) + TU[T_QABS]
+        sy = TU[T_QREL] * abs(TP[K.S0Y] * zy1) + TU[T_QABS]
+        Q[3 + i, 3 + i] += (sx / TP[K.S0X]) ** 2
+        Q[7 + i, 7 + i] += (sy / TP[K.S0Y]) ** 2
+        gw = (dzx_vx * VP[V.RW], dzy_vx * VP[V.RW])          # d z / d omega
+        gd = (0.0, 0.0)
+        if i < 2:                                           # d z / d delta
+            gd = (dzx_vx * (-vwy) + dzx_vy * vwx, dzy_vx * (-vwy) + dzy_vy * vwx)
+        sw2, sd2 = TU[T_SW] ** 2, TU[T_SD] ** 2
+        Q[3 + i, 3 + i] += gw[0] * gw[0] * sw2 + gd[0] * gd[0] * sd2
+        Q[7 + i, 7 + i] += gw[1] * gw[1] * sw2 + gd[1] * gd[1] * sd2
+        Q[3 + i, 7 + i] += gw[0] * gw[1] * sw2 + gd[0] * gd[1] * sd2
+        Q[7 + i, 3 + i] = Q[3 + i, 7 + i]
+        # Forces of the new states (road on tyre, wheel frame) rotated into the body.
+        fxw = fzi * (TP[K.S0X] * zx1 + TP[K.S2X] * vrx1)
+        fyw = fzi * (TP[K.S0Y] * zy1 + TP[K.S2Y] * vry1)
+        fxb = fxw * c - fyw * s
+        fyb = fxw * s + fyw * c
+        sfx += fxb
+        sfy += fyb
+        smz += xw * fyb - yw * fxb
+        kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
+        e_num += abs(th * kx * dzx_th) + abs(th * ky * dzy_th)
+        e_den += abs(kx * zx1) + abs(ky * zy1)
+        for col in range(16):
+            dfx = kx * F[3 + i, col]
+            dfy = ky * F[7 + i, col]
+            if col == 14:
+                dfx += fzi * TPn[K.S0X] * zx1       # F = Fz k sigma0 z: the direct term
+            elif col == 15:
+                dfy += fzi * TPn[K.S0Y] * zy1
+            dbody[0, col] += dfx * c - dfy * s
+            dbody[1, col] += dfx * s + dfy * c
+            dbody[2, col] += xw * (dfx * s + dfy * c) - yw * (dfx * c - dfy * s)
+    drag = VP[V.DRAG] * vx * abs(vx)
+    x_out[0] = vx + dt * ((sfx - drag) / m + r * vy)
+    x_out[1] = vy + dt * (sfy / m - r * vx)
+    x_out[2] = r + dt * smz / VP[V.IZ]
+    for col in range(16):
+        F[0, col] = (1.0 if col == 0 else 0.0) + dt * dbody[0, col] / m
+        F[1, col] = (1.0 if col == 1 else 0.0) + dt * dbody[1, col] / m
+        F[2, col] = (1.0 if col == 2 else 0.0) + dt * dbody[2, col] / VP[V.IZ]
+    F[0, 0] -= dt * 2 * VP[V.DRAG] * abs(vx) / m
+    F[0, 1] += dt * r
+    F[0, 2] += dt * vy
+    F[1, 0] -= dt * r
+    F[1, 2] -= dt * vx
+    Q[0, 0] += TU[T_QV] * dt
+    Q[1, 1] += TU[T_QV] * dt
+    Q[2, 2] += TU[T_QR] * dt
+    Q[11, 11] += TU[T_QTH] * dt
+    Q[12, 12] += TU[T_QB] * dt
+    Q[13, 13] += TU[T_QB] * dt
+    Q[14, 14] += TU[T_QK] * dt
+    Q[15, 15] += TU[T_QK] * dt
+    return e_num / e_den
+
+
+@njit(cache=True)
+def _imu_model(x, u, VP, TP, hx, H, fz, fw):
+    """hx = (a_x, a_y, r) predicted for the IMU; H = dh/dx; fz, fw (4x2) the forces."""
+    TPn = TP
+    TP = _scaled(TPn, x[14], x[15])
+    V.k_normal_loads(u[5], u[6], VP, fz)
+    vx, vy, r = x[0], x[1], x[2]
+    m = VP[V.M]
+    H[:, :] = 0.0
+    sfx, sfy = 0.0, 0.0
+    for i in range(4):
+        d = u[4] if i < 2 else 0.0
+        c, s = math.cos(d), math.sin(d)
+        vrx, vry, _ = V.k_relative_velocity(vx, vy, r, d, u[i], i, VP)
+        fxw = fz[i] * (TP[K.S0X] * x[3 + i] + TP[K.S2X] * vrx)
+        fyw = fz[i] * (TP[K.S0Y] * x[7 + i] + TP[K.S2Y] * vry)
+        fw[i, 0], fw[i, 1] = fxw, fyw
+        sfx += fxw * c - fyw * s
+        sfy += fxw * s + fyw * c
+        kx, ky = fz[i] * TP[K.S0X] / m, fz[i] * TP[K.S0Y] / m
+        H[0, 3 + i], H[0, 7 + i] = kx * c, -ky * s
+        H[1, 3 + i], H[1, 7 + i] = kx * s, ky * c
+        gkx = fz[i] * TPn[K.S0X] * x[3 + i] / m
+        gky = fz[i] * TPn[K.S0Y] * x[7 + i] / m
+        H[0, 14] += gkx * c
+        H[0, 15] -= gky * s
+        H[1, 14] += gkx * s
+        H[1, 15] += gky * c
+        if TP[K.S2X] != 0.0 or TP[K.S2Y] != 0.0:
+            xw, yw = V.k_wheel_xy(i, VP)
+            gx, gy = fz[i] * TP[K.S2X] / m, fz[i] * TP[K.S2Y] / m
+            dvrx = (-c, -s, yw * c - xw * s)
+            dvry = (s, -c, -(yw * s + xw * c))
+            for k in range(3):
+                H[0, k] += gx * dvrx[k] * c - gy * dvry[k] * s
+                H[1, k] += gx * dvrx[k] * s + gy * dvry[k] * c
+    drag = VP[V.DRAG] * vx * abs(vx)
+    hx[0] = (sfx - drag) / m + x[12]
+    hx[1] = sfy / m + x[13]
+    hx[2] = r
+    H[0, 0] -= 2 * VP[V.DRAG] * abs(vx) / m
+    H[0, 12] = 1.0
+    H[1, 13] = 1.0
+    H[2, 2] = 1.0
+
+
+@lru_cache(maxsize=16)
+def peak_table(tp: TyreParams):
+    """Peak friction coefficient on a (theta, speed) grid: (thetas, speeds, table)."""
+    thetas = np.linspace(0.05, 1.7, 34)
+    speeds = np.array([1.0, 3.0, 6.0, 10.0, 15.0, 20.0, 28.0, 40.0])
+    table = np.array([[tyre_mod.peak_friction(tp, th, v)[0] for v in speeds] for th in thetas])
+    return thetas, speeds, table
+
+
+def peak_mu(tp: TyreParams, theta: float, speed: float):
+    """(mu_peak, d mu_peak / d theta) by bilinear interpolation of :func:`peak_table`."""
+    thetas, speeds, table = peak_table(tp)
+    th = min(max(theta, thetas[0]), thetas[-1])
+    v = min(max(abs(speed), speeds[0]), speeds[-1])
+    i = min(max(np.searchsorted(thetas, th) - 1, 0), len(thetas) - 2)
+    j = min(max(np.searchsorted(speeds, v) - 1, 0), len(speeds) - 2)
+    wt = (th - thetas[i]) / (thetas[i + 1] - thetas[i])
+    wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
+    lo = table[i, j] * (1 - wv) + table[i, j + 1] * wv
+    hi = table[i + 1, j] * (1 - wv) + table[i + 1, j + 1] * wv
+    mu = lo * (1 - wt) + hi * wt
+    return float(mu), float((hi - lo) / (thetas[i + 1] - thetas[i]))
+
+
+@dataclass
+class Estimate:
+    """One published estimate. Forces in the wheel frames, road on tyre (INTERFACE.md)."""
+
+    stamp_ns: int
+    fx: np.ndarray            # (4,) N
+    fy: np.ndarray            # (4,) N
+    fz: np.ndarray            # (4,) N
+    mz: np.ndarray            # (4,) N m
+    vx: float                 # m/s
+    vy: float                 # m/s
+    yaw_rate: float           # rad/s
+    velocity_cov: np.ndarray  # (3, 3) of (vx, vy, yaw_rate)
+    mu: float                 # peak friction coefficient of the road, -
+    mu_sigma: float           # its one-sigma uncertainty, -
+    utilisation: float        # max over wheels of |F| / (mu Fz), 0..1
+    theta: float
+    theta_sigma: float
+    nis: float                # NIS of the last IMU update (nan when none)
+
+
+@dataclass
+class Counters:
+    """What the estimator did with its inputs (for diagnostics)."""
+
+    imu_updates: int = 0
+    imu_rejected_gate: int = 0
+    velocity_updates: int = 0
+    theta_reopened: int = 0
+    slip_constraint: int = 0
+    nis_sum: float = 0.0
+    nis_count: int = 0
+    rejected: dict = field(default_factory=dict)
+
+    def reject(self, reason: str):
+        self.rejected[reason] = self.rejected.get(reason, 0) + 1
+
+
+class LugreEstimator:
+    """Asynchronous, multi-rate EKF over the lumped LuGre model of four wheels.
+
+    Feed it messages in stamp order through :meth:`wheel_speeds`, :meth:`steering`,
+    :meth:`imu` and :meth:`velocity` (times in int nanoseconds). :meth:`imu` returns an
+    :class:`Estimate` once the filter is initialised (after the first wheel speeds).
+    """
+
+    def __init__(self, vehicle: VehicleParams | None = None, tyre: TyreParams | None = None,
+                 tuning: FilterTuning | None = None):
+        self.vp = vehicle or VehicleParams()
+        self.tp = tyre or TyreParams()
+        self.tu = tuning or FilterTuning()
+        self.VP = V.pack(self.vp, self.tu.roll_front_share, self.tu.drag_coef)
+        self.TP = tyre_mod.packed(self.tp)
+        self.TU = _pack_tuning(self.tu)
+        peak_table(self.tp)                       # build once, up front
+        self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)
+        self.counters = Counters()
+        self._u = np.zeros(7)                    # held inputs
+        self._u_prev = np.zeros(7)
+        self._have_wheels = False
+        self._initialised = False
+        self._t_ns = None
+        self._zh = np.zeros(4)
+        self._acc_f = np.zeros(2)
+        self._F = np.empty((N_STATE, N_STATE))
+        self._Q = np.empty((N_STATE, N_STATE))
+        self._x1 = np.empty(N_STATE)
+        self._fz = np.empty(4)
+        self._fw = np.empty((4, 2))
+        self._hx = np.empty(3)
+        self._H = np.empty((3, N_STATE))
+        self._R_imu = np.diag([self.tu.imu_accel_std ** 2, self.tu.imu_accel_std ** 2,
+                               self.tu.imu_yaw_rate_std ** 2])
+        self.last_nis = math.nan
+        self.elasticity = 0.0
+        self._innov_f = np.zeros(2)
+
+    # ---- inputs ----------------------------------------------------------------------
+
+    def wheel_speeds(self, t_ns: int, omega) -> None:
+        """Hold the four wheel spin rates (rad/s, order fl, fr, rl, rr)."""
+        self._u[0:4] = omega
+        if not self._have_wheels:
+            self._have_wheels = True
+            self._u_prev[0:4] = omega
+
+    def steering(self, t_ns: int, road_wheel_angle: float) -> None:
+        """Hold the front road-wheel angle, rad."""
+        self._u[4] = road_wheel_angle
+
+    def _initialise(self, t_ns: int, yaw_rate: float) -> None:
+        x = np.zeros(N_STATE)
+        omega = self._u[0:4]
+        x[VX] = float(np.median(omega)) * self.vp.wheel_radius
+        x[R] = yaw_rate
+        x[TH] = self.tu.theta_init
+        p = np.zeros(N_STATE)
+        p[VX], p[VY], p[R] = 0.5, 0.3, 0.05
+        for i in range(4):
+            p[ZX[i]] = 0.5 * self.tp.mu_s_x / self.tp.sigma0_x
+            p[ZY[i]] = 0.5 * self.tp.mu_s_y / self.tp.sigma0_y
+        p[TH] = self.tu.theta_init_std
+        p[BAX] = p[BAY] = self.tu.accel_bias_init_std
+        x[KX] = x[KY] = 1.0
+        p[KX] = p[KY] = self.tu.stiffness_init_std
+        self.kf.x = x
+        self.kf.P = np.diag(p ** 2)
+        self._t_ns = t_ns
+        self._u_prev[:] = self._u
+        self._initialised = True
+
+    # ---- filter ----------------------------------------------------------------------
+
+    def _predict_to(self, t_ns: int) -> None:
+        dt = (t_ns - self._t_ns) * 1e-9
+        if dt <= 0:
+            return
+        kf = self.kf
+        self.elasticity = _predict(kf.x, self._u_prev, self._u, dt, self.VP, self.TP,
+                                   self.TU, self._x1, self._F, self._Q, self._fz)
+        kf.x = self._x1.copy()
+        self._clamp()
+        P = self._F @ kf.P @ self._F.T + self._Q
+        # theta's uncertainty grows with its random walk, but never beyond its prior.
+        cap = self.tu.theta_init_std ** 2
+        if P[TH, TH] > cap:
+            s = math.sqrt(cap / P[TH, TH])
+            P[TH, :] *= s
+            P[:, TH] *= s
+        kf.P = 0.5 * (P + P.T)
+        # The aligning-moment states follow with the same exact step (open loop).
+        vx, vy, r, th = kf.x[VX], kf.x[VY], kf.x[R], kf.x[TH]
+        for i in range(4):
+            d = self._u[4] if i < 2 else 0.0
+            vrx, vry, wr = V.k_relative_velocity(vx, vy, r, d, self._u[i], i, self.VP)
+            self._zh[i] = K.step(kf.x[ZX[i]], kf.x[ZY[i]], self._zh[i], vrx, vry, wr, dt, th,
+                                 _scaled(self.TP, kf.x[KX], kf.x[KY]))[2]
+        self._t_ns = t_ns
+        self._u_prev[:] = self._u
+
+    def imu(self, t_ns: int, ax: float, ay: float, yaw_rate: float) -> Estimate | None:
+        """Predict to the IMU stamp and update with (a_x, a_y, yaw rate)."""
+        if not self._have_wheels:
+            return None
+        if not self._initialised:
+            self._initialise(t_ns, yaw_rate)
+        self._predict_to(t_ns)
+        kf = self.kf
+        # Load-transfer inputs: bias-corrected, lightly low-passed specific forces.
+        acc = np.array([ax - kf.x[BAX], ay - kf.x[BAY]])
+        self._acc_f += 0.5 * (acc - self._acc_f)
+        self._u[5:7] = self._acc_f
+        self._u_prev[5:7] = self._acc_f
+        _imu_model(kf.x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
+        z = np.array([ax, ay, yaw_rate])
+        H, hx = self._H, self._hx
+        S = H @ kf.P @ H.T + self._R_imu
+        y = z - hx
+        nis = float(y @ np.linalg.solve(S, y))
+        self.last_nis = nis
+        self.counters.nis_sum += nis
+        self.counters.nis_count += 1
+        self._watch_innovation(y, S)
+        if nis > self.tu.gate_nis:
+            self.counters.imu_rejected_gate += 1
+        else:
+            self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights())
+            self.counters.imu_updates += 1
+        self._theta_lower_bound()
+        self._least_slip_constraint()
+        return self.estimate(t_ns)
+
+    def _least_slip_constraint(self) -> None:
+        """Anti-lock brakes and traction control keep at least one wheel near rolling: when
+        the estimate says that every wheel slips more than ``max_least_slip``, vx has drifted
+        (the model's forces saturate there and no longer tell vx). Pull vx, as a soft
+        measurement, to the speed at which the least-slipping wheel is at that bound."""
+        x = self.kf.x
+        vx = x[VX]
+        if abs(vx) < 1.0:
+            return
+        smax = self.tu.max_least_slip
+        best = None
+        for i in range(4):
+            d = self._u[4] if i < 2 else 0.0
+            vwx, _ = V.k_wheel_velocity(vx, x[VY], x[R], d, i, self.VP)
+            wr = self._u[i] * self.vp.wheel_radius
+            s = (wr - vwx) / max(abs(wr), abs(vwx), 1e-3)
+            if best is None or abs(s) < abs(best[0]):
+                best = (s, wr, vwx, i)
+        s, wr, vwx, i = best
+        if abs(s) <= smax:
+            return
+        # Speed of the wheel centre (along its heading) at which |slip| = smax.
+        target_vwx = wr / (1.0 - smax) if s < 0 else wr * (1.0 - smax)
+        z = vx + (target_vwx - vwx)
+        H = np.zeros((1, N_STATE))
+        H[0, VX] = 1.0
+        Rm = np.array([[(0.05 * abs(vx)) ** 2]])
+        S = H @ self.kf.P @ H.T + Rm
+        self._update(np.array([z - vx]), H, S, Rm, self._theta_weight(),
+                     self._stiffness_weights())
+        self.counters.slip_constraint += 1
+
+    def _theta_weight(self) -> float:
+        """Share of the Kalman gain theta takes: 0 in the tyres' linear range, where the
+        forces hardly depend on theta and a tyre-shape mismatch would drag it; 1 where the
+        forces are elastic in theta (near the limit). Between, linear in the elasticity."""
+        e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
+        return min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
+
+    def _stiffness_weights(self):
+        """Shares of the gain the stiffness scales take, from the force the IMU shows in
+        each direction: with little force, slip noise would bias a stiffness fitted to
+        it low (regression dilution), so k moves only once |a|/g is well above it."""
+        lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
+        wx = (abs(self._acc_f[0]) / V.G - lo) / (hi - lo)
+        wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
+        return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
+
+    def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0)):
+        """EKF update in Joseph form (as filterpy writes it), valid for any gain: the rows
+        of theta and of the stiffness scales are scaled by their weights (a Schmidt-style
+        consider update: their uncertainty still enters every other state's gain)."""
+        kf = self.kf
+        PHT = kf.P @ H.T
+        Kg = np.linalg.solve(S, PHT.T).T
+        if theta_weight < 1.0:
+            Kg[TH, :] *= theta_weight
+        Kg[KX, :] *= stiffness_weights[0]
+        Kg[KY, :] *= stiffness_weights[1]
+        kf.x = kf.x + Kg @ y
+        I_KH = np.eye(N_STATE) - Kg @ H
+        P = I_KH @ kf.P @ I_KH.T + Kg @ Rm @ Kg.T
+        kf.P = 0.5 * (P + P.T)
+        kf.y, kf.S, kf.K = y, S, Kg
+        self._clamp()
+
+    def _clamp(self) -> None:
+        x = self.kf.x
+        x[TH] = min(max(x[TH], self.tu.theta_min), self.tu.theta_max)
+        x[KX] = min(max(x[KX], 0.4), 2.5)
+        x[KY] = min(max(x[KY], 0.4), 2.5)
+
+    def _watch_innovation(self, y, S) -> None:
+        """A persistent innovation while the tyres work near their limit means the road
+        has changed: reopen theta's variance so that it can follow (fading memory)."""
+        w = y[:2] / np.sqrt(np.diag(S)[:2])
+        self._innov_f += 0.08 * (w - self._innov_f)
+        if self._theta_weight() > 0.5 and np.max(np.abs(self._innov_f)) > 1.5:
+            kf = self.kf
+            add = self.tu.theta_reopen_std ** 2
+            if kf.P[TH, TH] < add:
+                kf.P[TH, TH] += add
+                self.counters.theta_reopened += 1
+                self._innov_f[:] = 0.0
+
+    def _theta_lower_bound(self) -> None:
+        """The road grips at least as much as the car is using: the peak friction is at
+        least |a| / g over the car (filtered, bias-corrected specific force), less a
+        noise margin. Project theta up to that bound when the estimate falls below it."""
+        need = math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
+        if need <= 0.05:
+            return
+        th = self.kf.x[TH]
+        mu, dmu = peak_mu(self.tp, th, self.kf.x[VX])
+        if mu < need and dmu > 0:
+            self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
+
+    def velocity(self, t_ns: int, vx: float, vy: float) -> None:
+        """Update with a ground-velocity measurement (body frame), m/s."""
+        if not self._initialised:
+            return
+        self._predict_to(t_ns)
+        H = np.zeros((2, N_STATE))
+        H[0, VX] = H[1, VY] = 1.0
+        Rm = np.eye(2) * self.tu.velocity_std ** 2
+        self.kf.update(np.array([vx, vy]), lambda _x: H, lambda x: x[[VX, VY]], Rm)
+        self.counters.velocity_updates += 1
+
+    # ---- outputs ---------------------------------------------------------------------
+
+    def estimate(self, t_ns: int) -> Estimate:
+        kf = self.kf
+        x = kf.x
+        _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
+        fz = self._fz.copy()
+        fx = self._fw[:, 0].copy()
+        fy = self._fw[:, 1].copy()
+        mz = np.empty(4)
+        TPk = _scaled(self.TP, x[KX], x[KY])
+        for i in range(4):
+            d = self._u[4] if i < 2 else 0.0
+            vrx, vry, wr = V.k_relative_velocity(x[VX], x[VY], x[R], d, self._u[i], i, self.VP)
+            mz[i] = K.forces(x[ZX[i]], x[ZY[i]], self._zh[i], vrx, vry, wr, fz[i], x[TH],
+                             TPk)[2]
+        theta = float(x[TH])
+        theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
+        mu, dmu = peak_mu(self.tp, theta, x[VX])
+        util = float(np.max(np.hypot(fx, fy) / (max(mu, 1e-3) * fz)))
+        # sigma(mu): theta's variance through the peak function, plus the shape of the
+        # assumed tyre curve, which matters less the closer the tyres work to the limit.
+        shape = self.tu.shape_uncertainty * mu * max(1.0 - min(util, 1.0), 0.0)
+        mu_sigma = min(math.hypot(dmu * theta_sigma, shape), self.tu.mu_sigma_cap)
+        cov = kf.P[np.ix_([VX, VY, R], [VX, VY, R])].copy()
+        return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
+                        mu, mu_sigma, min(util, 1.0), theta, theta_sigma, self.last_nis)

@@ -1,0 +1,122 @@
+"""Run the estimator over a simulated scenario and score it against the truth.
+
+    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
+
+Metrics, per scenario (after the first second): per-wheel Fx and Fy RMS error over the
+wheel's mean normal load, the model-free baseline's, mu coverage (truth within 2 sigma),
+the signed mu error while the tyres work hard, and the mean NIS of the IMU updates.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from . import sim
+from .ekf import LugreEstimator
+from .params import FilterTuning, TyreParams, VehicleParams
+
+
+def run_estimator(run, tyre=None, tuning=None, vehicle=None):
+    """Feed a simulated run's messages through the estimator in stamp order."""
+    est = LugreEstimator(vehicle or run.vehicle, tyre or TyreParams(), tuning or FilterTuning())
+    events = ([(t, 0, m) for t, *m in run.wheel_msgs] + [(t, 1, m) for t, *m in run.steer_msgs]
+              + [(t, 2, m) for t, *m in run.imu_msgs])
+    events.sort(key=lambda e: (e[0], e[1]))
+    order = {f'wheel_{w}': i for i, w in enumerate(sim.WHEELS)}
+    out = []
+    t0 = time.perf_counter()
+    for t, kind, m in events:
+        if kind == 0:
+            names, vel = m
+            omega = np.empty(4)
+            for n, v in zip(names, vel):
+                omega[order[n]] = v
+            est.wheel_speeds(t, omega)
+        elif kind == 1:
+            est.steering(t, m[0])
+        else:
+            e = est.imu(t, m[0], m[1], m[5])
+            if e is not None:
+                out.append(e)
+    wall = time.perf_counter() - t0
+    return est, out, wall
+
+
+def baseline(run, stamps):
+    """Model-free split: Fx_i = m ax Fz_i / sum Fz; axle Fy from the single-track balance
+    (m ay, Iz r'), each axle's share split by load; the loads quasi-static from ax, ay."""
+    from .vehicle import normal_loads
+    vp = run.vehicle
+    tr = run.truth_at(stamps)
+    t = tr[:, 0]
+    r = tr[:, sim.COLS['r']]
+    rdot = np.gradient(r, t)
+    ax, ay = tr[:, sim.COLS['ax']], tr[:, sim.COLS['ay']]
+    fz = np.array([normal_loads(vp, a, b) for a, b in zip(ax, ay)])
+    fx = vp.mass * ax[:, None] * fz / fz.sum(1, keepdims=True)
+    L = vp.wheelbase
+    fyf = (vp.mass * ay * vp.cg_to_rear_axle + vp.yaw_inertia * rdot) / L
+    fyr = (vp.mass * ay * vp.cg_to_front_axle - vp.yaw_inertia * rdot) / L
+    fy = np.empty_like(fx)
+    fy[:, 0:2] = fyf[:, None] * fz[:, 0:2] / fz[:, 0:2].sum(1, keepdims=True)
+    fy[:, 2:4] = fyr[:, None] * fz[:, 2:4] / fz[:, 2:4].sum(1, keepdims=True)
+    return fx, fy
+
+
+def score(run, ests, wall=None):
+    stamps = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(stamps)
+    C = sim.COLS
+    keep = tr[:, 0] >= 1.0
+    fx = np.array([e.fx for e in ests])[keep]
+    fy = np.array([e.fy for e in ests])[keep]
+    tfx, tfy, tfz = tr[keep][:, C['fx']], tr[keep][:, C['fy']], tr[keep][:, C['fz']]
+    mfz = tfz.mean(0)
+    ex = np.sqrt(np.mean((fx - tfx) ** 2, 0)) / mfz
+    ey = np.sqrt(np.mean((fy - tfy) ** 2, 0)) / mfz
+    bfx, bfy = baseline(run, stamps[keep])
+    bx = np.sqrt(np.mean((bfx - tfx) ** 2, 0)) / mfz
+    by = np.sqrt(np.mean((bfy - tfy) ** 2, 0)) / mfz
+    mu = np.array([e.mu for e in ests])[keep]
+    sig = np.array([e.mu_sigma for e in ests])[keep]
+    idx = np.clip(np.searchsorted(run.truth[:, 0], stamps[keep] * 1e-9, side='right') - 1, 0,
+                  len(run.truth) - 1)
+    mu_t = run.mu_peak[idx]
+    util_t = np.max(np.hypot(tfx, tfy) / np.maximum(tfz, 1) / mu_t[:, None], 1)
+    hard = util_t > 0.5
+    nis = np.array([e.nis for e in ests])
+    res = dict(fx_err=ex, fy_err=ey, fx_base=bx, fy_base=by,
+               mu_cover=float(np.mean(np.abs(mu - mu_t) <= 2 * sig)),
+               mu_err_hard=float(np.median((mu - mu_t)[hard])) if hard.any() else np.nan,
+               sig_hard=float(np.median(sig[hard] / mu_t[hard])) if hard.any() else np.nan,
+               mu_end=float(mu[-1]), sig_end=float(sig[-1]), mu_true_end=float(mu_t[-1]),
+               nis=float(np.nanmean(nis)), vx_err=float(np.sqrt(np.mean(
+                   (np.array([e.vx for e in ests])[keep] - tr[keep][:, C['vx']]) ** 2))))
+    if wall is not None:
+        res['rtf'] = run.scenario.duration / wall
+    return res
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('scenarios', nargs='*')
+    ap.add_argument('--tyre', choices=('table1', 'sport'), default='table1')
+    args = ap.parse_args(argv)
+    names = args.scenarios or list(sim.scenarios())
+    car = sim.CarTruth() if args.tyre == 'table1' else sim.CarTruth(tyre=sim.SPORT_TYRE)
+    for name in names:
+        run = sim.simulate(sim.scenarios()[name], VehicleParams(), car)
+        est, ests, wall = run_estimator(run)
+        s = score(run, ests, wall)
+        print(f'{name:20s} Fx {np.round(s["fx_err"] * 100, 1)} (base '
+              f'{np.round(s["fx_base"] * 100, 1)}) Fy {np.round(s["fy_err"] * 100, 1)} (base '
+              f'{np.round(s["fy_base"] * 100, 1)}) %Fz | mu cover {s["mu_cover"]:.2f} '
+              f'err_hard {s["mu_err_hard"]:+.3f} sig/mu {s["sig_hard"]:.2f} end '
+              f'{s["mu_end"]:.2f}+-{s["sig_end"]:.2f} (true {s["mu_true_end"]:.2f}) | NIS '
+              f'{s["nis"]:.2f} vx rms {s["vx_err"]:.3f} | {s.get("rtf", 0):.0f}x RT')
+
+
+if __name__ == '__main__':
+    main()
