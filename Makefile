@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat requirements.txt setup.py | cksum | cut -d' ' -f1)
 
-.PHONY: venv demo test bench fig11 clean
+.PHONY: venv demo bags evaluate test bench fig11 clean
 
 $(STAMP): requirements.txt setup.py
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -17,9 +17,15 @@ venv: $(STAMP)
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/lugre-curves --speed 16.67 --fz 2000 --sweep slip --from -1 --to 0 --points 101 \
-	    --csv out/braking_curve.csv --plot out/braking_curve.png
-	@echo "wrote out/braking_curve.csv and out/braking_curve.png"
+	$(BIN)/lugre-replay bags/brake_wet.mcap --params config/mid_size_car.yaml \
+	    --output out/brake_wet_estimates.mcap --plot out/brake_wet_report.png
+	@echo "wrote out/brake_wet_estimates.mcap and out/brake_wet_report.png"
+
+bags: $(STAMP)
+	$(BIN)/python -m lugre_estimator.make_bags --out bags
+
+evaluate: $(STAMP)
+	$(BIN)/python -m lugre_estimator.evaluate
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q test

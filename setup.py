@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'lugre-curves = lugre_estimator.curves:main',
+            'lugre-replay = lugre_estimator.replay:main',
         ],
     },
 )

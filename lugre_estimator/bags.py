@@ -1,0 +1,176 @@
+"""MCAP bags as rosbag2 writes them, with ``mcap`` and ``mcap-ros2-support``.
+
+Written files carry ``ros2msg`` schemas named ``pkg/msg/Type`` with rosbag2's
+concatenated definition text, ``cdr`` messages, every channel's
+``offered_qos_profiles`` metadata (without it ``ros2 bag play`` falls back to default
+QoS), and ``log_time`` from the message stamps, never the wall clock. Reading accepts a
+file or a rosbag2 directory (``metadata.yaml`` with one or more ``.mcap`` files) and
+reports, rather than raises, where a truncated or corrupt file stops being readable.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import yaml
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+from mcap_ros2._dynamic import serialize_dynamic
+from mcap_ros2.decoder import DecoderFactory
+
+from .msgdefs import DEFINITIONS
+
+
+def _qos(reliability: int, durability: int = 2, depth: int = 10) -> str:
+    """rosbag2's offered_qos_profiles YAML (history 1 keep-last, liveliness automatic,
+    infinite durations); reliability 1 reliable / 2 best effort, durability 2 volatile."""
+    inf = '    sec: 9223372036\n    nsec: 854775807\n'
+    return (f'- history: 1\n  depth: {depth}\n  reliability: {reliability}\n'
+            f'  durability: {durability}\n  deadline:\n{inf}  lifespan:\n{inf}'
+            f'  liveliness: 1\n  liveliness_lease_duration:\n{inf}'
+            '  avoid_ros_namespace_conventions: false')
+
+
+QOS_SENSOR = _qos(2, depth=5)       # rclpy's qos_profile_sensor_data: best effort
+QOS_RELIABLE = _qos(1, depth=10)
+
+
+class BagWriter:
+    """Write ROS 2 messages (as dicts) to an MCAP file the way rosbag2 does."""
+
+    def __init__(self, path: str, compression: str = 'zstd'):
+        self._file = open(path, 'wb')
+        comp = CompressionType.ZSTD if compression == 'zstd' else CompressionType.NONE
+        self._w = Writer(self._file, compression=comp)
+        self._w.start(profile='ros2', library='lugre_estimator')
+        self._schemas = {}
+        self._channels = {}
+        self._seq = {}
+        self.count = 0
+
+    def _channel(self, topic: str, type_name: str, qos: str):
+        key = topic
+        if key in self._channels:
+            return self._channels[key]
+        if type_name not in self._schemas:
+            text = DEFINITIONS[type_name]
+            sid = self._w.register_schema(type_name, 'ros2msg', text.encode())
+            self._schemas[type_name] = (sid, serialize_dynamic(type_name, text)[type_name])
+        sid, enc = self._schemas[type_name]
+        cid = self._w.register_channel(topic, 'cdr', sid,
+                                       metadata={'offered_qos_profiles': qos})
+        self._channels[key] = (cid, enc)
+        return cid, enc
+
+    def write(self, topic: str, type_name: str, message: dict, log_time_ns: int,
+              qos: str = QOS_RELIABLE):
+        cid, enc = self._channel(topic, type_name, qos)
+        seq = self._seq.get(topic, 0)
+        self._seq[topic] = seq + 1
+        self._w.add_message(cid, log_time=int(log_time_ns), data=enc(message),
+                            publish_time=int(log_time_ns), sequence=seq)
+        self.count += 1
+
+    def close(self):
+        if self._file is not None:
+            self._w.finish()
+            self._file.close()
+            self._file = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+@dataclass
+class ReadError:
+    """Where reading stopped: the file, the last good log time, and why."""
+
+    path: str
+    last_log_time_ns: int | None
+    messages_read: int
+    error: str
+
+    def __str__(self):
+        t = 'before the first message' if self.last_log_time_ns is None else \
+            f'after log time {self.last_log_time_ns} ns'
+        return (f'{self.path}: unreadable {t} ({self.messages_read} messages read): '
+                f'{self.error}')
+
+
+def bag_files(path: str) -> list[str]:
+    """The .mcap files of a bag: the file itself, or a rosbag2 directory's files in order."""
+    if os.path.isdir(path):
+        meta = os.path.join(path, 'metadata.yaml')
+        if os.path.exists(meta):
+            with open(meta, encoding='utf-8') as f:
+                info = (yaml.safe_load(f) or {}).get('rosbag2_bagfile_information', {})
+            rel = info.get('relative_file_paths') or []
+            files = [os.path.join(path, r) for r in rel if r.endswith('.mcap')]
+            if files:
+                return files
+        files = sorted(os.path.join(path, f) for f in os.listdir(path) if f.endswith('.mcap'))
+        if not files:
+            raise FileNotFoundError(f'{path}: no .mcap files in this directory')
+        return files
+    if not os.path.exists(path):
+        raise FileNotFoundError(f'{path}: no such file')
+    return [path]
+
+
+def read_messages(path: str, topics=None, errors: list | None = None):
+    """Yield (topic, schema_name, log_time_ns, decoded message) in log-time order per file.
+
+    A file that turns out truncated or corrupt ends its part of the stream; a
+    :class:`ReadError` is appended to ``errors`` (when given) and reading goes on with
+    the next file.
+    """
+    for fpath in bag_files(path):
+        n, last = 0, None
+        try:
+            with open(fpath, 'rb') as f:
+                reader = make_reader(f, decoder_factories=[DecoderFactory()])
+                it = reader.iter_decoded_messages(topics=topics, log_time_order=True)
+                for schema, channel, message, decoded in it:
+                    n += 1
+                    last = message.log_time
+                    yield channel.topic, schema.name if schema else '', message.log_time, decoded
+        except Exception as exc:          # noqa: BLE001 - any decoding failure ends this file
+            if errors is None:
+                raise
+            errors.append(ReadError(fpath, last, n, f'{type(exc).__name__}: {exc}'))
+
+
+def read_messages_streaming(path: str, errors: list | None = None):
+    """Like :func:`read_messages` but in file order, without the summary section: works
+    on files truncated before their index (as a crashed recorder leaves them) and keeps
+    memory flat. rosbag2 and this project write messages in log-time order."""
+    from mcap.stream_reader import StreamReader
+    from mcap.records import Channel, Message, Schema
+    factory = DecoderFactory()
+    for fpath in bag_files(path):
+        schemas, channels, decoders = {}, {}, {}
+        n, last = 0, None
+        try:
+            with open(fpath, 'rb') as f:
+                for rec in StreamReader(f, skip_magic=False).records:
+                    if isinstance(rec, Schema):
+                        schemas[rec.id] = rec
+                    elif isinstance(rec, Channel):
+                        channels[rec.id] = rec
+                    elif isinstance(rec, Message):
+                        ch = channels[rec.channel_id]
+                        sc = schemas.get(ch.schema_id)
+                        dec = decoders.get(ch.schema_id)
+                        if dec is None:
+                            dec = factory.decoder_for(ch.message_encoding, sc)
+                            decoders[ch.schema_id] = dec
+                        n += 1
+                        last = rec.log_time
+                        yield ch.topic, sc.name if sc else '', rec.log_time, dec(rec.data)
+        except Exception as exc:          # noqa: BLE001
+            if errors is None:
+                raise
+            errors.append(ReadError(fpath, last, n, f'{type(exc).__name__}: {exc}'))

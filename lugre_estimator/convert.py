@@ -1,0 +1,135 @@
+"""Messages <-> core values, for rclpy messages and mcap_ros2's decoded messages alike.
+
+Both kinds share field names, so the parsers read attributes; the output builders return
+plain nested dicts (one function per output type, every field spelled once), which the
+MCAP writer encodes directly and the node copies into rclpy messages.
+INTERFACE.md's sign conventions hold on both sides; nothing is flipped here.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+WHEEL_NAMES = ('wheel_fl', 'wheel_fr', 'wheel_rl', 'wheel_rr')
+WHEEL_FRAMES = WHEEL_NAMES
+
+
+class Rejected(ValueError):
+    """A message that cannot be used; ``reason`` is the diagnostics counter's key."""
+
+    def __init__(self, reason: str, detail: str = ''):
+        super().__init__(f'{reason}: {detail}' if detail else reason)
+        self.reason = reason
+
+
+def stamp_ns(header) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def stamp_dict(ns: int) -> dict:
+    return {'sec': int(ns // 1_000_000_000), 'nanosec': int(ns % 1_000_000_000)}
+
+
+def _finite(*values, reason='non_finite'):
+    for v in values:
+        if not math.isfinite(v):
+            raise Rejected(reason)
+
+
+def wheel_speeds(msg, max_speed: float = 400.0) -> np.ndarray:
+    """The four spin rates (rad/s, order fl, fr, rl, rr) of a JointState, matched by name."""
+    names = list(msg.name)
+    vel = list(msg.velocity)
+    if len(vel) < len(names):
+        raise Rejected('velocity_shorter_than_name', f'{len(vel)} velocities, {len(names)} names')
+    if len(set(names)) != len(names):
+        raise Rejected('duplicate_name')
+    out = np.empty(4)
+    for i, n in enumerate(WHEEL_NAMES):
+        if n not in names:
+            raise Rejected('missing_wheel', n)
+        out[i] = float(vel[names.index(n)])
+    _finite(*out)
+    if np.any(np.abs(out) > max_speed):
+        raise Rejected('out_of_range', 'wheel speed')
+    return out
+
+
+def steering(msg, steering_ratio: float = 1.0, max_angle: float = 1.0) -> float:
+    """The front road-wheel angle (rad) of the ``steering`` joint."""
+    names = list(msg.name)
+    pos = list(msg.position)
+    if 'steering' not in names:
+        raise Rejected('missing_steering')
+    i = names.index('steering')
+    if i >= len(pos):
+        raise Rejected('position_shorter_than_name')
+    angle = float(pos[i]) / steering_ratio
+    _finite(angle)
+    if abs(angle) > max_angle:
+        raise Rejected('out_of_range', 'steering angle')
+    return angle
+
+
+def imu(msg, max_accel: float = 80.0, max_rate: float = 10.0):
+    """(a_x, a_y, yaw rate) of a REP-145 Imu mounted at the CG, body axes."""
+    a = msg.linear_acceleration
+    w = msg.angular_velocity
+    ax, ay, gz = float(a.x), float(a.y), float(w.z)
+    _finite(ax, ay, gz, float(a.z))
+    if abs(ax) > max_accel or abs(ay) > max_accel or abs(gz) > max_rate:
+        raise Rejected('out_of_range', 'imu')
+    return ax, ay, gz
+
+
+def velocity(msg):
+    """(v_x, v_y) of a TwistStamped in the body frame."""
+    v = msg.twist.linear
+    vx, vy = float(v.x), float(v.y)
+    _finite(vx, vy)
+    return vx, vy
+
+
+# ---- outputs ---------------------------------------------------------------------------
+
+def _header(ns, frame=''):
+    return {'stamp': stamp_dict(ns), 'frame_id': frame}
+
+
+def _v3(x, y, z):
+    return {'x': float(x), 'y': float(y), 'z': float(z)}
+
+
+def wrench(ns: int, wheel: int, fx, fy, fz, mz) -> dict:
+    """geometry_msgs/WrenchStamped of one wheel, in that wheel's frame."""
+    return {'header': _header(ns, WHEEL_FRAMES[wheel]),
+            'wrench': {'force': _v3(fx, fy, fz), 'torque': _v3(0.0, 0.0, mz)}}
+
+
+def friction(ns: int, mu: float, sigma: float, utilisation: float, frame='base_link') -> dict:
+    """geometry_msgs/Vector3Stamped: x mu, y its one-sigma, z utilisation."""
+    return {'header': _header(ns, frame), 'vector': _v3(mu, sigma, utilisation)}
+
+
+def velocity_out(ns: int, vx, vy, r, cov3, frame='base_link', unknown_var=1e6) -> dict:
+    """geometry_msgs/TwistWithCovarianceStamped; unestimated components get a large
+    (finite) variance."""
+    cov = np.zeros((6, 6))
+    np.fill_diagonal(cov, unknown_var)
+    idx = [0, 1, 5]
+    for a, i in enumerate(idx):
+        for b, j in enumerate(idx):
+            cov[i, j] = cov3[a][b]
+    return {'header': _header(ns, frame),
+            'twist': {'twist': {'linear': _v3(vx, vy, 0.0), 'angular': _v3(0.0, 0.0, r)},
+                      'covariance': [float(c) for c in cov.reshape(-1)]}}
+
+
+def diagnostics(ns: int, statuses) -> dict:
+    """diagnostic_msgs/DiagnosticArray from (level, name, message, {key: value}) tuples."""
+    return {'header': _header(ns),
+            'status': [{'level': int(level), 'name': name, 'message': message,
+                        'hardware_id': 'lugre_estimator',
+                        'values': [{'key': k, 'value': str(v)} for k, v in values.items()]}
+                       for level, name, message, values in statuses]}

@@ -1,0 +1,204 @@
+"""The estimator behind its message interface: what the node and the replay both drive.
+
+:class:`EstimatorRunner` takes decoded messages (rclpy's or mcap_ros2's) by input kind,
+validates them (counted, never raised), feeds the core filter in stamp order, and returns
+the output messages as dicts (see :mod:`lugre_estimator.convert`). No ROS import, so that
+``lugre-replay`` and the live node give the same answers by construction.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import convert
+from .ekf import LugreEstimator
+from .params import FilterTuning, TyreParams, VehicleParams
+
+WHEELS = ('fl', 'fr', 'rl', 'rr')
+INPUTS = ('wheel_speeds', 'steering', 'imu', 'velocity', 'wheel_torques')
+
+# diagnostic_msgs/DiagnosticStatus levels
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+
+
+@dataclass
+class InputStats:
+    count: int = 0
+    first_ns: int | None = None
+    last_ns: int | None = None
+    rejected: dict = field(default_factory=dict)
+
+
+class EstimatorRunner:
+    """Validate inputs, run the filter, build outputs and diagnostics.
+
+    Parameters
+    ----------
+    node_name : output topics live under ``/<node_name>/``.
+    decimation : publish the estimate on every n-th IMU update.
+    stale_timeout : an input older than this (s, in stamp time) is reported stale.
+    """
+
+    def __init__(self, vehicle: VehicleParams | None = None, tyre: TyreParams | None = None,
+                 tuning: FilterTuning | None = None, node_name: str = 'lugre_estimator',
+                 decimation: int = 1, stale_timeout: float = 0.5):
+        self.vehicle = vehicle or VehicleParams()
+        self.est = LugreEstimator(self.vehicle, tyre, tuning)
+        self.node_name = node_name
+        self.decimation = max(int(decimation), 1)
+        self.stale_ns = int(stale_timeout * 1e9)
+        self.stats = {k: InputStats() for k in INPUTS}
+        self.newest_ns = 0
+        self.last_estimate = None
+        self._imu_count = 0
+        self._last_diag_ns = None
+        self.topics = {f'/{node_name}/wheel_{w}/wrench': 'geometry_msgs/msg/WrenchStamped'
+                       for w in WHEELS}
+        self.topics[f'/{node_name}/friction'] = 'geometry_msgs/msg/Vector3Stamped'
+        self.topics[f'/{node_name}/velocity'] = 'geometry_msgs/msg/TwistWithCovarianceStamped'
+        self.topics['/diagnostics'] = 'diagnostic_msgs/msg/DiagnosticArray'
+
+    # ---- inputs ----------------------------------------------------------------------
+
+    def _accept(self, kind: str, msg):
+        """Stamp checks common to every input: returns the stamp or None (counted)."""
+        st = self.stats[kind]
+        try:
+            ns = convert.stamp_ns(msg.header)
+        except (AttributeError, TypeError, ValueError):
+            self._reject(kind, 'bad_header')
+            return None
+        if ns <= 0:
+            self._reject(kind, 'zero_stamp')
+            return None
+        if st.last_ns is not None and ns < st.last_ns:
+            self._reject(kind, 'stamp_backwards')
+            return None
+        return ns
+
+    def _reject(self, kind: str, reason: str):
+        r = self.stats[kind].rejected
+        r[reason] = r.get(reason, 0) + 1
+
+    def _seen(self, kind: str, ns: int):
+        st = self.stats[kind]
+        st.count += 1
+        st.first_ns = ns if st.first_ns is None else st.first_ns
+        st.last_ns = ns
+        self.newest_ns = max(self.newest_ns, ns)
+
+    def on_message(self, kind: str, msg) -> list:
+        """Handle one input message; returns a list of (topic, message dict) to publish."""
+        ns = self._accept(kind, msg)
+        if ns is None:
+            return []
+        try:
+            if kind == 'wheel_speeds':
+                omega = convert.wheel_speeds(msg)
+                self._seen(kind, ns)
+                self.est.wheel_speeds(ns, omega)
+                return []
+            if kind == 'steering':
+                angle = convert.steering(msg, self.vehicle.steering_ratio)
+                self._seen(kind, ns)
+                self.est.steering(ns, angle)
+                return []
+            if kind == 'velocity':
+                vx, vy = convert.velocity(msg)
+                self._seen(kind, ns)
+                self.est.velocity(ns, vx, vy)
+                return []
+            if kind == 'wheel_torques':
+                self._seen(kind, ns)            # accepted, not used by the model yet
+                return []
+            if kind == 'imu':
+                ax, ay, gz = convert.imu(msg)
+                self._seen(kind, ns)
+                est = self.est.imu(ns, ax, ay, gz)
+                if est is None:
+                    self._reject(kind, 'waiting_for_wheel_speeds')
+                    return []
+                self.last_estimate = est
+                self._imu_count += 1
+                out = []
+                if self._imu_count % self.decimation == 0:
+                    out.extend(self.outputs(est))
+                out.extend(self._maybe_diagnostics())
+                return out
+        except convert.Rejected as exc:
+            self._reject(kind, exc.reason)
+            return []
+        raise ValueError(f'unknown input kind {kind!r}')
+
+    # ---- outputs ---------------------------------------------------------------------
+
+    def outputs(self, est) -> list:
+        ns = self.newest_ns
+        n = self.node_name
+        out = [(f'/{n}/wheel_{w}/wrench',
+                convert.wrench(ns, i, est.fx[i], est.fy[i], est.fz[i], est.mz[i]))
+               for i, w in enumerate(WHEELS)]
+        out.append((f'/{n}/friction', convert.friction(ns, est.mu, est.mu_sigma,
+                                                       est.utilisation)))
+        out.append((f'/{n}/velocity', convert.velocity_out(ns, est.vx, est.vy, est.yaw_rate,
+                                                           est.velocity_cov)))
+        return out
+
+    def _maybe_diagnostics(self) -> list:
+        ns = self.newest_ns
+        if self._last_diag_ns is not None and ns - self._last_diag_ns < 1_000_000_000:
+            return []
+        self._last_diag_ns = ns
+        return [('/diagnostics', convert.diagnostics(ns, self.diagnostic_statuses(ns)))]
+
+    def diagnostic_statuses(self, now_ns: int):
+        """(level, name, message, values) per input and for the filter."""
+        statuses = []
+        for kind in ('wheel_speeds', 'steering', 'imu', 'velocity'):
+            st = self.stats[kind]
+            values = {'messages': st.count}
+            values.update({f'rejected_{k}': v for k, v in sorted(st.rejected.items())})
+            if st.last_ns is None:
+                level = OK if kind == 'velocity' else ERROR
+                msg = 'no data (optional)' if kind == 'velocity' else 'no data'
+            else:
+                age = (now_ns - st.last_ns) * 1e-9
+                span = (st.last_ns - st.first_ns) * 1e-9
+                values['age_s'] = f'{age:.3f}'
+                values['rate_hz'] = f'{(st.count - 1) / span:.1f}' if span > 0 else '0'
+                stale = age * 1e9 > self.stale_ns
+                level = (OK if kind == 'velocity' else WARN) if stale else OK
+                msg = 'stale' if stale else 'ok'
+            statuses.append((level, f'{self.node_name}: input {kind}', msg, values))
+        c = self.est.counters
+        mean_nis = c.nis_sum / c.nis_count if c.nis_count else math.nan
+        e = self.last_estimate
+        values = {'imu_updates': c.imu_updates, 'imu_rejected_gate': c.imu_rejected_gate,
+                  'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
+                  'nis_dof': 3, 'theta_reopened': c.theta_reopened,
+                  'slip_constraint': c.slip_constraint}
+        if e is not None:
+            values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
+                           'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
+        level = OK if e is not None else WARN
+        statuses.append((level, f'{self.node_name}: filter',
+                         'running' if e is not None else 'waiting for inputs', values))
+        return statuses
+
+    def rejected_total(self) -> int:
+        return sum(sum(s.rejected.values()) for s in self.stats.values())
+
+    def summary(self) -> dict:
+        e = self.last_estimate
+        return {'inputs': {k: s.count for k, s in self.stats.items()},
+                'rejected': {k: dict(s.rejected) for k, s in self.stats.items() if s.rejected},
+                'mu': None if e is None else e.mu, 'mu_sigma': None if e is None else e.mu_sigma}
+
+
+def estimate_array(est) -> np.ndarray:
+    """Flatten an Estimate for plots: t, fx(4), fy(4), fz(4), mu, sigma, util, vx, vy, r."""
+    return np.concatenate([[est.stamp_ns * 1e-9], est.fx, est.fy, est.fz,
+                           [est.mu, est.mu_sigma, est.utilisation, est.vx, est.vy,
+                            est.yaw_rate]])
