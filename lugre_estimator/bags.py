@@ -18,6 +18,7 @@ from mcap.writer import CompressionType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
+from .fastcdr import ENCODERS as FAST_ENCODERS
 from .msgdefs import DEFINITIONS
 
 
@@ -55,7 +56,8 @@ class BagWriter:
         if type_name not in self._schemas:
             text = DEFINITIONS[type_name]
             sid = self._w.register_schema(type_name, 'ros2msg', text.encode())
-            self._schemas[type_name] = (sid, serialize_dynamic(type_name, text)[type_name])
+            enc = FAST_ENCODERS.get(type_name) or serialize_dynamic(type_name, text)[type_name]
+            self._schemas[type_name] = (sid, enc)
         sid, enc = self._schemas[type_name]
         cid = self._w.register_channel(topic, 'cdr', sid,
                                        metadata={'offered_qos_profiles': qos})

@@ -263,28 +263,98 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     H[2, 2] = 1.0
 
 
+@njit(cache=True)
+def _joseph(x, P, Kg, H, Rm, y):
+    """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place)."""
+    n = x.size
+    x += Kg @ y
+    A = -Kg @ H
+    for i in range(n):
+        A[i, i] += 1.0
+    Pn = A @ P @ A.T + Kg @ Rm @ Kg.T
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit(cache=True)
+def _aligning_step(x, u, zh, dt, VP, TP):
+    """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
+    TPk = _scaled(TP, x[14], x[15])
+    for i in range(4):
+        d = u[4] if i < 2 else 0.0
+        vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
+        zh[i] = K.step(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, dt, x[11], TPk)[2]
+
+
+@njit(cache=True)
+def _aligning_moments(x, u, zh, fz, VP, TP, mz):
+    """Aligning moments (61) of the four wheels, N m."""
+    TPk = _scaled(TP, x[14], x[15])
+    for i in range(4):
+        d = u[4] if i < 2 else 0.0
+        vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
+        mz[i] = K.forces(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, fz[i], x[11], TPk)[2]
+
+
+@njit(cache=True)
+def _least_slip(x, u, VP):
+    """(slip, omega r, v_wx) of the wheel that slips least, for the least-slip constraint."""
+    best_s, best_wr, best_vwx = 1e9, 0.0, 0.0
+    for i in range(4):
+        d = u[4] if i < 2 else 0.0
+        vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
+        wr = u[i] * VP[V.RW]
+        den = max(abs(wr), abs(vwx), 1e-3)
+        s = (wr - vwx) / den
+        if abs(s) < abs(best_s):
+            best_s, best_wr, best_vwx = s, wr, vwx
+    return best_s, best_wr, best_vwx
+
+
+@njit(cache=True)
+def _interp_peak(thetas, speeds, table, theta, speed):
+    """Bilinear interpolation of the peak table: (mu, d mu / d theta)."""
+    th = min(max(theta, thetas[0]), thetas[-1])
+    v = min(max(abs(speed), speeds[0]), speeds[-1])
+    i = min(max(np.searchsorted(thetas, th) - 1, 0), thetas.size - 2)
+    j = min(max(np.searchsorted(speeds, v) - 1, 0), speeds.size - 2)
+    wt = (th - thetas[i]) / (thetas[i + 1] - thetas[i])
+    wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
+    lo = table[i, j] * (1 - wv) + table[i, j + 1] * wv
+    hi = table[i + 1, j] * (1 - wv) + table[i + 1, j + 1] * wv
+    return lo * (1 - wt) + hi * wt, (hi - lo) / (thetas[i + 1] - thetas[i])
+
+
 @lru_cache(maxsize=16)
 def peak_table(tp: TyreParams):
-    """Peak friction coefficient on a (theta, speed) grid: (thetas, speeds, table)."""
+    """Peak friction coefficient on a (theta, speed) grid: (thetas, speeds, table).
+
+    One vectorised sweep of the steady state over braking and driving slip for the whole
+    grid, then a parabola through the best point and its neighbours (in log |slip|) for
+    the maximum: agrees with :func:`lugre_estimator.tyre.peak_friction` to ~1e-4.
+    """
     thetas = np.linspace(0.05, 1.7, 34)
     speeds = np.array([1.0, 3.0, 6.0, 10.0, 15.0, 20.0, 28.0, 40.0])
-    table = np.array([[tyre_mod.peak_friction(tp, th, v)[0] for v in speeds] for th in thetas])
+    mag = np.geomspace(2e-4, 0.999, 220)
+    slips = np.concatenate([-mag[::-1], mag])
+    th, v, s = np.meshgrid(thetas, speeds, slips, indexing='ij')
+    f = np.abs(tyre_mod.steady_state_slip(s, 0.0, v, 1.0, tp, th).fx)
+    i = np.clip(np.argmax(f, axis=-1), 1, slips.size - 2)
+    f0 = np.take_along_axis(f, i[..., None] - 1, -1)[..., 0]
+    f1 = np.take_along_axis(f, i[..., None], -1)[..., 0]
+    f2 = np.take_along_axis(f, i[..., None] + 1, -1)[..., 0]
+    den = f0 - 2 * f1 + f2
+    with np.errstate(all='ignore'):
+        peak = np.where(den < 0, f1 - 0.125 * (f2 - f0) ** 2 / den, f1)
+    table = np.maximum(peak, np.max(f, axis=-1))
     return thetas, speeds, table
 
 
 def peak_mu(tp: TyreParams, theta: float, speed: float):
     """(mu_peak, d mu_peak / d theta) by bilinear interpolation of :func:`peak_table`."""
-    thetas, speeds, table = peak_table(tp)
-    th = min(max(theta, thetas[0]), thetas[-1])
-    v = min(max(abs(speed), speeds[0]), speeds[-1])
-    i = min(max(np.searchsorted(thetas, th) - 1, 0), len(thetas) - 2)
-    j = min(max(np.searchsorted(speeds, v) - 1, 0), len(speeds) - 2)
-    wt = (th - thetas[i]) / (thetas[i + 1] - thetas[i])
-    wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
-    lo = table[i, j] * (1 - wv) + table[i, j + 1] * wv
-    hi = table[i + 1, j] * (1 - wv) + table[i + 1, j + 1] * wv
-    mu = lo * (1 - wt) + hi * wt
-    return float(mu), float((hi - lo) / (thetas[i + 1] - thetas[i]))
+    mu, d = _interp_peak(*peak_table(tp), float(theta), float(speed))
+    return float(mu), float(d)
 
 
 @dataclass
@@ -418,12 +488,7 @@ class LugreEstimator:
             P[:, TH] *= s
         kf.P = 0.5 * (P + P.T)
         # The aligning-moment states follow with the same exact step (open loop).
-        vx, vy, r, th = kf.x[VX], kf.x[VY], kf.x[R], kf.x[TH]
-        for i in range(4):
-            d = self._u[4] if i < 2 else 0.0
-            vrx, vry, wr = V.k_relative_velocity(vx, vy, r, d, self._u[i], i, self.VP)
-            self._zh[i] = K.step(kf.x[ZX[i]], kf.x[ZY[i]], self._zh[i], vrx, vry, wr, dt, th,
-                                 _scaled(self.TP, kf.x[KX], kf.x[KY]))[2]
+        _aligning_step(kf.x, self._u, self._zh, dt, self.VP, self.TP)
         self._t_ns = t_ns
         self._u_prev[:] = self._u
 
@@ -443,9 +508,11 @@ class LugreEstimator:
         _imu_model(kf.x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
         z = np.array([ax, ay, yaw_rate])
         H, hx = self._H, self._hx
-        S = H @ kf.P @ H.T + self._R_imu
+        PHT = kf.P @ H.T
+        S = H @ PHT + self._R_imu
+        SI = np.linalg.inv(S)
         y = z - hx
-        nis = float(y @ np.linalg.solve(S, y))
+        nis = float(y @ SI @ y)
         self.last_nis = nis
         self.counters.nis_sum += nis
         self.counters.nis_count += 1
@@ -453,7 +520,8 @@ class LugreEstimator:
         if nis > self.tu.gate_nis:
             self.counters.imu_rejected_gate += 1
         else:
-            self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights())
+            self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
+                         PHT @ SI)
             self.counters.imu_updates += 1
         self._theta_lower_bound()
         self._least_slip_constraint()
@@ -469,15 +537,7 @@ class LugreEstimator:
         if abs(vx) < 1.0:
             return
         smax = self.tu.max_least_slip
-        best = None
-        for i in range(4):
-            d = self._u[4] if i < 2 else 0.0
-            vwx, _ = V.k_wheel_velocity(vx, x[VY], x[R], d, i, self.VP)
-            wr = self._u[i] * self.vp.wheel_radius
-            s = (wr - vwx) / max(abs(wr), abs(vwx), 1e-3)
-            if best is None or abs(s) < abs(best[0]):
-                best = (s, wr, vwx, i)
-        s, wr, vwx, i = best
+        s, wr, vwx = _least_slip(x, self._u, self.VP)
         if abs(s) <= smax:
             return
         # Speed of the wheel centre (along its heading) at which |slip| = smax.
@@ -507,21 +567,24 @@ class LugreEstimator:
         wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
         return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
 
-    def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0)):
+    def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0), Kg=None):
         """EKF update in Joseph form (as filterpy writes it), valid for any gain: the rows
         of theta and of the stiffness scales are scaled by their weights (a Schmidt-style
         consider update: their uncertainty still enters every other state's gain)."""
         kf = self.kf
-        PHT = kf.P @ H.T
-        Kg = np.linalg.solve(S, PHT.T).T
+        if Kg is None:
+            Kg = np.linalg.solve(S, (kf.P @ H.T).T).T
+        else:
+            Kg = Kg.copy()
         if theta_weight < 1.0:
             Kg[TH, :] *= theta_weight
         Kg[KX, :] *= stiffness_weights[0]
         Kg[KY, :] *= stiffness_weights[1]
-        kf.x = kf.x + Kg @ y
-        I_KH = np.eye(N_STATE) - Kg @ H
-        P = I_KH @ kf.P @ I_KH.T + Kg @ Rm @ Kg.T
-        kf.P = 0.5 * (P + P.T)
+        x = kf.x.copy()
+        P = np.ascontiguousarray(kf.P)
+        _joseph(x, P, np.ascontiguousarray(Kg), np.ascontiguousarray(H),
+                np.ascontiguousarray(Rm), np.asarray(y, dtype=float))
+        kf.x, kf.P = x, P
         kf.y, kf.S, kf.K = y, S, Kg
         self._clamp()
 
@@ -534,9 +597,10 @@ class LugreEstimator:
     def _watch_innovation(self, y, S) -> None:
         """A persistent innovation while the tyres work near their limit means the road
         has changed: reopen theta's variance so that it can follow (fading memory)."""
-        w = y[:2] / np.sqrt(np.diag(S)[:2])
-        self._innov_f += 0.08 * (w - self._innov_f)
-        if self._theta_weight() > 0.5 and np.max(np.abs(self._innov_f)) > 1.5:
+        f = self._innov_f
+        f[0] += 0.08 * (y[0] / math.sqrt(S[0, 0]) - f[0])
+        f[1] += 0.08 * (y[1] / math.sqrt(S[1, 1]) - f[1])
+        if max(abs(f[0]), abs(f[1])) > 1.5 and self._theta_weight() > 0.5:
             kf = self.kf
             add = self.tu.theta_reopen_std ** 2
             if kf.P[TH, TH] < add:
@@ -577,12 +641,7 @@ class LugreEstimator:
         fx = self._fw[:, 0].copy()
         fy = self._fw[:, 1].copy()
         mz = np.empty(4)
-        TPk = _scaled(self.TP, x[KX], x[KY])
-        for i in range(4):
-            d = self._u[4] if i < 2 else 0.0
-            vrx, vry, wr = V.k_relative_velocity(x[VX], x[VY], x[R], d, self._u[i], i, self.VP)
-            mz[i] = K.forces(x[ZX[i]], x[ZY[i]], self._zh[i], vrx, vry, wr, fz[i], x[TH],
-                             TPk)[2]
+        _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, mz)
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         mu, dmu = peak_mu(self.tp, theta, x[VX])

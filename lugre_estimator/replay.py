@@ -181,10 +181,11 @@ def main(argv=None):
             inputs.append(p)
     if args.output_dir:
         os.makedirs(args.output_dir, exist_ok=True)
-        jobs = [(p, args.params, os.path.join(args.output_dir,
-                                                os.path.basename(os.path.normpath(p))
-                                                .removesuffix('.mcap') + '.mcap'), args.quiet)
-                for p in inputs]
+        jobs = []
+        for p in inputs:
+            stem = os.path.basename(os.path.normpath(p)).removesuffix('.mcap')
+            jobs.append((p, args.params, os.path.join(args.output_dir, stem + '.mcap'),
+                         args.quiet))
         if args.jobs > 1:
             from multiprocessing import get_context
             with get_context('spawn').Pool(min(args.jobs, len(jobs))) as pool:

@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""Cost of the estimator: one predict+update cycle, and real-time factors.
+
+    python benchmarks/bench_estimator.py [SCENARIO]
+
+Prints, on one run: the cost of one IMU cycle (predict to the stamp, update, build the
+estimate) in us; the real-time factor of the core filter over a whole simulated scenario
+(bag time / wall time, messages already decoded); and that of lugre-replay on the same
+scenario's bag (decoding, validation, estimation and writing every output).
+"""
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from lugre_estimator import make_bags, sim
+from lugre_estimator.evaluate import run_estimator
+from lugre_estimator.replay import replay
+
+
+def main():
+    name = sys.argv[1] if len(sys.argv) > 1 else 'brake_in_turn'
+    run = sim.simulate(sim.scenarios()[name])
+    run_estimator(run)                       # warm-up: compiled kernels, peak table
+    walls = []
+    for _ in range(3):
+        est, ests, wall = run_estimator(run)
+        walls.append(wall)
+    wall = min(walls)
+    n_imu = len(run.imu_msgs)
+    n_all = n_imu + len(run.wheel_msgs) + len(run.steer_msgs)
+    print(f'scenario {name}: {run.scenario.duration:.1f} s, {n_all} messages '
+          f'({n_imu} IMU updates)')
+    print(f'core filter: {wall / n_imu * 1e6:.0f} us per IMU cycle (all messages included), '
+          f'real-time factor {run.scenario.duration / wall:.0f}x')
+    # One cycle in isolation, on the warmed-up filter's state.
+    t, *m = run.imu_msgs[-1]
+    reps = 2000
+    t0 = time.perf_counter()
+    for k in range(reps):
+        est.imu(t + (k + 1) * 5_000_000, m[0], m[1], m[5])
+    per = (time.perf_counter() - t0) / reps
+    print(f'one predict+update+estimate cycle: {per * 1e6:.0f} us')
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = os.path.join(tmp, 'in.mcap')
+        make_bags.write_run(run, bag)
+        out = os.path.join(tmp, 'out.mcap')
+        replay(bag, None, out, progress=False, stream=open(os.devnull, 'w'))
+        t0 = time.perf_counter()
+        replay(bag, None, out, progress=False, stream=open(os.devnull, 'w'))
+        rw = time.perf_counter() - t0
+    print(f'lugre-replay (decode, estimate, write {6 * n_imu + 7} outputs): real-time factor '
+          f'{run.scenario.duration / rw:.0f}x')
+    return np.nan
+
+
+if __name__ == '__main__':
+    main()
