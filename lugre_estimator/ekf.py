@@ -9,6 +9,7 @@ State vector x (named indices below), n = 14:
     TH       road friction scale theta, -          (mu_k and mu_s times theta)
     BAX, BAY accelerometer biases, m/s^2           (road grade, mounting offsets)
     KX, KY   slip-stiffness scales, -              (sigma_0x and sigma_0y times k)
+    BR       yaw-rate (gyro) bias, rad/s           (observable through the slip angles)
 
 The stiffness scales are the nuisance parameters that make the filter robust to a tyre
 that is not the parameter set's: scaling sigma_0 scales the force at small slip and
@@ -53,20 +54,20 @@ from .params import FilterTuning, TyreParams, VehicleParams
 VX, VY, R = 0, 1, 2
 ZX = (3, 4, 5, 6)
 ZY = (7, 8, 9, 10)
-TH, BAX, BAY, KX, KY = 11, 12, 13, 14, 15
-N_STATE = 16
+TH, BAX, BAY, KX, KY, BR = 11, 12, 13, 14, 15, 16
+N_STATE = 17
 STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy_fr',
-               'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y')
+               'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y', 'bias_r')
 
 # Packed tuning for the compiled prediction.
-T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK = range(10)
+T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR = range(11)
 
 
 def _pack_tuning(t: FilterTuning):
     return np.array([t.force_model_rel, t.force_model_abs, t.wheel_speed_std, t.steering_std,
                      t.accel_process_std ** 2, t.yaw_accel_process_std ** 2,
                      t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
-                     t.stiffness_walk_std ** 2])
+                     t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2])
 
 
 @njit(cache=True)
@@ -101,13 +102,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     nsub = int(TU[T_NSUB])
     F[:, :] = 0.0
     Q[:, :] = 0.0
-    for j in range(16):
+    for j in range(17):
         F[j, j] = 1.0
     x_out[:] = x
     sfx = 0.0
     sfy = 0.0
     smz = 0.0
-    dbody = np.zeros((3, 16))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
+    dbody = np.zeros((3, 17))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
     for i in range(4):
         d0 = u0[4] if i < 2 else 0.0
         d1 = u1[4] if i < 2 else 0.0
@@ -183,7 +184,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
         kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
         e_num += abs(th * kx * dzx_th) + abs(th * ky * dzy_th)
         e_den += abs(kx * zx1) + abs(ky * zy1)
-        for col in range(16):
+        for col in range(17):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
             if col == 14:
@@ -197,7 +198,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     x_out[0] = vx + dt * ((sfx - drag) / m + r * vy)
     x_out[1] = vy + dt * (sfy / m - r * vx)
     x_out[2] = r + dt * smz / VP[V.IZ]
-    for col in range(16):
+    for col in range(17):
         F[0, col] = (1.0 if col == 0 else 0.0) + dt * dbody[0, col] / m
         F[1, col] = (1.0 if col == 1 else 0.0) + dt * dbody[1, col] / m
         F[2, col] = (1.0 if col == 2 else 0.0) + dt * dbody[2, col] / VP[V.IZ]
@@ -214,6 +215,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     Q[13, 13] += TU[T_QB] * dt
     Q[14, 14] += TU[T_QK] * dt
     Q[15, 15] += TU[T_QK] * dt
+    Q[16, 16] += TU[T_QBR] * dt
     return e_num / e_den
 
 
@@ -256,11 +258,37 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     drag = VP[V.DRAG] * vx * abs(vx)
     hx[0] = (sfx - drag) / m + x[12]
     hx[1] = sfy / m + x[13]
-    hx[2] = r
+    hx[2] = r + x[16]
     H[0, 0] -= 2 * VP[V.DRAG] * abs(vx) / m
     H[0, 12] = 1.0
     H[1, 13] = 1.0
     H[2, 2] = 1.0
+    H[2, 16] = 1.0
+
+
+@njit(cache=True)
+def _wheel_filter(w, P, z, dt, r, q):
+    """Constant-acceleration Kalman filters of the four wheel speeds (in place).
+
+    w: (4, 2) spin rate and its rate; P: (4, 2, 2); z: measured rates; r: measurement
+    variance (rad/s)^2; q: jerk power spectral density (rad/s^3)^2 / Hz.
+    """
+    for i in range(4):
+        # Predict.
+        w[i, 0] += dt * w[i, 1]
+        p00, p01, p11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
+        p00 = p00 + dt * (2 * p01 + dt * p11) + q * dt ** 3 / 3
+        p01 = p01 + dt * p11 + q * dt ** 2 / 2
+        p11 = p11 + q * dt
+        # Update with the measured speed.
+        s = p00 + r
+        k0, k1 = p00 / s, p01 / s
+        e = z[i] - w[i, 0]
+        w[i, 0] += k0 * e
+        w[i, 1] += k1 * e
+        P[i, 0, 0] = (1 - k0) * p00
+        P[i, 0, 1] = P[i, 1, 0] = (1 - k0) * p01
+        P[i, 1, 1] = p11 - k1 * p01
 
 
 @njit(cache=True)
@@ -437,11 +465,30 @@ class LugreEstimator:
     # ---- inputs ----------------------------------------------------------------------
 
     def wheel_speeds(self, t_ns: int, omega) -> None:
-        """Hold the four wheel spin rates (rad/s, order fl, fr, rl, rr)."""
-        self._u[0:4] = omega
+        """Take the four wheel spin rates (rad/s, order fl, fr, rl, rr).
+
+        Each wheel's speed passes a constant-acceleration Kalman filter (states: spin
+        rate and its rate) before it enters the tyre model as an input: the raw sensor
+        noise would otherwise drive the tyre states directly (at 2 m/s a 0.04 rad/s noise
+        is 0.6 % slip, a tenth of the load in force), and every slip-based estimate
+        would be biased by it. The filter's jerk noise keeps it fast enough to follow
+        anti-lock cycles; its posterior sigma is what the process noise propagates.
+        """
+        omega = np.asarray(omega, dtype=float)
         if not self._have_wheels:
             self._have_wheels = True
-            self._u_prev[0:4] = omega
+            self._w = np.stack([omega, np.zeros(4)], axis=1)
+            self._wP = np.tile(np.diag([self.tu.wheel_speed_std ** 2, 100.0 ** 2]), (4, 1, 1))
+            self._w_t = t_ns
+        else:
+            dt = max((t_ns - self._w_t) * 1e-9, 0.0)
+            self._w_t = t_ns
+            _wheel_filter(self._w, self._wP, omega, dt, self.tu.wheel_speed_std ** 2,
+                          self.tu.wheel_jerk_std ** 2)
+        self._u[0:4] = self._w[:, 0]
+        if not self._initialised:
+            self._u_prev[0:4] = self._u[0:4]
+        self.TU[T_SW] = math.sqrt(float(np.mean(self._wP[:, 0, 0])))
 
     def steering(self, t_ns: int, road_wheel_angle: float) -> None:
         """Hold the front road-wheel angle, rad."""
@@ -462,6 +509,7 @@ class LugreEstimator:
         p[BAX] = p[BAY] = self.tu.accel_bias_init_std
         x[KX] = x[KY] = 1.0
         p[KX] = p[KY] = self.tu.stiffness_init_std
+        p[BR] = self.tu.gyro_bias_init_std
         self.kf.x = x
         self.kf.P = np.diag(p ** 2)
         self._t_ns = t_ns

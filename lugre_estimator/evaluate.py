@@ -45,15 +45,18 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
 
 
 def baseline(run, stamps):
-    """Model-free split: Fx_i = m ax Fz_i / sum Fz; axle Fy from the single-track balance
-    (m ay, Iz r'), each axle's share split by load; the loads quasi-static from ax, ay."""
+    """Model-free split from the measured IMU alone: Fx_i = m ax Fz_i / sum Fz; axle Fy
+    from the single-track force and moment balance (m ay, Iz r'), each axle's share
+    split by load; loads quasi-static from the measured ax, ay (bias not removed: a
+    model-free split has no way to know it). ``stamps``: ns from the run's start."""
     from .vehicle import normal_loads
     vp = run.vehicle
-    tr = run.truth_at(stamps)
-    t = tr[:, 0]
-    r = tr[:, sim.COLS['r']]
-    rdot = np.gradient(r, t)
-    ax, ay = tr[:, sim.COLS['ax']], tr[:, sim.COLS['ay']]
+    imu = np.array([(t - run.t0_ns, ax, ay, gz) for t, ax, ay, _az, _gx, _gy, gz in run.imu_msgs])
+    i = np.clip(np.searchsorted(imu[:, 0], stamps, side='right') - 1, 0, len(imu) - 1)
+    t, ax, ay, r = imu[i, 0] * 1e-9, imu[i, 1], imu[i, 2], imu[i, 3]
+    # Yaw acceleration from the gyro, smoothed over 50 ms (a plain difference is noise).
+    k = np.ones(10) / 10
+    rdot = np.gradient(np.convolve(r, k, mode='same'), t)
     fz = np.array([normal_loads(vp, a, b) for a, b in zip(ax, ay)])
     fx = vp.mass * ax[:, None] * fz / fz.sum(1, keepdims=True)
     L = vp.wheelbase

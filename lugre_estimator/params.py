@@ -147,6 +147,10 @@ class FilterTuning:
                                  lo_open=True)
     wheel_speed_std: float = _f(0.06, 'One-sigma wheel-speed noise, rad/s; propagated into '
                                 'the process noise of the tyre states.', 0.0, lo_open=True)
+    wheel_jerk_std: float = _f(300.0, '[ADVANCED] Jerk noise of the wheel-speed pre-filters, '
+                               'rad/s^3 per sqrt(Hz): high enough to follow anti-lock '
+                               'cycles, low enough to average the sensor noise.', 0.0,
+                               lo_open=True)
     steering_std: float = _f(0.001, 'One-sigma road-wheel angle noise, rad; propagated into '
                              'the process noise.', 0.0, lo_open=True)
     velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
@@ -172,6 +176,10 @@ class FilterTuning:
                                     'road grade, mounting), m/s^2.', 0.0, lo_open=True)
     accel_bias_walk_std: float = _f(0.01, '[ADVANCED] Accelerometer bias random walk, m/s^2 '
                                     'per sqrt(s).', 0.0, lo_open=True)
+    gyro_bias_init_std: float = _f(0.005, 'One-sigma initial yaw-rate (gyro) bias, rad/s.', 0.0,
+                                   lo_open=True)
+    gyro_bias_walk_std: float = _f(1e-4, '[ADVANCED] Gyro bias random walk, rad/s per sqrt(s).',
+                                   0.0, lo_open=True)
     stiffness_init_std: float = _f(0.3, 'One-sigma initial uncertainty of the slip-stiffness '
                                    'scales k_x, k_y (1 = the tyre parameters), -.', 0.0,
                                    lo_open=True)
