@@ -39,10 +39,12 @@ QOS_RELIABLE = _qos(1, depth=10)
 class BagWriter:
     """Write ROS 2 messages (as dicts) to an MCAP file the way rosbag2 does."""
 
-    def __init__(self, path: str, compression: str = 'zstd'):
+    def __init__(self, path: str, compression: str = 'zstd', chunk_size: int = 128 * 1024):
+        # Chunks of 128 KiB: a file cut short (a recorder that died) loses only its last
+        # chunk; one large chunk would lose everything.
         self._file = open(path, 'wb')
         comp = CompressionType.ZSTD if compression == 'zstd' else CompressionType.NONE
-        self._w = Writer(self._file, compression=comp)
+        self._w = Writer(self._file, compression=comp, chunk_size=chunk_size)
         self._w.start(profile='ros2', library='lugre_estimator')
         self._schemas = {}
         self._channels = {}

@@ -147,7 +147,7 @@ class FilterTuning:
                                  lo_open=True)
     wheel_speed_std: float = _f(0.06, 'One-sigma wheel-speed noise, rad/s; propagated into '
                                 'the process noise of the tyre states.', 0.0, lo_open=True)
-    wheel_jerk_std: float = _f(300.0, '[ADVANCED] Jerk noise of the wheel-speed pre-filters, '
+    wheel_jerk_std: float = _f(3000.0, '[ADVANCED] Jerk noise of the wheel-speed pre-filters, '
                                'rad/s^3 per sqrt(Hz): high enough to follow anti-lock '
                                'cycles, low enough to average the sensor noise.', 0.0,
                                lo_open=True)

@@ -50,8 +50,9 @@ def load_topics(path: str | None) -> dict:
 
 
 def replay(input_path: str, params: str | None, output: str, plot: str | None = None,
-           progress: bool = True, stream=sys.stdout) -> int:
+           progress: bool = True, stream=None) -> int:
     """Replay one bag. Returns the exit status (0 ok, 1 the input could not all be read)."""
+    stream = sys.stdout if stream is None else stream
     runner = EstimatorRunner(load_vehicle(params), load_tyre(params), load_tuning(params))
     topics = load_topics(params)
     kind_of = {v: k for k, v in topics.items()}
