@@ -43,3 +43,97 @@ lugre_estimator:
       sigma2_z: 0.0            # s/rad
       spin_velocity: 80.53     # rad/s, phi_dot_s of eq. (66b)
       spin_exponent: 0.930     # -, beta of eq. (66b)
+
+    # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.
+    # [ADVANCED] marks knobs that rarely need changing.
+    estimator:
+      # One-sigma IMU specific-force noise on x and y, m/s^2, including what the planar
+      # model leaves out (vibration, pitch and roll, grade changes).
+      imu_accel_std: 0.12
+      # One-sigma IMU yaw-rate noise, rad/s.
+      imu_yaw_rate_std: 0.004
+      # One-sigma wheel-speed noise, rad/s; propagated into the process noise of the tyre
+      # states.
+      wheel_speed_std: 0.06
+      # [ADVANCED] Jerk noise of the wheel-speed pre-filters, rad/s^3 per sqrt(Hz): high
+      # enough to follow anti-lock cycles, low enough to average the sensor noise.
+      wheel_jerk_std: 3000.0
+      # One-sigma road-wheel angle noise, rad; propagated into the process noise.
+      steering_std: 0.001
+      # One-sigma noise of the optional /vehicle/velocity, m/s.
+      velocity_std: 0.05
+      # [ADVANCED] Unmodelled body acceleration (wind, grade changes), m/s^2 per sqrt(s).
+      accel_process_std: 0.5
+      # [ADVANCED] Unmodelled yaw acceleration, rad/s^2 per sqrt(s).
+      yaw_accel_process_std: 0.5
+      # [ADVANCED] Tyre-model mismatch per step: relative part of the force uncertainty, -.
+      force_model_rel: 0.03
+      # [ADVANCED] Tyre-model mismatch per step: part of the force uncertainty proportional
+      # to the load, -.
+      force_model_abs: 0.005
+      # Initial road friction scale theta (1 = the tyre parameters' road).
+      theta_init: 1.0
+      # One-sigma uncertainty of the initial theta.
+      theta_init_std: 0.4
+      # Random walk of theta, 1/sqrt(s): how fast the road may change.
+      theta_walk_std: 0.03
+      # [ADVANCED] Lower bound of theta.
+      theta_min: 0.05
+      # [ADVANCED] Upper bound of theta.
+      theta_max: 1.6
+      # One-sigma initial accelerometer bias (x and y; road grade, mounting), m/s^2.
+      accel_bias_init_std: 0.2
+      # [ADVANCED] Accelerometer bias random walk, m/s^2 per sqrt(s).
+      accel_bias_walk_std: 0.01
+      # One-sigma initial yaw-rate (gyro) bias, rad/s.
+      gyro_bias_init_std: 0.005
+      # [ADVANCED] Gyro bias random walk, rad/s per sqrt(s).
+      gyro_bias_walk_std: 0.0001
+      # One-sigma initial uncertainty of the slip-stiffness scales k_x, k_y (1 = the tyre
+      # parameters), -.
+      stiffness_init_std: 0.3
+      # [ADVANCED] Random walk of the stiffness scales, 1/sqrt(s).
+      stiffness_walk_std: 0.005
+      # [ADVANCED] Below this |a|/g in a direction the data do not move that direction's
+      # stiffness scale, -.
+      stiffness_accel_off: 0.08
+      # [ADVANCED] Above this |a|/g the stiffness scale takes its full gain, -.
+      stiffness_accel_on: 0.2
+      # [ADVANCED] Standard deviation theta is given back when a persistent innovation at
+      # the limit says the road changed.
+      theta_reopen_std: 0.25
+      # Share of the lateral load transfer on the front axle (front roll stiffness share),
+      # -.
+      roll_front_share: 0.55
+      # Aerodynamic drag 0.5 rho Cd A, N/(m/s)^2 (0 to ignore).
+      drag_coef: 0.4
+      # [ADVANCED] Below this elasticity of the tyre forces in theta (0 linear range, 1 at
+      # the limit) the data do not move theta.
+      theta_elasticity_off: 0.5
+      # [ADVANCED] Above this elasticity theta takes its full Kalman gain.
+      theta_elasticity_on: 0.8
+      # [ADVANCED] Margin below |a|/g for the lower bound on the peak friction (the road
+      # grips at least what the car uses).
+      mu_bound_margin: 0.05
+      # [ADVANCED] At least one wheel slips less than this (ABS and traction control keep it
+      # so); an estimate beyond it pulls vx back. -.
+      max_least_slip: 0.25
+      # [ADVANCED] IMU updates whose normalised innovation squared exceeds this are rejected
+      # as outliers (3 dof).
+      gate_nis: 30.0
+      # [ADVANCED] Exact sub-steps per prediction (linear hold of the inputs between
+      # samples).
+      substeps: 4.0
+      # Relative uncertainty of the peak friction that comes from the assumed tyre-curve
+      # shape, at low utilisation; it shrinks as the tyres approach their limit. -.
+      shape_uncertainty: 0.15
+      # Largest published sigma of mu, -.
+      mu_sigma_cap: 1.0
+
+    # Input topics (remappable; INTERFACE.md names).
+    topics:
+      wheel_speeds: /vehicle/wheel_speeds
+      steering: /vehicle/steering
+      imu: /imu/data
+      velocity: /vehicle/velocity
+      wheel_torques: /vehicle/wheel_torques

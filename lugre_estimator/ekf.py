@@ -613,6 +613,16 @@ class LugreEstimator:
         lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
         wx = (abs(self._acc_f[0]) / V.G - lo) / (hi - lo)
         wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
+        # Stiffness is what the linear range tells; near the limit that is theta's role.
+        lin = 1.0 - self._theta_weight()
+        return min(max(wx, 0.0), 1.0) * lin, min(max(wy, 0.0), 1.0) * lin
+
+    def _bias_weights(self):
+        """Shares of the gain the accelerometer biases take: a bias is told apart from the
+        tyre forces only while those are small and well modelled, so it fades out as the
+        acceleration in its direction rises (0.1 g to 0.3 g)."""
+        wx = 1.0 - (abs(self._acc_f[0]) / V.G - 0.1) / 0.2
+        wy = 1.0 - (abs(self._acc_f[1]) / V.G - 0.1) / 0.2
         return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
 
     def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0), Kg=None):
@@ -628,6 +638,9 @@ class LugreEstimator:
             Kg[TH, :] *= theta_weight
         Kg[KX, :] *= stiffness_weights[0]
         Kg[KY, :] *= stiffness_weights[1]
+        bx, by = self._bias_weights()
+        Kg[BAX, :] *= bx
+        Kg[BAY, :] *= by
         x = kf.x.copy()
         P = np.ascontiguousarray(kf.P)
         _joseph(x, P, np.ascontiguousarray(Kg), np.ascontiguousarray(H),
@@ -641,6 +654,9 @@ class LugreEstimator:
         x[TH] = min(max(x[TH], self.tu.theta_min), self.tu.theta_max)
         x[KX] = min(max(x[KX], 0.4), 2.5)
         x[KY] = min(max(x[KY], 0.4), 2.5)
+        b = self.tu.accel_bias_max
+        x[BAX] = min(max(x[BAX], -b), b)
+        x[BAY] = min(max(x[BAY], -b), b)
 
     def _watch_innovation(self, y, S) -> None:
         """A persistent innovation while the tyres work near their limit means the road

@@ -174,6 +174,8 @@ class FilterTuning:
     theta_max: float = _f(1.6, '[ADVANCED] Upper bound of theta.', 0.0, lo_open=True)
     accel_bias_init_std: float = _f(0.2, 'One-sigma initial accelerometer bias (x and y; '
                                     'road grade, mounting), m/s^2.', 0.0, lo_open=True)
+    accel_bias_max: float = _f(0.8, '[ADVANCED] Largest accelerometer bias believed (an 8 % '
+                               'grade), m/s^2.', 0.0, lo_open=True)
     accel_bias_walk_std: float = _f(0.01, '[ADVANCED] Accelerometer bias random walk, m/s^2 '
                                     'per sqrt(s).', 0.0, lo_open=True)
     gyro_bias_init_std: float = _f(0.005, 'One-sigma initial yaw-rate (gyro) bias, rad/s.', 0.0,

@@ -54,9 +54,11 @@ class MFTyre:
     trail: float = 0.035      # m, pneumatic trail at small slip angles (for Mz truth)
 
 
-#: A tyre of a different shape from Table 1: sharper peak, stiffer, lower sliding level.
-#: With the estimator on Table 2's defaults this is the "car whose tyre is different".
-SPORT_TYRE = MFTyre(bx=22.0, cx=1.75, mux=1.15, ex=0.2, by=16.0, cy=1.35, muy=1.10,
+#: A tyre of a different shape from Table 1: stiffer, higher and sharper peak, 68 % of the
+#: peak left when locked (Table 1's keeps 75 %; passenger tyres keep roughly 65-85 %), a
+#: different lateral shape and load sensitivity. With the estimator on Table 2's
+#: defaults this is the "car whose tyre is different".
+SPORT_TYRE = MFTyre(bx=22.0, cx=1.65, mux=1.15, ex=0.5, by=16.0, cy=1.35, muy=1.10,
                     ey=-0.6, d_mu=-0.1, relax_x=0.10, relax_y=0.45)
 
 

@@ -1,0 +1,19 @@
+"""The documentation cannot drift from the code: the parameter reference is generated."""
+import os
+
+from lugre_estimator import paramdocs
+from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams, load_tuning, \
+    load_tyre, load_vehicle
+
+
+def test_parameter_reference_is_current(root):
+    with open(os.path.join(root, 'docs', 'parameters.md'), encoding='utf-8') as f:
+        assert f.read() == paramdocs.markdown(), 'run: python -m lugre_estimator.paramdocs ' \
+                                                 '> docs/parameters.md'
+
+
+def test_shipped_config_loads_to_the_defaults(root):
+    path = os.path.join(root, 'config', 'mid_size_car.yaml')
+    assert load_vehicle(path) == VehicleParams()
+    assert load_tyre(path) == TyreParams()
+    assert load_tuning(path) == FilterTuning()
