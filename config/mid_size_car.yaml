@@ -83,6 +83,8 @@ lugre_estimator:
       theta_max: 1.6
       # One-sigma initial accelerometer bias (x and y; road grade, mounting), m/s^2.
       accel_bias_init_std: 0.2
+      # [ADVANCED] Largest accelerometer bias believed (an 8 % grade), m/s^2.
+      accel_bias_max: 0.8
       # [ADVANCED] Accelerometer bias random walk, m/s^2 per sqrt(s).
       accel_bias_walk_std: 0.01
       # One-sigma initial yaw-rate (gyro) bias, rad/s.

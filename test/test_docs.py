@@ -17,3 +17,11 @@ def test_shipped_config_loads_to_the_defaults(root):
     assert load_vehicle(path) == VehicleParams()
     assert load_tyre(path) == TyreParams()
     assert load_tuning(path) == FilterTuning()
+
+
+def test_shipped_config_documents_every_parameter(root):
+    import dataclasses
+    text = open(os.path.join(root, 'config', 'mid_size_car.yaml'), encoding='utf-8').read()
+    for cls in (VehicleParams, TyreParams, FilterTuning):
+        for f in dataclasses.fields(cls):
+            assert f'      {f.name}: ' in text, f.name
