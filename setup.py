@@ -25,6 +25,8 @@ setup(
         'console_scripts': [
             'lugre-curves = lugre_estimator.curves:main',
             'lugre-replay = lugre_estimator.replay:main',
+            'lugre_estimator_node = lugre_estimator.node:main',
+            'lugre-play = lugre_estimator.player:main',
         ],
     },
 )

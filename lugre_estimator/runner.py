@@ -54,6 +54,8 @@ class EstimatorRunner:
         self.last_estimate = None
         self._imu_count = 0
         self._last_diag_ns = None
+        #: The replay emits /diagnostics at 1 Hz of stamp time; the node uses a timer.
+        self.diagnostics_in_stream = True
         self.topics = {f'/{node_name}/wheel_{w}/wrench': 'geometry_msgs/msg/WrenchStamped'
                        for w in WHEELS}
         self.topics[f'/{node_name}/friction'] = 'geometry_msgs/msg/Vector3Stamped'
@@ -125,7 +127,8 @@ class EstimatorRunner:
                 out = []
                 if self._imu_count % self.decimation == 0:
                     out.extend(self.outputs(est))
-                out.extend(self._maybe_diagnostics())
+                if self.diagnostics_in_stream:
+                    out.extend(self._maybe_diagnostics())
                 return out
         except convert.Rejected as exc:
             self._reject(kind, exc.reason)

@@ -1,0 +1,128 @@
+"""The ROS 2 node: parameters, callbacks called directly, and the same answers live over
+DDS (the node as its own process) as lugre-replay offline."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.parameter import Parameter  # noqa: E402
+
+from lugre_estimator.bags import read_messages, read_messages_streaming  # noqa: E402
+from lugre_estimator.node import LugreEstimatorNode  # noqa: E402
+from lugre_estimator.params import ParameterError  # noqa: E402
+from lugre_estimator.player import copy_into, ros_class  # noqa: E402
+from lugre_estimator.replay import replay  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BAG = os.path.join(ROOT, 'bags', 'step_steer.mcap')
+KIND = {'/vehicle/wheel_speeds': 'wheel_speeds', '/vehicle/steering': 'steering',
+        '/imu/data': 'imu'}
+
+
+@pytest.fixture
+def ros(monkeypatch):
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def test_parameters_are_declared_with_descriptors(ros):
+    node = LugreEstimatorNode(parameter_overrides=[Parameter('vehicle.mass', value=1800)])
+    try:
+        assert node.runner.vehicle.mass == 1800.0            # an integer in a file is fine
+        d = node.describe_parameter('tyre.sigma0_x')
+        assert '1/m' in d.description and d.floating_point_range[0].from_value == 0.0
+        assert node.get_parameter('topics.imu').value == '/imu/data'
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('override, needle', [
+    (Parameter('vehicle.masss', value=3.0), 'vehicle.masss'),
+    (Parameter('vehicle.mass', value='heavy'), 'vehicle.mass'),
+    (Parameter('tyre.mu_s_x', value=0.5), 'tyre.mu_s_x'),
+])
+def test_bad_parameters_stop_the_node_naming_them(ros, override, needle):
+    with pytest.raises(ParameterError, match=needle.replace('.', r'\.')):
+        LugreEstimatorNode(parameter_overrides=[override])
+
+
+def test_callbacks_give_the_replays_answers(ros, tmp_path):
+    node = LugreEstimatorNode()
+    published = []
+    for topic, pub in node._pubs.items():
+        pub.publish = lambda m, t=topic: published.append((t, m))
+    try:
+        for topic, schema, _, decoded in read_messages_streaming(BAG):
+            node.on_input(KIND[topic], copy_into(ros_class(schema)(), decoded))
+        # A malformed message is dropped and counted, never raised.
+        bad = ros_class('sensor_msgs/msg/JointState')()
+        bad.header.stamp.sec = 1_800_000_000
+        bad.name = ['wheel_fl']
+        bad.velocity = [float('nan')]
+        node.on_input('wheel_speeds', bad)
+        node._drain(2 ** 62)                   # as the flush timer does when inputs pause
+        assert node.runner.stats['wheel_speeds'].rejected
+    finally:
+        node.destroy_node()
+    out = str(tmp_path / 'o.mcap')
+    replay(BAG, None, out, progress=False, stream=open(os.devnull, 'w'))
+    ref = [(t, m) for t, _, _, m in read_messages(out) if t.endswith('/wrench')]
+    live = [(t, m) for t, m in published if t.endswith('/wrench')]
+    assert len(live) == len(ref) > 4000
+    by_topic = {}
+    for t, m in ref:
+        by_topic.setdefault(t, []).append(m)
+    for t in by_topic:
+        a = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
+                      for tt, m in live if tt == t])
+        b = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]
+                      for m in by_topic[t]])
+        np.testing.assert_array_equal(a, b)
+
+
+def test_live_over_dds_equals_replay(tmp_path):
+    """The node as its own process on an isolated domain, fed over DDS with /clock and
+    the bag's timing by the rclpy player, recorded, and compared with lugre-replay."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+    node = subprocess.Popen([sys.executable, '-m', 'lugre_estimator.node', '--ros-args', '-p',
+                             'use_sim_time:=true', '-p', 'input_reliability:=reliable'],
+                            env=env, cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    rec = str(tmp_path / 'live.mcap')
+    try:
+        player = subprocess.run([sys.executable, '-m', 'lugre_estimator.player', BAG,
+                                 '--record', rec, '--record-for', '2.0'], env=env, cwd=ROOT,
+                                capture_output=True, text=True, timeout=120)
+        assert player.returncode == 0, player.stdout + player.stderr
+    finally:
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node.kill()
+    ref_path = str(tmp_path / 'ref.mcap')
+    replay(BAG, None, ref_path, progress=False, stream=open(os.devnull, 'w'))
+    from lugre_estimator.convert import stamp_ns
+    for topic in ('/lugre_estimator/wheel_fl/wrench', '/lugre_estimator/wheel_rr/wrench'):
+        live = {stamp_ns(m.header): m for t, _, _, m in read_messages(rec) if t == topic}
+        ref = {stamp_ns(m.header): m for t, _, _, m in read_messages(ref_path) if t == topic}
+        assert len(ref) > 1000
+        assert sorted(live) == sorted(ref), (len(live), len(ref),
+                                             sorted(set(ref) - set(live))[:5],
+                                             sorted(set(live) - set(ref))[:5])
+        a = np.array([[live[s].wrench.force.x, live[s].wrench.force.y, live[s].wrench.force.z]
+                      for s in sorted(ref)])
+        b = np.array([[ref[s].wrench.force.x, ref[s].wrench.force.y, ref[s].wrench.force.z]
+                      for s in sorted(ref)])
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-6)
+    diag = [m for t, _, _, m in read_messages(rec) if t == '/diagnostics']
+    assert diag and any('imu' in s.name for s in diag[-1].status)
