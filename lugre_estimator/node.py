@@ -116,13 +116,14 @@ class LugreEstimatorNode(Node):
             description='An input older than this (s) is reported stale on /diagnostics.',
             floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0,
                                                      step=0.0)])).value
-        window = self.declare_parameter('reorder_window', 0.2, ParameterDescriptor(
+        window = self.declare_parameter('reorder_window', 0.0, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE,
-            description='Inputs reach the filter in stamp order whatever order DDS and the '
-                        'executor deliver them in: a message waits until every active input '
-                        'has delivered a newer one (typically one period of the slowest '
-                        'input), but never longer than this (s, stamp time). 0 processes '
-                        'each message at once.',
+            description='0 (default): each input is processed on arrival (lowest latency, '
+                        '~1 ms). > 0: inputs reach the filter in stamp order whatever order '
+                        'DDS and the executor deliver them in, exactly as lugre-replay reads '
+                        'a bag: a message waits until every active input has delivered a '
+                        'newer one (one period of the slowest input, ~12 ms), never longer '
+                        'than this (s, stamp time); 0.2 reproduces a replay over DDS.',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0,
                                                      step=0.0)])).value
         self._window_ns = int(window * 1e9)

@@ -54,8 +54,11 @@ def _to_dict(msg):
 
 
 def play(path, rate=1.0, clock=True, record=None, record_for=0.0, wait_for=(),
-         node_name='lugre_play'):
-    """Publish the bag; optionally record the outputs. Returns the number published."""
+         node_name='lugre_play', timing=None):
+    """Publish the bag; optionally record the outputs. Returns the number published.
+
+    ``timing``: a dict that receives ``sent`` (IMU stamp -> monotonic time of publication)
+    and ``received`` (wheel_fl wrench stamp -> monotonic time of arrival), for latency."""
     import rclpy
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
@@ -67,13 +70,22 @@ def play(path, rate=1.0, clock=True, record=None, record_for=0.0, wait_for=(),
     clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=10)) if clock else None
     writer = BagWriter(record) if record else None
     recorded = []
+    if timing is not None:
+        timing.setdefault('sent', {})
+        timing.setdefault('received', {})
+
+    def _on_output(topic, typ, m):
+        if timing is not None and topic.endswith('wheel_fl/wrench'):
+            st = m.header.stamp
+            timing['received'][st.sec * 1_000_000_000 + st.nanosec] = time.monotonic()
+        recorded.append((topic, typ, m))
     if writer is not None:
         for topic, typ in EstimatorRunner().topics.items():
             mod, name = typ.split('/msg/')
             import importlib
             cls = getattr(importlib.import_module(mod + '.msg'), name)
             node.create_subscription(
-                cls, topic, lambda m, t=topic, ty=typ: recorded.append((t, ty, m)),
+                cls, topic, lambda m, t=topic, ty=typ: _on_output(t, ty, m),
                 QoSProfile(depth=1000))
     messages = list(read_messages_streaming(path))
     for topic, schema, _, _ in messages:
@@ -110,7 +122,10 @@ def play(path, rate=1.0, clock=True, record=None, record_for=0.0, wait_for=(),
             c = Clock()
             c.clock.sec, c.clock.nanosec = log_ns // 1_000_000_000, log_ns % 1_000_000_000
             clock_pub.publish(c)
-        pubs[topic].publish(copy_into(ros_class(schema)(), decoded))
+        msg = copy_into(ros_class(schema)(), decoded)
+        if timing is not None and topic.endswith('imu/data'):
+            timing['sent'][log_ns] = time.monotonic()
+        pubs[topic].publish(msg)
         n += 1
     end = time.monotonic() + record_for
     while time.monotonic() < end:

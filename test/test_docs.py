@@ -25,3 +25,9 @@ def test_shipped_config_documents_every_parameter(root):
     for cls in (VehicleParams, TyreParams, FilterTuning):
         for f in dataclasses.fields(cls):
             assert f'      {f.name}: ' in text, f.name
+
+
+def test_every_shipped_config_loads(root):
+    for name in os.listdir(os.path.join(root, 'config')):
+        path = os.path.join(root, 'config', name)
+        load_vehicle(path), load_tyre(path), load_tuning(path)

@@ -53,8 +53,9 @@ def test_bad_parameters_stop_the_node_naming_them(ros, override, needle):
         LugreEstimatorNode(parameter_overrides=[override])
 
 
-def test_callbacks_give_the_replays_answers(ros, tmp_path):
-    node = LugreEstimatorNode()
+@pytest.mark.parametrize('window', [0.0, 0.2])
+def test_callbacks_give_the_replays_answers(ros, tmp_path, window):
+    node = LugreEstimatorNode(parameter_overrides=[Parameter('reorder_window', value=window)])
     published = []
     for topic, pub in node._pubs.items():
         pub.publish = lambda m, t=topic: published.append((t, m))
@@ -93,7 +94,8 @@ def test_live_over_dds_equals_replay(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     node = subprocess.Popen([sys.executable, '-m', 'lugre_estimator.node', '--ros-args', '-p',
-                             'use_sim_time:=true', '-p', 'input_reliability:=reliable'],
+                             'use_sim_time:=true', '-p', 'input_reliability:=reliable',
+                             '-p', 'reorder_window:=0.2'],
                             env=env, cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     rec = str(tmp_path / 'live.mcap')
