@@ -43,6 +43,24 @@ def test_parameters_are_declared_with_descriptors(ros):
         node.destroy_node()
 
 
+def test_documented_parameters_are_the_declared_ones(ros):
+    """docs/parameters.md is generated from the same tables the node declares from."""
+    import dataclasses
+    from lugre_estimator.node import BLOCKS
+    from lugre_estimator.paramdocs import NODE_PARAMETERS
+    node = LugreEstimatorNode()
+    try:
+        builtin = {'use_sim_time', 'start_type_description_service'}     # rclpy's own
+        declared = {n for n in node._parameters if n not in builtin}
+        documented = {f'{b}.{f.name}' for b, cls in BLOCKS for f in dataclasses.fields(cls)}
+        documented |= {n for n, _, _ in NODE_PARAMETERS}
+        assert declared == documented
+        for n, default, _ in NODE_PARAMETERS:
+            assert str(node.get_parameter(n).value) == default
+    finally:
+        node.destroy_node()
+
+
 @pytest.mark.parametrize('override, needle', [
     (Parameter('vehicle.masss', value=3.0), 'vehicle.masss'),
     (Parameter('vehicle.mass', value='heavy'), 'vehicle.mass'),
