@@ -414,6 +414,7 @@ class Counters:
     imu_rejected_gate: int = 0
     velocity_updates: int = 0
     theta_reopened: int = 0
+    resets: int = 0
     slip_constraint: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
@@ -475,7 +476,8 @@ class LugreEstimator:
         anti-lock cycles; its posterior sigma is what the process noise propagates.
         """
         omega = np.asarray(omega, dtype=float)
-        if not self._have_wheels:
+        gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
+        if not self._have_wheels or gap:
             self._have_wheels = True
             self._w = np.stack([omega, np.zeros(4)], axis=1)
             self._wP = np.tile(np.diag([self.tu.wheel_speed_std ** 2, 100.0 ** 2]), (4, 1, 1))
@@ -516,6 +518,24 @@ class LugreEstimator:
         self._u_prev[:] = self._u
         self._initialised = True
 
+    def _reset(self, t_ns: int, yaw_rate: float) -> None:
+        """After an IMU gap longer than ``reset_gap`` predicting across it would be
+        fiction: start the fast states afresh (body velocity from the wheels, tyre states
+        at rest) and keep what changes slowly (theta, biases, stiffness scales), with its
+        uncertainty grown by the gap. Counted in ``counters.resets``."""
+        kf = self.kf
+        slow = [TH, BAX, BAY, KX, KY, BR]
+        keep_x = kf.x[slow].copy()
+        keep_P = kf.P[np.ix_(slow, slow)].copy()
+        gap = (t_ns - self._t_ns) * 1e-9
+        self._initialise(t_ns, yaw_rate)
+        kf.x[slow] = keep_x
+        kf.P[np.ix_(slow, slow)] = keep_P
+        kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
+                           self.tu.theta_init_std ** 2)
+        self._zh[:] = 0.0
+        self.counters.resets += 1
+
     # ---- filter ----------------------------------------------------------------------
 
     def _predict_to(self, t_ns: int) -> None:
@@ -546,6 +566,8 @@ class LugreEstimator:
             return None
         if not self._initialised:
             self._initialise(t_ns, yaw_rate)
+        elif (t_ns - self._t_ns) * 1e-9 > self.tu.reset_gap:
+            self._reset(t_ns, yaw_rate)
         self._predict_to(t_ns)
         kf = self.kf
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces.

@@ -208,6 +208,9 @@ class FilterTuning:
     max_least_slip: float = _f(0.25, '[ADVANCED] At least one wheel slips less than this (ABS '
                                'and traction control keep it so); an estimate beyond it pulls '
                                'vx back. -.', 0.0, lo_open=True)
+    reset_gap: float = _f(0.5, 'An IMU gap (or a wheel-speed gap) longer than this, s, '
+                          'restarts the fast states instead of predicting across it; counted '
+                          'as a reset on /diagnostics.', 0.0, lo_open=True)
     gate_nis: float = _f(30.0, '[ADVANCED] IMU updates whose normalised innovation squared '
                          'exceeds this are rejected as outliers (3 dof).', 0.0, lo_open=True)
     substeps: float = _f(4.0, '[ADVANCED] Exact sub-steps per prediction (linear hold of the '

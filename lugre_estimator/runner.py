@@ -180,7 +180,7 @@ class EstimatorRunner:
         e = self.last_estimate
         values = {'imu_updates': c.imu_updates, 'imu_rejected_gate': c.imu_rejected_gate,
                   'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
-                  'nis_dof': 3, 'theta_reopened': c.theta_reopened,
+                  'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint}
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',

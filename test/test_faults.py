@@ -1,0 +1,110 @@
+"""Inputs that go silent or arrive malformed: never raised, counted, and recovered from."""
+import numpy as np
+import pytest
+
+from lugre_estimator import sim
+from lugre_estimator.evaluate import run_estimator
+from lugre_estimator.runner import OK, WARN, EstimatorRunner
+
+C = sim.COLS
+
+
+def _drop(run, attr, t0, t1):
+    """Remove one input's messages stamped in [t0, t1) s from the run's start."""
+    lo, hi = run.t0_ns + int(t0 * 1e9), run.t0_ns + int(t1 * 1e9)
+    setattr(run, attr, [m for m in getattr(run, attr) if not lo <= m[0] < hi])
+    return run
+
+
+def _fx_error(run, ests, t_from, t_to):
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    t = st * 1e-9
+    keep = (t >= t_from) & (t < t_to)
+    tr = run.truth_at(st[keep])
+    fx = np.array([e.fx for e in ests])[keep]
+    return np.sqrt(np.mean((fx - tr[:, C['fx']]) ** 2, 0)) / tr[:, C['fz']].mean(0)
+
+
+def test_imu_outage_resets_and_recovers():
+    """IMU silent for 3 s while cruising: the filter restarts its fast states once (no
+    prediction across seconds of missing data) and is accurate again a second later."""
+    run = _drop(sim.simulate(sim.scenarios()['cruise']), 'imu_msgs', 3.0, 6.0)
+    est, ests, _ = run_estimator(run)
+    assert est.counters.resets == 1
+    for e in ests:
+        assert np.all(np.isfinite(e.fx)) and np.isfinite(e.mu)
+    assert np.all(_fx_error(run, ests, 7.0, 10.0) < 0.025)    # cruising accuracy, ~1.8 %
+
+
+def test_wheel_speed_outage_recovers():
+    run = _drop(sim.simulate(sim.scenarios()['brake_wet']), 'wheel_msgs', 0.8, 1.4)
+    est, ests, _ = run_estimator(run)
+    assert all(np.all(np.isfinite(e.fx)) for e in ests)
+    assert np.all(_fx_error(run, ests, 2.5, 4.0) < 0.04)     # hard ABS braking afterwards
+
+
+class _Msg:
+    """Duck-typed message with the fields the parsers read (as rclpy and mcap_ros2 have)."""
+
+    def __init__(self, ns, **fields):
+        self.header = _Msg.__new__(_Msg)
+        self.header.stamp = _Msg.__new__(_Msg)
+        self.header.stamp.sec, self.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        self.__dict__.update(fields)
+
+
+def _vec(x, y, z):
+    v = _Msg.__new__(_Msg)
+    v.x, v.y, v.z = x, y, z
+    return v
+
+
+def _imu(ns, ax=0.0):
+    return _Msg(ns, linear_acceleration=_vec(ax, 0.0, 9.81),
+                angular_velocity=_vec(0.0, 0.0, 0.0))
+
+
+def _wheels(ns, names=('wheel_fl', 'wheel_fr', 'wheel_rl', 'wheel_rr'), vel=None):
+    return _Msg(ns, name=list(names), velocity=list(vel if vel is not None else
+                                                    [60.0] * len(names)), position=[])
+
+
+@pytest.mark.parametrize('msg, reason', [
+    (_wheels(10, names=('wheel_fl', 'wheel_fr', 'wheel_rl')), 'missing_wheel'),
+    (_wheels(10, names=('wheel_fl', 'wheel_fl', 'wheel_rl', 'wheel_rr')), 'duplicate_name'),
+    (_wheels(10, vel=[60.0, 60.0]), 'velocity_shorter_than_name'),
+    (_wheels(10, vel=[60.0, float('nan'), 60.0, 60.0]), 'non_finite'),
+    (_wheels(10, vel=[60.0, 1e5, 60.0, 60.0]), 'out_of_range'),
+    (_wheels(0), 'zero_stamp'),
+])
+def test_malformed_wheel_speeds_are_counted_not_raised(msg, reason):
+    r = EstimatorRunner()
+    assert r.on_message('wheel_speeds', msg) == []
+    assert r.stats['wheel_speeds'].rejected == {reason: 1}
+
+
+def test_imu_faults_and_backwards_stamps():
+    r = EstimatorRunner()
+    t = 1_700_000_000_000_000_000
+    r.on_message('wheel_speeds', _wheels(t))
+    assert r.on_message('imu', _imu(t + 5_000_000))            # outputs from the first IMU
+    assert r.on_message('imu', _imu(t + 10_000_000, ax=float('inf'))) == []
+    assert r.on_message('imu', _imu(t + 2_000_000)) == []       # older than the last one
+    assert r.stats['imu'].rejected == {'non_finite': 1, 'stamp_backwards': 1}
+    out = r.on_message('imu', _imu(t + 15_000_000))
+    assert out and all(np.isfinite(m['wrench']['force']['x']) for tp, m in out
+                       if tp.endswith('wrench'))
+
+
+def test_stale_input_is_reported_and_clears():
+    r = EstimatorRunner(stale_timeout=0.5)
+    t = 1_700_000_000_000_000_000
+    for k in range(50):                                          # 0.25 s of data
+        r.on_message('wheel_speeds', _wheels(t + k * 5_000_000))
+        r.on_message('imu', _imu(t + k * 5_000_000 + 1))
+    now = t + 2_000_000_000                                      # wheels silent 1.75 s
+    levels = {name: level for level, name, _, _ in r.diagnostic_statuses(now)}
+    assert levels['lugre_estimator: input wheel_speeds'] == WARN
+    r.on_message('wheel_speeds', _wheels(now))
+    levels = {name: level for level, name, _, _ in r.diagnostic_statuses(now + 1_000_000)}
+    assert levels['lugre_estimator: input wheel_speeds'] == OK
