@@ -9,7 +9,6 @@ process's peak RSS and real-time factor. The replay streams: memory must not gro
 the bag's length.
 """
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -52,7 +51,6 @@ def main():
             rss, wall, summary = replay_rss(bag)
             print(f'{label} bag ({os.path.getsize(bag) / 1e6:.1f} MB): peak RSS {rss:.0f} MiB, '
                   f'replay wall time {wall:.1f} s  [{summary.split(": ", 1)[1]}]')
-    del resource
 
 
 if __name__ == '__main__':
