@@ -16,7 +16,6 @@ No ROS import; :mod:`lugre_estimator.bags` writes the results as MCAP.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -459,7 +458,3 @@ def scenarios() -> dict[str, Scenario]:
                  description='full throttle from 2 m/s on a wet road, front-wheel drive'),
     ]
     return {x.name: x for x in s}
-
-
-def replace_tyre(car: CarTruth, tyre: MFTyre) -> CarTruth:
-    return dataclasses.replace(car, tyre=tyre)

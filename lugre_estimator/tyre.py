@@ -14,7 +14,7 @@ Internally the paper's quantities are used: the relative velocity
 (its ``F_i = -Fn (sigma_0 z + ...)``, eq. (47), is positive when braking). The public
 force functions return the force the *road exerts on the tyre* in the wheel frame
 (ISO 8855 / INTERFACE.md: braking Fx < 0, Fy < 0 for a positive slip angle). The flip
-happens in exactly one place, :func:`_to_interface`. The aligning moment of eq. (31) is
+happens in exactly one place, ``_kernels.forces``. The aligning moment of eq. (31) is
 already a moment about +z of the road's force on the tyre, so it keeps its sign.
 
 Numerics
@@ -278,11 +278,6 @@ class Forces(NamedTuple):
     mz: np.ndarray  #: aligning moment about +z, N m
 
 
-def _to_interface(fx_paper, fy_paper, mz_paper) -> Forces:
-    """The one sign flip: the paper's friction force (47) is minus the road's force."""
-    return Forces(-fx_paper, -fy_paper, mz_paper)
-
-
 def steady_state_states(vrx, vry, wr_abs, tp: TyreParams, theta=1.0):
     """Steady-state mean states (zbar_x, zbar_y, zhat_y) of (48), (50), (62); last axis, m."""
     shp, (vx, vy, wr, th) = _flat(vrx, vry, np.abs(wr_abs), theta)
@@ -321,16 +316,7 @@ def steady_state(vrx, vry, wr_abs, fz, tp: TyreParams, theta=1.0) -> Forces:
     state dz/dt = 0, so the damping sigma_1 plays no part.
     """
     z = steady_state_states(vrx, vry, wr_abs, tp, theta)
-    shape = load_shape(tp)
-    fz = np.asarray(fz, dtype=float)
-    vrx = np.asarray(vrx, dtype=float)
-    vry = np.asarray(vry, dtype=float)
-    zx, zy, zh = z[..., 0], z[..., 1], z[..., 2]
-    fx = fz * (tp.sigma0_x * zx + tp.sigma2_x * vrx)
-    fy = fz * (tp.sigma0_y * zy + tp.sigma2_y * vry)
-    mz = fz * shape.L * (tp.sigma0_y * (0.5 * zy - zh)
-                         + tp.sigma2_y * vry * (0.5 - shape.G / shape.L))
-    return Forces(fx, fy, mz)
+    return forces(z, vrx, vry, wr_abs, fz, tp, theta)
 
 
 def steady_state_slip(slip, alpha, v, fz, tp: TyreParams, theta=1.0) -> Forces:
