@@ -29,10 +29,13 @@ def tiled_run(minutes):
 
 def replay_rss(bag):
     out = bag + '.out.mcap'
-    code = ('import resource, sys\n'
+    # Peak resident set of the replay process itself: VmHWM of its own address space.
+    # (getrusage's ru_maxrss survives execve and would report this script's footprint.)
+    code = ('import sys\n'
             'from lugre_estimator.replay import replay\n'
             'replay(sys.argv[1], None, sys.argv[2], progress=False)\n'
-            'print("RSS", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n')
+            'print("RSS", [l for l in open("/proc/self/status")\n'
+            '              if l.startswith("VmHWM")][0].split()[1])\n')
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, '-c', code, bag, out], capture_output=True, text=True,
                        check=True)
