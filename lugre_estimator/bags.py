@@ -147,14 +147,19 @@ def read_messages(path: str, topics=None, errors: list | None = None):
             errors.append(ReadError(fpath, last, n, f'{type(exc).__name__}: {exc}'))
 
 
-def read_messages_streaming(path: str, errors: list | None = None):
+def read_messages_streaming(path: str, errors: list | None = None, progress=None):
     """Like :func:`read_messages` but in file order, without the summary section: works
     on files truncated before their index (as a crashed recorder leaves them) and keeps
-    memory flat. rosbag2 and this project write messages in log-time order."""
+    memory flat. rosbag2 and this project write messages in log-time order.
+
+    ``progress(bytes_read, bytes_total)`` is called every 10000 messages when given."""
     from mcap.stream_reader import StreamReader
     from mcap.records import Channel, Message, Schema
     factory = DecoderFactory()
-    for fpath in bag_files(path):
+    files = bag_files(path)
+    total = sum(os.path.getsize(p) for p in files)
+    done = 0
+    for fpath in files:
         schemas, channels, decoders = {}, {}, {}
         n, last = 0, None
         try:
@@ -173,8 +178,11 @@ def read_messages_streaming(path: str, errors: list | None = None):
                             decoders[ch.schema_id] = dec
                         n += 1
                         last = rec.log_time
+                        if progress is not None and n % 10000 == 0:
+                            progress(done + f.tell(), total)
                         yield ch.topic, sc.name if sc else '', rec.log_time, dec(rec.data)
         except Exception as exc:          # noqa: BLE001
             if errors is None:
                 raise
             errors.append(ReadError(fpath, last, n, f'{type(exc).__name__}: {exc}'))
+        done += os.path.getsize(fpath)

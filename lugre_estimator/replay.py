@@ -56,16 +56,25 @@ def replay(input_path: str, params: str | None, output: str, plot: str | None = 
     runner = EstimatorRunner(load_vehicle(params), load_tyre(params), load_tuning(params))
     topics = load_topics(params)
     kind_of = {v: k for k, v in topics.items()}
-    files = bag_files(input_path)
-    total_bytes = sum(os.path.getsize(f) for f in files) or 1
+    bag_files(input_path)                    # a clear error before anything is written
     errors = []
     rows = []
     n_in = 0
     first_ns = last_ns = None
     t0 = time.perf_counter()
-    shown = -1
+    shown = [-1]
+
+    def on_progress(done, total):
+        pct = int(100 * done / max(total, 1))
+        if progress and total > 20e6 and pct // 10 != shown[0]:
+            shown[0] = pct // 10
+            bar = '#' * (pct // 5)
+            print(f'replay: [{bar:<20s}] {pct:3d}% of {total / 1e6:.0f} MB', file=sys.stderr,
+                  flush=True)
+
     with BagWriter(output) as writer:
-        for topic, _schema, log_ns, msg in read_messages_streaming(input_path, errors):
+        for topic, _schema, log_ns, msg in read_messages_streaming(input_path, errors,
+                                                                   on_progress):
             kind = kind_of.get(topic)
             n_in += 1
             first_ns = log_ns if first_ns is None else first_ns
@@ -79,11 +88,6 @@ def replay(input_path: str, params: str | None, output: str, plot: str | None = 
             if plot and kind == 'imu' and runner.last_estimate is not None and \
                     runner.last_estimate.stamp_ns == runner.newest_ns:
                 rows.append(estimate_array(runner.last_estimate))
-            if progress and n_in % 5000 == 0 and total_bytes > 20e6:
-                done = int(100 * _bytes_read_estimate(n_in, files, total_bytes))
-                if done // 10 != shown:
-                    shown = done // 10
-                    print(f'replay: ~{done}% of {input_path}', file=sys.stderr, flush=True)
         n_out = writer.count
     wall = time.perf_counter() - t0
     duration = 0.0 if first_ns is None else (last_ns - first_ns) * 1e-9
@@ -105,11 +109,6 @@ def replay(input_path: str, params: str | None, output: str, plot: str | None = 
         report(np.array(rows), plot, os.path.basename(input_path))
         print(f'  report: {plot}', file=stream)
     return 1 if errors else 0
-
-
-def _bytes_read_estimate(n_msgs, files, total_bytes):
-    # Messages are of similar size within a bag: scale by an average message footprint.
-    return min(n_msgs * 75 / total_bytes, 1.0)
 
 
 def report(a: np.ndarray, path: str, title: str):
