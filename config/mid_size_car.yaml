@@ -119,10 +119,12 @@ lugre_estimator:
       mu_bound_margin: 0.05
       # [ADVANCED] At least one wheel slips less than this (ABS and traction control keep it
       # so); an estimate beyond it pulls vx back. -.
-      max_least_slip: 0.25
+      max_least_slip: 0.08
       # An IMU gap (or a wheel-speed gap) longer than this, s, restarts the fast states
       # instead of predicting across it; counted as a reset on /diagnostics.
       reset_gap: 0.5
+      # [ADVANCED] One-sigma of the least-slip pull on vx, as a fraction of vx, -.
+      least_slip_sigma: 0.1
       # [ADVANCED] IMU updates whose normalised innovation squared exceeds this are rejected
       # as outliers (3 dof).
       gate_nis: 30.0

@@ -615,7 +615,7 @@ class LugreEstimator:
         z = vx + (target_vwx - vwx)
         H = np.zeros((1, N_STATE))
         H[0, VX] = 1.0
-        Rm = np.array([[(0.05 * abs(vx)) ** 2]])
+        Rm = np.array([[(self.tu.least_slip_sigma * abs(vx)) ** 2]])
         S = H @ self.kf.P @ H.T + Rm
         self._update(np.array([z - vx]), H, S, Rm, self._theta_weight(),
                      self._stiffness_weights())

@@ -205,12 +205,14 @@ class FilterTuning:
     mu_bound_margin: float = _f(0.05, '[ADVANCED] Margin below |a|/g for the lower bound on '
                                 'the peak friction (the road grips at least what the car '
                                 'uses).', 0.0)
-    max_least_slip: float = _f(0.25, '[ADVANCED] At least one wheel slips less than this (ABS '
+    max_least_slip: float = _f(0.08, '[ADVANCED] At least one wheel slips less than this (ABS '
                                'and traction control keep it so); an estimate beyond it pulls '
                                'vx back. -.', 0.0, lo_open=True)
     reset_gap: float = _f(0.5, 'An IMU gap (or a wheel-speed gap) longer than this, s, '
                           'restarts the fast states instead of predicting across it; counted '
                           'as a reset on /diagnostics.', 0.0, lo_open=True)
+    least_slip_sigma: float = _f(0.1, '[ADVANCED] One-sigma of the least-slip pull on vx, as '
+                                 'a fraction of vx, -.', 0.0, lo_open=True)
     gate_nis: float = _f(30.0, '[ADVANCED] IMU updates whose normalised innovation squared '
                          'exceeds this are rejected as outliers (3 dof).', 0.0, lo_open=True)
     substeps: float = _f(4.0, '[ADVANCED] Exact sub-steps per prediction (linear hold of the '
