@@ -83,11 +83,13 @@ def imu(msg, max_accel: float = 80.0, max_rate: float = 10.0):
     return ax, ay, gz
 
 
-def velocity(msg):
-    """(v_x, v_y) of a TwistStamped in the body frame."""
+def velocity(msg, max_speed: float = 150.0):
+    """(v_x, v_y) of a TwistStamped in the body frame; beyond max_speed (m/s) is rejected."""
     v = msg.twist.linear
     vx, vy = float(v.x), float(v.y)
     _finite(vx, vy)
+    if abs(vx) > max_speed or abs(vy) > max_speed:
+        raise Rejected('out_of_range', 'velocity')
     return vx, vy
 
 

@@ -108,3 +108,12 @@ def test_stale_input_is_reported_and_clears():
     r.on_message('wheel_speeds', _wheels(now))
     levels = {name: level for level, name, _, _ in r.diagnostic_statuses(now + 1_000_000)}
     assert levels['lugre_estimator: input wheel_speeds'] == OK
+
+
+def test_impossible_ground_velocity_is_rejected():
+    r = EstimatorRunner()
+    m = _Msg(1_700_000_000_000_000_000)
+    m.twist = _Msg.__new__(_Msg)
+    m.twist.linear = _vec(1e9, 0.0, 0.0)
+    assert r.on_message('velocity', m) == []
+    assert r.stats['velocity'].rejected == {'out_of_range': 1}
