@@ -570,12 +570,13 @@ class LugreEstimator:
             self._reset(t_ns, yaw_rate)
         self._predict_to(t_ns)
         kf = self.kf
-        # Load-transfer inputs: bias-corrected, lightly low-passed specific forces.
+        # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
+        # measurement that passes the gate may move them (and the |a|/g bound on mu).
         acc = np.array([ax - kf.x[BAX], ay - kf.x[BAY]])
-        self._acc_f += 0.5 * (acc - self._acc_f)
-        self._u[5:7] = self._acc_f
-        self._u_prev[5:7] = self._acc_f
-        _imu_model(kf.x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
+        acc_new = self._acc_f + 0.5 * (acc - self._acc_f)
+        u_try = self._u.copy()
+        u_try[5:7] = acc_new
+        _imu_model(kf.x, u_try, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
         z = np.array([ax, ay, yaw_rate])
         H, hx = self._H, self._hx
         PHT = kf.P @ H.T
@@ -586,10 +587,15 @@ class LugreEstimator:
         self.last_nis = nis
         self.counters.nis_sum += nis
         self.counters.nis_count += 1
+        # Gated innovations count too: a persistent run of them is a changed road, not a
+        # string of outliers (each is clipped, so that one spike cannot reopen theta).
         self._watch_innovation(y, S)
         if nis > self.tu.gate_nis:
             self.counters.imu_rejected_gate += 1
         else:
+            self._acc_f[:] = acc_new
+            self._u[5:7] = acc_new
+            self._u_prev[5:7] = acc_new
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)
             self.counters.imu_updates += 1
@@ -684,8 +690,8 @@ class LugreEstimator:
         """A persistent innovation while the tyres work near their limit means the road
         has changed: reopen theta's variance so that it can follow (fading memory)."""
         f = self._innov_f
-        f[0] += 0.08 * (y[0] / math.sqrt(S[0, 0]) - f[0])
-        f[1] += 0.08 * (y[1] / math.sqrt(S[1, 1]) - f[1])
+        f[0] += 0.08 * (min(max(y[0] / math.sqrt(S[0, 0]), -10.0), 10.0) - f[0])
+        f[1] += 0.08 * (min(max(y[1] / math.sqrt(S[1, 1]), -10.0), 10.0) - f[1])
         if max(abs(f[0]), abs(f[1])) > 1.5 and self._theta_weight() > 0.5:
             kf = self.kf
             add = self.tu.theta_reopen_std ** 2

@@ -117,3 +117,21 @@ def test_impossible_ground_velocity_is_rejected():
     m.twist.linear = _vec(1e9, 0.0, 0.0)
     assert r.on_message('velocity', m) == []
     assert r.stats['velocity'].rejected == {'out_of_range': 1}
+
+
+def test_imu_outlier_is_gated_and_does_not_move_the_estimate():
+    """A single 6 g spike in steady driving: rejected by the NIS gate, estimate unmoved."""
+    r = EstimatorRunner()
+    t = 1_700_000_000_000_000_000
+    omega = [50.0] * 4
+    for k in range(200):
+        ns = t + k * 5_000_000
+        if k % 2 == 0:
+            r.on_message('wheel_speeds', _wheels(ns, vel=omega))
+        r.on_message('imu', _imu(ns + 1))
+    before = r.last_estimate
+    r.on_message('imu', _imu(t + 200 * 5_000_000 + 1, ax=60.0))
+    assert r.est.counters.imu_rejected_gate == 1
+    after = r.last_estimate
+    assert abs(after.vx - before.vx) < 0.01
+    assert np.all(np.abs(after.fx - before.fx) < 0.01 * after.fz)

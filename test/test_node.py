@@ -145,3 +145,15 @@ def test_live_over_dds_equals_replay(tmp_path):
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-6)
     diag = [m for t, _, _, m in read_messages(rec) if t == '/diagnostics']
     assert diag and any('imu' in s.name for s in diag[-1].status)
+
+
+def test_an_internal_error_is_counted_not_fatal(ros):
+    node = LugreEstimatorNode()
+    try:
+        def boom(kind, msg):
+            raise RuntimeError('simulated bug')
+        node.runner.on_message = boom
+        node.on_input('imu', ros_class('sensor_msgs/msg/Imu')())
+        assert node.runner.stats['imu'].rejected == {'internal_error': 1}
+    finally:
+        node.destroy_node()
