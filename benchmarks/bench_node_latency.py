@@ -13,13 +13,14 @@ real-time factor on the same bag.
 """
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
+
+from lugre_estimator.player import node_process
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROBE = ('import json, sys\n'
@@ -32,23 +33,14 @@ PROBE = ('import json, sys\n'
 
 def measure(bag, extra_args, domain, tmp):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    node = subprocess.Popen([sys.executable, '-m', 'lugre_estimator.node', '--ros-args',
-                             '-p', 'input_reliability:=reliable', *extra_args], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        js = os.path.join(tmp, f'timing{domain}.json')
+    js = os.path.join(tmp, f'timing{domain}.json')
+    with node_process(env, '-p', 'input_reliability:=reliable', *extra_args):
         subprocess.run([sys.executable, '-c', PROBE, bag, os.path.join(tmp, 'rec.mcap'), js],
                        env=env, capture_output=True, text=True, timeout=180, check=True)
-        t = json.load(open(js))
-        lat = np.array([t['received'][k] - s for k, s in t['sent'].items()
-                        if k in t['received']]) * 1e3
-        return lat.size, len(t['sent']), np.percentile(lat, 50), np.percentile(lat, 99)
-    finally:
-        node.send_signal(signal.SIGINT)
-        try:
-            node.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            node.kill()
+    t = json.load(open(js))
+    lat = np.array([t['received'][k] - s for k, s in t['sent'].items()
+                    if k in t['received']]) * 1e3
+    return lat.size, len(t['sent']), np.percentile(lat, 50), np.percentile(lat, 99)
 
 
 def main():

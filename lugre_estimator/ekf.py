@@ -39,7 +39,7 @@ gate on the normalised innovation squared (NIS).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -418,10 +418,6 @@ class Counters:
     slip_constraint: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
-    rejected: dict = field(default_factory=dict)
-
-    def reject(self, reason: str):
-        self.rejected[reason] = self.rejected.get(reason, 0) + 1
 
 
 class LugreEstimator:

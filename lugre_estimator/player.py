@@ -11,8 +11,11 @@ live-versus-replay integration test uses.
 from __future__ import annotations
 
 import argparse
+import signal
+import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 from .bags import QOS_RELIABLE, BagWriter, read_messages_streaming
 
@@ -35,6 +38,23 @@ def copy_into(ros_msg, decoded):
         else:
             setattr(ros_msg, name, list(value) if isinstance(value, tuple) else value)
     return ros_msg
+
+
+@contextmanager
+def node_process(env, *ros_args, cwd=None):
+    """Run lugre_estimator_node as its own process (``--ros-args`` given); stop it on exit."""
+    proc = subprocess.Popen([sys.executable, '-m', 'lugre_estimator.node', '--ros-args',
+                             *ros_args], env=env, cwd=cwd, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        yield proc
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def ros_class(schema_name):

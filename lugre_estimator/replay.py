@@ -146,7 +146,7 @@ def report(a: np.ndarray, path: str, title: str):
 
 
 def _job(args):
-    inp, params, out, quiet = args
+    inp, params, out = args
     import io
     buf = io.StringIO()
     try:
@@ -184,8 +184,7 @@ def main(argv=None):
         jobs = []
         for p in inputs:
             stem = os.path.basename(os.path.normpath(p)).removesuffix('.mcap')
-            jobs.append((p, args.params, os.path.join(args.output_dir, stem + '.mcap'),
-                         args.quiet))
+            jobs.append((p, args.params, os.path.join(args.output_dir, stem + '.mcap')))
         if args.jobs > 1:
             from multiprocessing import get_context
             with get_context('spawn').Pool(min(args.jobs, len(jobs))) as pool:

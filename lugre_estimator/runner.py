@@ -179,6 +179,7 @@ class EstimatorRunner:
         mean_nis = c.nis_sum / c.nis_count if c.nis_count else math.nan
         e = self.last_estimate
         values = {'imu_updates': c.imu_updates, 'imu_rejected_gate': c.imu_rejected_gate,
+                  'velocity_updates': c.velocity_updates,
                   'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint}

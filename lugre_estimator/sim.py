@@ -323,6 +323,7 @@ class Run:
     steer_msgs: list                # (stamp_ns, angle)
     imu_msgs: list                  # (stamp_ns, ax, ay, az, gx, gy, gz)
     mu_peak: np.ndarray             # truth peak friction per truth row
+    t0_ns: int = 0                  # stamp of the run's start, ns
 
     def truth_at(self, stamps_ns):
         """Truth rows at the given stamps (nearest earlier integration step)."""
@@ -353,7 +354,7 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
               _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out)
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
     mu_peak = np.array([peaks[v] for v in lam])
-    run = Run(scn, vehicle, car, out, [], [], [], mu_peak)
+    run = Run(scn, vehicle, car, out, [], [], [], mu_peak, t0_ns)
 
     def sample_times(rate, phase):
         k = np.arange(int(scn.duration * rate))
@@ -381,7 +382,6 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
                              float(rng.normal(0, noise['gyro'])),
                              float(rng.normal(0, noise['gyro'])),
                              float(row[COLS['r']] + bg + rng.normal(0, noise['gyro']))))
-    run.t0_ns = t0_ns
     return run
 
 

@@ -208,12 +208,6 @@ def c0(vrx, vry, tp: TyreParams, theta=1.0):
     return out[:, 3].reshape(shp), out[:, 4].reshape(shp)
 
 
-def point_model_rhs(z, vrx, vry, tp: TyreParams, theta=1.0):
-    """dz/dt of the point model (26a) for z = (z_x, z_y) (last axis), m/s."""
-    cx, cy = c0(vrx, vry, tp, theta)
-    return np.stack([vrx - cx * z[..., 0], vry - cy * z[..., 1]], axis=-1)
-
-
 # --------------------------------------------------------------------------------------
 # Mean-state rates: C0 + kappa_ss |omega r| (51) and C0y + nu_ss |omega r| (63)
 # --------------------------------------------------------------------------------------

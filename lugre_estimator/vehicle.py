@@ -101,42 +101,10 @@ def k_normal_loads(ax, ay, VP, out):
             out[i] = floor
 
 
-@njit(cache=True)
-def k_body_forces(fxw, fyw, delta, VP):
-    """Tyre forces (wheel frames) -> sum Fx^b, sum Fy^b (N) and yaw moment (N m)."""
-    sx, sy, mz = 0.0, 0.0, 0.0
-    for i in range(4):
-        d = delta if i < 2 else 0.0
-        c, s = math.cos(d), math.sin(d)
-        fxb = fxw[i] * c - fyw[i] * s
-        fyb = fxw[i] * s + fyw[i] * c
-        x, y = k_wheel_xy(i, VP)
-        sx += fxb
-        sy += fyb
-        mz += x * fyb - y * fxb
-    return sx, sy, mz
-
-
 # ---- numpy-facing helpers --------------------------------------------------------------
 
 def normal_loads(vp: VehicleParams, ax: float, ay: float, roll_front_share: float = 0.55):
     """Quasi-static normal loads (fl, fr, rl, rr) in N for specific forces ax, ay (m/s^2)."""
     out = np.empty(4)
     k_normal_loads(float(ax), float(ay), pack(vp, roll_front_share), out)
-    return out
-
-
-def wheel_kinematics(vp: VehicleParams, vx, vy, r, delta, omega):
-    """Per-wheel (v_rx, v_ry, |omega r|, slip angle) for a body state and inputs.
-
-    delta is the front road-wheel angle (rad), omega the four wheel spin rates (rad/s).
-    The slip angle is positive when the wheel's velocity points left of its heading.
-    """
-    VP = pack(vp)
-    out = np.empty((4, 4))
-    for i in range(4):
-        d = delta if i < 2 else 0.0
-        vwx, vwy = k_wheel_velocity(vx, vy, r, d, i, VP)
-        out[i, :3] = k_relative_velocity(vx, vy, r, d, omega[i], i, VP)
-        out[i, 3] = math.atan2(vwy, abs(vwx)) if (vwx or vwy) else 0.0
     return out

@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from lugre_estimator import convert, fastcdr, make_bags, sim
-from lugre_estimator.bags import QOS_SENSOR, BagWriter, read_messages, read_messages_streaming
+from lugre_estimator.bags import BagWriter, read_messages, read_messages_streaming
 from lugre_estimator.msgdefs import DEFINITIONS
 from lugre_estimator.replay import main as replay_main
 
@@ -192,4 +192,3 @@ def test_bag_regeneration_is_deterministic(tmp_path):
     la = [(t, repr(m)) for _, _, t, m in read_messages_streaming(a)]
     lb = [(t, repr(m)) for _, _, t, m in read_messages_streaming(b)]
     assert la == lb and len(la) > 2000
-    assert QOS_SENSOR.count('reliability: 2') == 1
