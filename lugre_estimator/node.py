@@ -205,8 +205,9 @@ class LugreEstimatorNode(Node):
             self._first_stamp = ns
         self._latest[kind] = max(self._latest.get(kind) or 0, ns)
         # Watermark: the oldest of the newest stamps of the inputs still alive; a required
-        # input that has not delivered yet holds it at the first stamp seen.
-        newest = [t if t else self._first_stamp for t in self._latest.values()]
+        # input that has not delivered yet holds it just below the first stamp seen, so
+        # that nothing is fed before every input has spoken (or the window has passed).
+        newest = [t if t else self._first_stamp - 1 for t in self._latest.values()]
         alive = [t for t in newest if t >= self._max_stamp - self._window_ns]
         limit = min(alive) if alive else self._max_stamp
         self._drain(max(limit, self._max_stamp - self._window_ns))

@@ -1,7 +1,6 @@
 """The ROS 2 node: parameters, callbacks called directly, and the same answers live over
 DDS (the node as its own process) as lugre-replay offline."""
 import os
-import signal
 import subprocess
 import sys
 
@@ -14,7 +13,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from lugre_estimator.bags import read_messages, read_messages_streaming  # noqa: E402
 from lugre_estimator.node import LugreEstimatorNode  # noqa: E402
 from lugre_estimator.params import ParameterError  # noqa: E402
-from lugre_estimator.player import copy_into, ros_class  # noqa: E402
+from lugre_estimator.player import copy_into, node_process, ros_class  # noqa: E402
 from lugre_estimator.replay import replay  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -111,23 +110,13 @@ def test_live_over_dds_equals_replay(tmp_path):
     the bag's timing by the rclpy player, recorded, and compared with lugre-replay."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
-    node = subprocess.Popen([sys.executable, '-m', 'lugre_estimator.node', '--ros-args', '-p',
-                             'use_sim_time:=true', '-p', 'input_reliability:=reliable',
-                             '-p', 'reorder_window:=0.2'],
-                            env=env, cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     rec = str(tmp_path / 'live.mcap')
-    try:
+    with node_process(env, '-p', 'use_sim_time:=true', '-p', 'input_reliability:=reliable',
+                      '-p', 'reorder_window:=0.5', cwd=ROOT):  # > any executor backlog
         player = subprocess.run([sys.executable, '-m', 'lugre_estimator.player', BAG,
-                                 '--record', rec, '--record-for', '2.0'], env=env, cwd=ROOT,
+                                 '--record', rec, '--record-for', '3.0'], env=env, cwd=ROOT,
                                 capture_output=True, text=True, timeout=120)
-        assert player.returncode == 0, player.stdout + player.stderr
-    finally:
-        node.send_signal(signal.SIGINT)
-        try:
-            node.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            node.kill()
+    assert player.returncode == 0, player.stdout + player.stderr
     ref_path = str(tmp_path / 'ref.mcap')
     replay(BAG, None, ref_path, progress=False, stream=open(os.devnull, 'w'))
     from lugre_estimator.convert import stamp_ns
