@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'lugre-curves = lugre_estimator.curves:main',
+            'lugre-fit = lugre_estimator.fit:main',
             'lugre-replay = lugre_estimator.replay:main',
             'lugre_estimator_node = lugre_estimator.node:main',
             'lugre-play = lugre_estimator.player:main',

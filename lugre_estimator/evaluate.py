@@ -15,7 +15,7 @@ import numpy as np
 
 from . import sim
 from .ekf import LugreEstimator
-from .params import FilterTuning, TyreParams, VehicleParams
+from .params import FilterTuning, TyreParams, VehicleParams, load_tyre
 
 
 def run_estimator(run, tyre=None, tuning=None, vehicle=None):
@@ -105,13 +105,17 @@ def score(run, ests, wall=None):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
-    ap.add_argument('--tyre', choices=('table1', 'sport'), default='table1')
+    ap.add_argument('--tyre', choices=('table1', 'sport'), default='table1',
+                    help='the simulated car\'s Magic Formula tyre')
+    ap.add_argument('--params', help='parameters file whose tyre block the estimator uses '
+                    '(default Table 2), e.g. the output of lugre-fit')
     args = ap.parse_args(argv)
+    tp = load_tyre(args.params) if args.params else None
     names = args.scenarios or list(sim.scenarios())
     car = sim.CarTruth() if args.tyre == 'table1' else sim.CarTruth(tyre=sim.SPORT_TYRE)
     for name in names:
         run = sim.simulate(sim.scenarios()[name], VehicleParams(), car)
-        est, ests, wall = run_estimator(run)
+        est, ests, wall = run_estimator(run, tyre=tp)
         s = score(run, ests, wall)
         print(f'{name:20s} Fx {np.round(s["fx_err"] * 100, 1)} (base '
               f'{np.round(s["fx_base"] * 100, 1)}) Fy {np.round(s["fy_err"] * 100, 1)} (base '

@@ -1,0 +1,268 @@
+"""lugre-fit: Table 1 -> at least as close as Table 2, a round trip, .tir files, bad input."""
+import csv
+import math
+import os
+
+import numpy as np
+import pytest
+
+from lugre_estimator import curves as curves_cli
+from lugre_estimator import fit as fit_cli
+from lugre_estimator import mf, tyre
+from lugre_estimator.params import TyreParams, load_tyre, load_vehicle
+
+DATA = os.path.join(os.path.dirname(__file__), 'data')
+TIR61 = os.path.join(DATA, 'mf61_205_55R16.tir')
+TIR52 = os.path.join(DATA, 'pac2002_225_45R17.tir')
+TABLE1 = '0.178,1.55,2193,0.432;0.244,1.5,1936,-0.132;0.247,2.56,-15.53,-3.92'
+
+
+def magic_formula(x, B, C, D, E):
+    """Bakker, Nyborg, Pacejka 1987, written out here independently of the package."""
+    bx = B * x
+    return D * np.sin(C * np.arctan(bx - E * (bx - np.arctan(bx))))
+
+
+def rms_over_peak(model, ref):
+    return float(np.sqrt(np.mean((model - ref) ** 2)) / np.max(np.abs(ref)))
+
+
+def run_fit(tmp_path, *args, name='tyre.yaml'):
+    out = tmp_path / name
+    code = fit_cli.main(list(args) + ['--output', str(out)])
+    return code, out
+
+
+def test_table1_fit_is_at_least_as_close_as_table2(tmp_path):
+    # The paper's conditions: Fx in pure braking at 60 km/h, Fy and Mz in pure cornering at
+    # 70 km/h, Fn = 2000 N; the paper also chose the patch shape (here: --fit-shape).
+    code, out = run_fit(tmp_path, '--mf', TABLE1, '--fz', '2000', '--speed',
+                        f'{60 / 3.6},{70 / 3.6}', '--band', 'none', '--fit-shape',
+                        '--mz-weight', '0.3')
+    assert code == 0
+    fitted = load_tyre(str(out))
+    s = np.linspace(0.0, 1.0, 201)
+    a = np.linspace(0.0, 15.0, 151)
+    mf_x = magic_formula(100 * s, 0.178, 1.55, 2193.0, 0.432)
+    mf_y = magic_formula(a, 0.244, 1.5, 1936.0, -0.132)
+    mf_m = -magic_formula(a, 0.247, 2.56, -15.53, -3.92)       # SAE sign -> restoring > 0
+    scores = {}
+    for name, tp in (('table2', TyreParams()), ('fitted', fitted)):
+        fx = -tyre.steady_state_slip(-s, 0.0, 60 / 3.6, 2000.0, tp).fx
+        f = tyre.steady_state_slip(0.0, np.radians(a), 70 / 3.6, 2000.0, tp)
+        scores[name] = np.array([rms_over_peak(fx, mf_x), rms_over_peak(-f.fy, mf_y),
+                                 rms_over_peak(f.mz, mf_m)])
+    # Table 2 itself: 0.075 / 0.031 / 0.19 (test_tyre_steady_state); the fit must not be worse
+    assert np.all(scores['fitted'] <= scores['table2']), scores
+    assert scores['fitted'][0] < 0.5 * scores['table2'][0]      # Fx markedly better
+
+
+def test_round_trip_recovers_known_parameters(tmp_path):
+    truth = TyreParams(sigma0_x=640.0, mu_k_x=0.82, mu_s_x=1.24, sigma0_y=520.0, mu_k_y=0.71,
+                       mu_s_y=1.18, stribeck_velocity=5.5, stribeck_exponent=0.8)
+    params = tmp_path / 'truth.yaml'
+    fit_cli.write_params(str(params), truth, ['truth'])
+    rows = []
+    for v in (10.0, 25.0):
+        for sweep, lo, hi in (('slip', -1.0, 0.0), ('alpha', 0.0, 0.35)):
+            out = tmp_path / f'{sweep}_{v}.csv'
+            assert curves_cli.main(['--params', str(params), '--speed', str(v), '--fz', '3000',
+                                    '--sweep', sweep, '--from', str(lo), '--to', str(hi),
+                                    '--points', '121', '--csv', str(out)]) == 0
+            with open(out) as f:
+                for r in csv.DictReader(f):
+                    keep = r if sweep == 'slip' else {**r, 'fx': ''}
+                    rows.append({**keep, 'speed': v, 'mz': ''})
+    data = tmp_path / 'measured.csv'
+    with open(data, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=['slip', 'alpha_rad', 'speed', 'fx', 'fy', 'mz'])
+        w.writeheader()
+        w.writerows(rows)
+    code, out = run_fit(tmp_path, '--csv', str(data), '--fz', '3000')
+    assert code == 0
+    got = load_tyre(str(out))
+    for name in ('sigma0_x', 'mu_k_x', 'mu_s_x', 'sigma0_y', 'mu_k_y', 'mu_s_y',
+                 'stribeck_velocity', 'stribeck_exponent'):
+        assert getattr(got, name) == pytest.approx(getattr(truth, name), rel=0.02), name
+
+
+# ---------------------------------------------------------------------------------------
+# .tir files
+# ---------------------------------------------------------------------------------------
+
+def test_tir_reader_matches_the_formulas_closed_form_points():
+    """Independent numbers from the MF definitions: peak D, slope B C D at the origin."""
+    t = mf.load_tir(TIR52)                       # no pressure terms, no camber
+    fz = t.fnomin
+    assert fz == 5000.0 and t.longvl == pytest.approx(16.67) and t.version.startswith('MF 5.2')
+    k = np.linspace(-1, 0, 20001)
+    fx = t.fx0(k)
+    # peak |Fx| = D + SVx = PDX1 Fz (SVx = PVX1 Fz, tiny)
+    assert np.max(np.abs(fx)) == pytest.approx(1.2541 * fz, rel=1e-4)
+    # slope at the origin: Kx = PKX1 Fz (dfz = 0), shifted by SHx = PHX1
+    h = 1e-6
+    slope = (t.fx0(-2.1e-4 + h) - t.fx0(-2.1e-4 - h)) / (2 * h)
+    assert slope == pytest.approx(22.11 * fz, rel=1e-4)
+    # lateral: Kya = PKY1 Fz0 sin(2 atan(Fz / (PKY2 Fz0))); INTERFACE sign: Fy < 0, alpha > 0
+    kya = 17.21 * fz * math.sin(2 * math.atan(1 / 2.012))
+    a0 = -math.atan(0.0021)                      # alpha_y = tan(alpha) + SHy = 0
+    slope_y = (t.fy0(a0 + h) - t.fy0(a0 - h)) / (2 * h)
+    assert slope_y == pytest.approx(-kya / math.cos(a0) ** 2, rel=1e-4)
+    assert np.max(np.abs(t.fy0(np.radians(np.linspace(0, 30, 3001))))) == pytest.approx(
+        (1.0512 - 0.0351) * fz, rel=1e-4)           # |Dy| less the shift SVy on this side
+    # restoring aligning moment at small slip angles
+    assert t.mz0(np.radians(2.0)) > 0 > t.mz0(np.radians(-2.0))
+
+
+def test_tir_pressure_terms_follow_mf61():
+    t = mf.load_tir(TIR61)
+    dpi = (230000 - 220000) / 220000
+    mux = 1.182 * (1 - 0.0912 * dpi + 0.0483 * dpi ** 2)
+    assert np.max(np.abs(t.fx0(np.linspace(-1, 0, 20001)))) == pytest.approx(
+        mux * 4500 + abs(-2.1e-5 * 4500), rel=1e-4)
+    same = mf.load_tir(TIR61, pressure=220000.0)
+    assert np.max(np.abs(same.fx0(np.linspace(-1, 0, 20001)))) == pytest.approx(
+        1.182 * 4500 + abs(-2.1e-5 * 4500), rel=1e-4)
+
+
+def test_crlf_and_lf_files_read_the_same(tmp_path):
+    raw = open(TIR61, 'rb').read()
+    assert b'\r\n' in raw                        # the fixture keeps its CRLF endings
+    lf = tmp_path / 'lf.tir'
+    lf.write_bytes(raw.replace(b'\r\n', b'\n'))
+    a, b = mf.read_tir(TIR61), mf.read_tir(str(lf))
+    assert a['values'] == b['values'] and len(a['values']) > 150
+
+
+@pytest.mark.parametrize('path', [TIR61, TIR52])
+def test_tir_fit_meets_the_curve_targets(tmp_path, path):
+    code, out = run_fit(tmp_path, '--tir', path, '--report', str(tmp_path / 'fit.png'))
+    assert code == 0 and (tmp_path / 'fit.png').stat().st_size > 10000
+    tp = load_tyre(str(out))
+    t = mf.load_tir(path)
+    v = 60 / 3.6
+    s = np.linspace(0.0, 1.0, 201)
+    a = np.radians(np.linspace(0.0, 15.0, 151))
+    ref_x, ref_y = t.fx0(-s), t.fy0(a)
+    fx = tyre.steady_state_slip(-s, 0.0, v, t.fnomin, tp).fx
+    fy = tyre.steady_state_slip(0.0, a, v, t.fnomin, tp).fy
+    assert rms_over_peak(fx, ref_x) <= 0.06
+    assert rms_over_peak(fy, ref_y) <= 0.05
+    assert np.max(np.abs(fx)) == pytest.approx(np.max(np.abs(ref_x)), rel=0.05)
+    assert np.max(np.abs(fy)) == pytest.approx(np.max(np.abs(ref_y)), rel=0.05)
+    text = out.read_text()
+    assert 'RMS/peak' in text and 'ignored (combined-slip' in text
+
+
+def test_file_convention_with_positive_cornering_stiffness_is_undone(tmp_path):
+    text = open(TIR52).read().replace('PDY1\t= -1.0512', 'PDY1\t= 1.0512').replace(
+        'PKY1\t= -17.21', 'PKY1\t= 17.21')
+    flipped = tmp_path / 'flipped.tir'
+    flipped.write_text(text)
+    a = np.radians(np.linspace(0.5, 15, 30))
+    t = mf.load_tir(str(flipped))
+    assert np.all(t.fy0(a) < 0) and t.mz0(np.radians(2.0)) > 0
+
+
+def test_output_feeds_the_other_tools(tmp_path):
+    code, out = run_fit(tmp_path, '--tir', TIR52, '--base', 'config/small_robot_car.yaml')
+    assert code == 0
+    assert load_vehicle(str(out)) == load_vehicle('config/small_robot_car.yaml')
+    assert load_tyre(str(out)).sigma0_x != TyreParams().sigma0_x
+    assert curves_cli.main(['--params', str(out), '--speed', '10', '--fz', '3000', '--sweep',
+                            'slip', '--from', '-1', '--to', '0', '--points', '5',
+                            '--csv', str(tmp_path / 'c.csv')]) == 0
+
+
+# ---------------------------------------------------------------------------------------
+# Bad input: a clear message, exit status 2, nothing written
+# ---------------------------------------------------------------------------------------
+
+def _fails(tmp_path, capsys, args, message):
+    code, out = run_fit(tmp_path, *args)
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists(), err
+    assert message in err, err
+
+
+def test_bad_files_and_options_are_named(tmp_path, capsys):
+    _fails(tmp_path, capsys, ['--tir', str(tmp_path / 'nope.tir')], 'cannot read')
+    junk = tmp_path / 'junk.tir'
+    junk.write_text('[MDI_HEADER]\nFILE_TYPE = \'tir\'\n')
+    _fails(tmp_path, capsys, ['--tir', str(junk)], 'not a Magic Formula property file')
+    text = open(TIR52).read()
+    for key, message in (('PKY1', 'PKY1 (the cornering stiffness)'),
+                         ('FNOMIN', 'FNOMIN (the nominal load)')):
+        broken = tmp_path / f'no_{key}.tir'
+        broken.write_text('\n'.join(line for line in text.split('\n')
+                                    if not line.startswith(key + '\t')))
+        _fails(tmp_path, capsys, ['--tir', str(broken)], message)
+    mm = tmp_path / 'inch.tir'
+    mm.write_text(text.replace("LENGTH\t\t= 'meter'", "LENGTH\t\t= 'inch'"))
+    _fails(tmp_path, capsys, ['--tir', str(mm)], "LENGTH = 'inch' is not supported")
+    _fails(tmp_path, capsys, ['--mf', TABLE1], '--mf needs --fz')
+    _fails(tmp_path, capsys, ['--mf', '1,2,3', '--fz', '2000', '--speed', '10'],
+           'four finite numbers')
+    _fails(tmp_path, capsys, ['--tir', TIR52, '--speed', '-3'], 'speeds must be > 0')
+
+
+def test_a_curve_without_a_peak_is_refused(tmp_path, capsys):
+    # C = 1: D sin(atan(B x)) rises monotonically, no peak to identify mu_s from
+    _fails(tmp_path, capsys, ['--mf', '0.178,1.0,2193,0', '--fz', '2000', '--speed', '16.7'],
+           'has no peak')
+
+
+def test_a_fit_that_cannot_follow_the_data_is_refused(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    data = tmp_path / 'noise.csv'
+    with open(data, 'w') as f:
+        f.write('slip,fz,speed,fx\n')
+        for s in np.linspace(-1, 0, 60):
+            f.write(f'{s},3000,15,{rng.normal(0, 2000) - 1500 * (s < -0.5)}\n')
+    _fails(tmp_path, capsys, ['--csv', str(data)], 'did not reach a usable parameter set')
+
+
+def test_csv_errors_name_the_line(tmp_path, capsys):
+    data = tmp_path / 'bad.csv'
+    data.write_text('slip,fx\n-0.1,-2000\n-0.2,abc\n')
+    _fails(tmp_path, capsys, ['--csv', str(data), '--fz', '3000', '--speed', '10'],
+           'bad.csv:3: column fx')
+    data.write_text('slip,torque\n-0.1,-2000\n')
+    _fails(tmp_path, capsys, ['--csv', str(data)], 'unknown column(s) torque')
+
+
+def test_a_file_without_units_section_is_read_as_si(tmp_path):
+    text = open(TIR52).read()
+    start, end = text.index('[UNITS]'), text.index('[MODEL]')
+    bare = tmp_path / 'bare.tir'
+    bare.write_text(text[:start] + text[end:])
+    k = np.linspace(-1, 0, 50)
+    assert np.array_equal(mf.load_tir(str(bare)).fx0(k), mf.load_tir(TIR52).fx0(k))
+    kn = tmp_path / 'kn.tir'                    # and a kN file scales the load
+    kn.write_text(text.replace("FORCE\t\t= 'newton'", "FORCE\t\t= 'kN'").replace(
+        'FNOMIN\t\t= 5000', 'FNOMIN\t\t= 5'))
+    assert mf.load_tir(str(kn)).fnomin == 5000.0
+
+
+def test_speed_band_trades_some_accuracy_for_less_drift(tmp_path):
+    t = mf.load_tir(TIR52)
+    s = np.linspace(0.0, 1.0, 201)
+    ref = t.fx0(-s)
+
+    def err(tp, v):
+        return rms_over_peak(tyre.steady_state_slip(-s, 0.0, v, t.fnomin, tp).fx, ref)
+
+    _, plain = run_fit(tmp_path, '--tir', TIR52, name='plain.yaml')
+    _, band = run_fit(tmp_path, '--tir', TIR52, '--band', '5,30', name='band.yaml')
+    plain, band = load_tyre(str(plain)), load_tyre(str(band))
+    assert err(band, 5.0) < 0.9 * err(plain, 5.0)           # closer at a speed it was told
+    assert err(band, 16.67) <= fit_cli.MAIN_TARGETS['fx']    # still on target at --speed
+
+
+def test_readme_shows_the_report_the_fixture_gives(tmp_path, capsys):
+    code, _ = run_fit(tmp_path, '--tir', TIR61, '--base', 'config/mid_size_car.yaml')
+    assert code == 0
+    printed = [line for line in capsys.readouterr().out.splitlines()
+               if line.startswith(('Fx braking', 'Fy cornering', 'Mz cornering'))]
+    readme = open('README.md').read()
+    assert len(printed) == 3 and all(line in readme for line in printed), printed
