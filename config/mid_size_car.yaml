@@ -58,12 +58,27 @@ lugre_estimator:
       # [ADVANCED] Jerk noise of the wheel-speed pre-filters, rad/s^3 per sqrt(Hz): high
       # enough to follow anti-lock cycles, low enough to average the sensor noise.
       wheel_jerk_std: 3000.0
+      # [ADVANCED] Jerk noise of the wheel-speed pre-filters while the wheels roll smoothly,
+      # rad/s^3 per sqrt(Hz): averages the sensor noise, which at low speed is a large slip.
+      # A manoeuvre detector on each filter's innovations switches to wheel_jerk_std.
+      wheel_jerk_steady_std: 0.1
       # One-sigma road-wheel angle noise, rad; propagated into the process noise.
       steering_std: 0.001
       # One-sigma noise of the optional /vehicle/velocity, m/s.
       velocity_std: 0.05
       # [ADVANCED] Unmodelled body acceleration (wind, grade changes), m/s^2 per sqrt(s).
-      accel_process_std: 0.5
+      # Small, so that a constant accelerometer bias (grade, mounting) is learned instead of
+      # absorbed by vx, which would then drift by the bias in every braking.
+      accel_process_std: 0.1
+      # [ADVANCED] 1: vx integrates the measured acceleration (bias removed) and takes the
+      # tyre model's pull only while the tyres work in their linear range; 0: vx integrates
+      # the model's forces.
+      vx_from_imu: 1.0
+      # [ADVANCED] Below this friction utilisation the IMU innovations may correct vx fully
+      # (through the slips). -.
+      vx_trust_util_on: 0.5
+      # [ADVANCED] Above this utilisation they do not correct vx at all. -.
+      vx_trust_util_off: 0.8
       # [ADVANCED] Unmodelled yaw acceleration, rad/s^2 per sqrt(s).
       yaw_accel_process_std: 0.5
       # [ADVANCED] Tyre-model mismatch per step: relative part of the force uncertainty, -.
@@ -134,6 +149,18 @@ lugre_estimator:
       # Relative uncertainty of the peak friction that comes from the assumed tyre-curve
       # shape, at low utilisation; it shrinks as the tyres approach their limit. -.
       shape_uncertainty: 0.15
+      # Relative uncertainty of the peak friction left at the limit when the tyre block is
+      # the car's own (e.g. from lugre-fit): the fitted curve is not the tyre. -.
+      shape_uncertainty_limit: 0.04
+      # Relative uncertainty of the peak friction left at the limit when the tyre block is
+      # Table 2's generic defaults: a peak inferred from forces below it depends on the
+      # shape assumed (up to about 0.2 mu for passenger tyres). -.
+      shape_uncertainty_generic: 0.12
+      # Speed at which the published peak friction is taken until the tyres first work at
+      # their limit, m/s; from then on, the speed at which theta was learned. The LuGre
+      # model's peak depends on speed (Stribeck), a road's grip hardly does. 16.67 m/s = 60
+      # km/h, where Table 2 was identified and lugre-fit fits by default.
+      mu_reference_speed: 16.67
       # Largest published sigma of mu, -.
       mu_sigma_cap: 1.0
 

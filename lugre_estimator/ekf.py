@@ -60,14 +60,20 @@ STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy
                'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y', 'bias_r')
 
 # Packed tuning for the compiled prediction.
-T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR = range(11)
+T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN, T_QA = range(13)
+T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
+#: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
+#: forces (load transfer), raw specific forces (vx kinematics).
+N_INPUT = 9
 
 
 def _pack_tuning(t: FilterTuning):
     return np.array([t.force_model_rel, t.force_model_abs, t.wheel_speed_std, t.steering_std,
                      t.accel_process_std ** 2, t.yaw_accel_process_std ** 2,
                      t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
-                     t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2])
+                     t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
+                     1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
+                    + [t.wheel_speed_std] * 4)
 
 
 @njit(cache=True)
@@ -168,7 +174,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
         gd = (0.0, 0.0)
         if i < 2:                                           # d z / d delta
             gd = (dzx_vx * (-vwy) + dzx_vy * vwx, dzy_vx * (-vwy) + dzy_vy * vwx)
-        sw2, sd2 = TU[T_SW] ** 2, TU[T_SD] ** 2
+        sw2, sd2 = TU[T_SWI + i] ** 2, TU[T_SD] ** 2
         Q[3 + i, 3 + i] += gw[0] * gw[0] * sw2 + gd[0] * gd[0] * sd2
         Q[7 + i, 7 + i] += gw[1] * gw[1] * sw2 + gd[1] * gd[1] * sd2
         Q[3 + i, 7 + i] += gw[0] * gw[1] * sw2 + gd[0] * gd[1] * sd2
@@ -196,6 +202,10 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
             dbody[2, col] += xw * (dfx * s + dfy * c) - yw * (dfx * c - dfy * s)
     drag = VP[V.DRAG] * vx * abs(vx)
     x_out[0] = vx + dt * ((sfx - drag) / m + r * vy)
+    if TU[T_KIN] > 0.5:
+        # Kinematics: vx integrates the measured specific force (bias removed), which the
+        # tyre model cannot pull off course where its forces are least certain.
+        x_out[0] = vx + dt * (u0[7] - x[12] + r * vy)
     x_out[1] = vy + dt * (sfy / m - r * vx)
     x_out[2] = r + dt * smz / VP[V.IZ]
     for col in range(17):
@@ -205,6 +215,14 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     F[0, 0] -= dt * 2 * VP[V.DRAG] * abs(vx) / m
     F[0, 1] += dt * r
     F[0, 2] += dt * vy
+    if TU[T_KIN] > 0.5:
+        for col in range(17):
+            F[0, col] = 0.0
+        F[0, 0] = 1.0
+        F[0, 1] = dt * r
+        F[0, 2] = dt * vy
+        F[0, 12] = -dt
+        Q[0, 0] += TU[T_QA] * dt * dt
     F[1, 0] -= dt * r
     F[1, 2] -= dt * vx
     Q[0, 0] += TU[T_QV] * dt
@@ -267,13 +285,20 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
 
 
 @njit(cache=True)
-def _wheel_filter(w, P, z, dt, r, q):
-    """Constant-acceleration Kalman filters of the four wheel speeds (in place).
+def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
+    """Adaptive constant-acceleration Kalman filters of the four wheel speeds (in place).
 
     w: (4, 2) spin rate and its rate; P: (4, 2, 2); z: measured rates; r: measurement
-    variance (rad/s)^2; q: jerk power spectral density (rad/s^3)^2 / Hz.
+    variance (rad/s)^2. The jerk power spectral density, (rad/s^3)^2 / Hz, moves between
+    ``q_steady`` (smooth rolling: strong averaging of the sensor noise) and
+    ``q_manoeuvre`` (anti-lock cycles, wheel spin) with each wheel's fading average
+    ``eps`` (4,) of its normalised innovation squared, a manoeuvre detector: a wheel whose
+    speed leaves the steady prediction by more than about 2 sigma for a few samples gets
+    the fast filter within 20-30 ms.
     """
     for i in range(4):
+        f = min(max((eps[i] - 2.0) / 6.0, 0.0), 1.0)
+        q = q_steady + (q_manoeuvre - q_steady) * f * f
         # Predict.
         w[i, 0] += dt * w[i, 1]
         p00, p01, p11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
@@ -282,8 +307,9 @@ def _wheel_filter(w, P, z, dt, r, q):
         p11 = p11 + q * dt
         # Update with the measured speed.
         s = p00 + r
-        k0, k1 = p00 / s, p01 / s
         e = z[i] - w[i, 0]
+        eps[i] += 0.3 * (min(e * e / s, 50.0) - eps[i])
+        k0, k1 = p00 / s, p01 / s
         w[i, 0] += k0 * e
         w[i, 1] += k1 * e
         P[i, 0, 0] = (1 - k0) * p00
@@ -437,10 +463,15 @@ class LugreEstimator:
         self.TP = tyre_mod.packed(self.tp)
         self.TU = _pack_tuning(self.tu)
         peak_table(self.tp)                       # build once, up front
+        #: Table 2's defaults are a generic tyre: its shape is not the car's.
+        self.generic_tyre = self.tp == TyreParams()
+        self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
+                             else self.tu.shape_uncertainty_limit)
         self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)
         self.counters = Counters()
-        self._u = np.zeros(7)                    # held inputs
-        self._u_prev = np.zeros(7)
+        self._u = np.zeros(N_INPUT)              # held inputs
+        self._u_prev = np.zeros(N_INPUT)
+        self._util = 0.0
         self._have_wheels = False
         self._initialised = False
         self._t_ns = None
@@ -457,6 +488,7 @@ class LugreEstimator:
                                self.tu.imu_yaw_rate_std ** 2])
         self.last_nis = math.nan
         self.elasticity = 0.0
+        self._v_theta = self.tu.mu_reference_speed
         self._innov_f = np.zeros(2)
 
     # ---- inputs ----------------------------------------------------------------------
@@ -477,16 +509,18 @@ class LugreEstimator:
             self._have_wheels = True
             self._w = np.stack([omega, np.zeros(4)], axis=1)
             self._wP = np.tile(np.diag([self.tu.wheel_speed_std ** 2, 100.0 ** 2]), (4, 1, 1))
+            self._w_eps = np.ones(4)
             self._w_t = t_ns
         else:
             dt = max((t_ns - self._w_t) * 1e-9, 0.0)
             self._w_t = t_ns
             _wheel_filter(self._w, self._wP, omega, dt, self.tu.wheel_speed_std ** 2,
-                          self.tu.wheel_jerk_std ** 2)
+                          self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
+                          self._w_eps)
         self._u[0:4] = self._w[:, 0]
         if not self._initialised:
             self._u_prev[0:4] = self._u[0:4]
-        self.TU[T_SW] = math.sqrt(float(np.mean(self._wP[:, 0, 0])))
+        self.TU[T_SWI:T_SWI + 4] = np.sqrt(self._wP[:, 0, 0])
 
     def steering(self, t_ns: int, road_wheel_angle: float) -> None:
         """Hold the front road-wheel angle, rad."""
@@ -562,8 +596,11 @@ class LugreEstimator:
             return None
         if not self._initialised:
             self._initialise(t_ns, yaw_rate)
+            self._u[7:9] = self._u_prev[7:9] = (ax, ay)
         elif (t_ns - self._t_ns) * 1e-9 > self.tu.reset_gap:
             self._reset(t_ns, yaw_rate)
+            self._u[7:9] = self._u_prev[7:9] = (ax, ay)
+        dt_imu = (t_ns - self._t_ns) * 1e-9
         self._predict_to(t_ns)
         kf = self.kf
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
@@ -592,12 +629,24 @@ class LugreEstimator:
             self._acc_f[:] = acc_new
             self._u[5:7] = acc_new
             self._u_prev[5:7] = acc_new
+            self._u[7:9] = (ax, ay)
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)
             self.counters.imu_updates += 1
         self._theta_lower_bound()
         self._least_slip_constraint()
+        self._track_theta_speed(dt_imu)
         return self.estimate(t_ns)
+
+    def _track_theta_speed(self, dt: float) -> None:
+        """The speed at which theta was learned: theta calibrates the model where the tyres
+        worked at their limit, and the model's peak depends on speed (Stribeck) where a
+        road's grip hardly does. The published peak is the model's at that speed, so that
+        it stays what the data showed as the car slows down or speeds up. It starts at
+        mu_reference_speed (where Table 2 and lugre-fit identify the tyre) and follows the
+        speed at the rate theta takes its gain, over about half a second."""
+        g = self._theta_weight() * min(max(dt, 0.0) / 0.5, 1.0)
+        self._v_theta += g * (abs(float(self.kf.x[VX])) - self._v_theta)
 
     def _least_slip_constraint(self) -> None:
         """Anti-lock brakes and traction control keep at least one wheel near rolling: when
@@ -641,6 +690,17 @@ class LugreEstimator:
         lin = 1.0 - self._theta_weight()
         return min(max(wx, 0.0), 1.0) * lin, min(max(wy, 0.0), 1.0) * lin
 
+    def _vx_weight(self) -> float:
+        """Share of the IMU's force innovations vx may take. The tyre model ties vx to the
+        wheel speeds well while the tyres work in their linear range; near the limit its
+        forces are least certain, and an innovation there is the model's error, not vx's:
+        vx then follows the measured acceleration alone (as an anti-lock reference speed
+        does), from utilisation vx_trust_util_off down."""
+        if not self.tu.vx_from_imu:
+            return 1.0
+        lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
+        return min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
+
     def _bias_weights(self):
         """Shares of the gain the accelerometer biases take: a bias is told apart from the
         tyre forces only while those are small and well modelled, so it fades out as the
@@ -662,6 +722,8 @@ class LugreEstimator:
             Kg[TH, :] *= theta_weight
         Kg[KX, :] *= stiffness_weights[0]
         Kg[KY, :] *= stiffness_weights[1]
+        if H.shape[0] == 3:
+            Kg[VX, 0:2] *= self._vx_weight()
         bx, by = self._bias_weights()
         Kg[BAX, :] *= bx
         Kg[BAY, :] *= by
@@ -732,11 +794,16 @@ class LugreEstimator:
         _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, mz)
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
-        mu, dmu = peak_mu(self.tp, theta, x[VX])
+        # The peak at the speed where the data told theta (see _track_theta_speed).
+        mu, dmu = peak_mu(self.tp, theta, self._v_theta)
         util = float(np.max(np.hypot(fx, fy) / (max(mu, 1e-3) * fz)))
+        # The vx trust (_vx_weight) asks how close the model works to its own limit now.
+        mu_now = peak_mu(self.tp, theta, abs(x[VX]))[0]
+        self._util = float(np.max(np.hypot(fx, fy) / (max(mu_now, 1e-3) * fz)))
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
-        shape = self.tu.shape_uncertainty * mu * max(1.0 - min(util, 1.0), 0.0)
+        u = min(util, 1.0)
+        shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
         mu_sigma = min(math.hypot(dmu * theta_sigma, shape), self.tu.mu_sigma_cap)
         cov = kf.P[np.ix_([VX, VY, R], [VX, VY, R])].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,

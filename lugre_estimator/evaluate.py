@@ -1,6 +1,11 @@
 """Run the estimator over a simulated scenario and score it against the truth.
 
     python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
+                                       [--params FILE | --own] [--markdown]
+
+``--own`` gives the estimator the car's own tyre the way a user (and the hidden
+evaluation) gets it: ``lugre-fit`` with default options on the simulated car's Magic
+Formula pure-slip curves at its nominal load. Without it the estimator has Table 2.
 
 Metrics, per scenario (after the first second): per-wheel Fx and Fy RMS error over the
 wheel's mean normal load, the model-free baseline's, mu coverage (truth within 2 sigma),
@@ -16,6 +21,28 @@ import numpy as np
 from . import sim
 from .ekf import LugreEstimator
 from .params import FilterTuning, TyreParams, VehicleParams, load_tyre
+
+
+def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
+    """lugre-fit (default options) on a simulated Magic Formula tyre's pure-slip curves at
+    its nominal load and 60 km/h, in Table 1's form (slip in %, slip angle in deg)."""
+    import math
+    import os
+    import tempfile
+
+    from . import fit
+    args = (f'{mf.bx / 100},{mf.cx},{mf.mux * mf.fz0},{mf.ex};'
+            f'{mf.by * math.pi / 180},{mf.cy},{mf.muy * mf.fz0},{mf.ey}')
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, 'own.yaml')
+        import contextlib
+        import io
+        with contextlib.redirect_stdout(io.StringIO()):
+            code = fit.main(['--mf', args, '--fz', str(mf.fz0), '--speed', '16.67',
+                             '--output', out])
+        if code != 0:
+            raise RuntimeError('lugre-fit failed on the simulated tyre')
+        return load_tyre(out)
 
 
 def run_estimator(run, tyre=None, tuning=None, vehicle=None):
@@ -78,6 +105,9 @@ def score(run, ests, wall=None):
     tfx, tfy, tfz = tr[keep][:, C['fx']], tr[keep][:, C['fy']], tr[keep][:, C['fz']]
     mfz = tfz.mean(0)
     ex = np.sqrt(np.mean((fx - tfx) ** 2, 0)) / mfz
+    mv = tr[keep][:, C['vx']] > 5.0
+    ex_mv = np.sqrt(np.mean((fx[mv] - tfx[mv]) ** 2, 0)) / tfz[mv].mean(0) if mv.any() \
+        else np.full(4, np.nan)
     ey = np.sqrt(np.mean((fy - tfy) ** 2, 0)) / mfz
     bfx, bfy = baseline(run, stamps[keep])
     bx = np.sqrt(np.mean((bfx - tfx) ** 2, 0)) / mfz
@@ -90,7 +120,7 @@ def score(run, ests, wall=None):
     util_t = np.max(np.hypot(tfx, tfy) / np.maximum(tfz, 1) / mu_t[:, None], 1)
     hard = util_t > 0.5
     nis = np.array([e.nis for e in ests])
-    res = dict(fx_err=ex, fy_err=ey, fx_base=bx, fy_base=by,
+    res = dict(fx_err=ex, fx_moving=ex_mv, fy_err=ey, fx_base=bx, fy_base=by,
                mu_cover=float(np.mean(np.abs(mu - mu_t) <= 2 * sig)),
                mu_err_hard=float(np.median((mu - mu_t)[hard])) if hard.any() else np.nan,
                sig_hard=float(np.median(sig[hard] / mu_t[hard])) if hard.any() else np.nan,
@@ -102,21 +132,44 @@ def score(run, ests, wall=None):
     return res
 
 
+def _range(a):
+    a = np.asarray(a) * 100
+    return f'{a.min():.1f}-{a.max():.1f}'
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
     ap.add_argument('--tyre', choices=('table1', 'sport'), default='table1',
                     help='the simulated car\'s Magic Formula tyre')
-    ap.add_argument('--params', help='parameters file whose tyre block the estimator uses '
-                    '(default Table 2), e.g. the output of lugre-fit')
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument('--params', help='parameters file whose tyre block the estimator uses '
+                     '(default Table 2), e.g. the output of lugre-fit')
+    src.add_argument('--own', action='store_true', help='the car\'s own tyre, fitted by '
+                     'lugre-fit to the simulated Magic Formula')
+    ap.add_argument('--markdown', action='store_true', help='one table row per scenario')
     args = ap.parse_args(argv)
-    tp = load_tyre(args.params) if args.params else None
     names = args.scenarios or list(sim.scenarios())
     car = sim.CarTruth() if args.tyre == 'table1' else sim.CarTruth(tyre=sim.SPORT_TYRE)
+    tp = load_tyre(args.params) if args.params else fitted_tyre(car.tyre) if args.own else None
+    if args.markdown:
+        print('| scenario | Fx error per wheel, % Fz (whole / v > 5) | Fy error, % Fz | '
+              'model-free Fx | μ: truth within 2σ | median μ error, working hard | '
+              'median σ/μ, working hard | μ at the end (truth) | vx RMS, m/s | mean NIS |')
+        print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for name in names:
         run = sim.simulate(sim.scenarios()[name], VehicleParams(), car)
         est, ests, wall = run_estimator(run, tyre=tp)
         s = score(run, ests, wall)
+        if args.markdown:
+            moving = f' / {_range(s["fx_moving"])}' if 'brake' in name else ''
+            hard = '-' if np.isnan(s['mu_err_hard']) else f'{s["mu_err_hard"]:+.3f}'
+            sig = '-' if np.isnan(s['sig_hard']) else f'{s["sig_hard"]:.2f}'
+            print(f'| {name} | {_range(s["fx_err"])}{moving} | {_range(s["fy_err"])} | '
+                  f'{_range(s["fx_base"])} | {100 * s["mu_cover"]:.0f} % | {hard} | {sig} | '
+                  f'{s["mu_end"]:.2f} ± {s["sig_end"]:.2f} ({s["mu_true_end"]:.2f}) | '
+                  f'{s["vx_err"]:.2f} | {s["nis"]:.2f} |')
+            continue
         print(f'{name:20s} Fx {np.round(s["fx_err"] * 100, 1)} (base '
               f'{np.round(s["fx_base"] * 100, 1)}) Fy {np.round(s["fy_err"] * 100, 1)} (base '
               f'{np.round(s["fy_base"] * 100, 1)}) %Fz | mu cover {s["mu_cover"]:.2f} '

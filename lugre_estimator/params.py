@@ -151,12 +151,30 @@ class FilterTuning:
                                'rad/s^3 per sqrt(Hz): high enough to follow anti-lock '
                                'cycles, low enough to average the sensor noise.', 0.0,
                                lo_open=True)
+    wheel_jerk_steady_std: float = _f(0.1, '[ADVANCED] Jerk noise of the wheel-speed '
+                                      'pre-filters while the wheels roll smoothly, rad/s^3 '
+                                      'per sqrt(Hz): averages the sensor noise, which at low '
+                                      'speed is a large slip. A manoeuvre detector on each '
+                                      'filter\'s innovations switches to wheel_jerk_std.',
+                                      0.0, lo_open=True)
     steering_std: float = _f(0.001, 'One-sigma road-wheel angle noise, rad; propagated into '
                              'the process noise.', 0.0, lo_open=True)
     velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
                              0.0, lo_open=True)
-    accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled body acceleration (wind, grade '
-                                  'changes), m/s^2 per sqrt(s).', 0.0, lo_open=True)
+    accel_process_std: float = _f(0.1, '[ADVANCED] Unmodelled body acceleration (wind, grade '
+                                  'changes), m/s^2 per sqrt(s). Small, so that a constant '
+                                  'accelerometer bias (grade, mounting) is learned instead of '
+                                  'absorbed by vx, which would then drift by the bias in '
+                                  'every braking.', 0.0, lo_open=True)
+    vx_from_imu: float = _f(1.0, '[ADVANCED] 1: vx integrates the measured acceleration '
+                            '(bias removed) and takes the tyre model\'s pull only while the '
+                            'tyres work in their linear range; 0: vx integrates the model\'s '
+                            'forces.', 0.0, 1.0)
+    vx_trust_util_on: float = _f(0.5, '[ADVANCED] Below this friction utilisation the IMU '
+                                 'innovations may correct vx fully (through the slips). -.',
+                                 0.0, 1.0)
+    vx_trust_util_off: float = _f(0.8, '[ADVANCED] Above this utilisation they do not '
+                                  'correct vx at all. -.', 0.0, 1.0, lo_open=True)
     yaw_accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled yaw acceleration, rad/s^2 '
                                       'per sqrt(s).', 0.0, lo_open=True)
     force_model_rel: float = _f(0.03, '[ADVANCED] Tyre-model mismatch per step: relative part '
@@ -220,6 +238,22 @@ class FilterTuning:
     shape_uncertainty: float = _f(0.15, 'Relative uncertainty of the peak friction that comes '
                                   'from the assumed tyre-curve shape, at low utilisation; it '
                                   'shrinks as the tyres approach their limit. -.', 0.0)
+    shape_uncertainty_limit: float = _f(0.04, 'Relative uncertainty of the peak friction left '
+                                        'at the limit when the tyre block is the car\'s own '
+                                        '(e.g. from lugre-fit): the fitted curve is not the '
+                                        'tyre. -.', 0.0)
+    shape_uncertainty_generic: float = _f(0.12, 'Relative uncertainty of the peak friction '
+                                          'left at the limit when the tyre block is Table 2\'s '
+                                          'generic defaults: a peak inferred from forces below '
+                                          'it depends on the shape assumed (up to about 0.2 mu '
+                                          'for passenger tyres). -.', 0.0)
+    mu_reference_speed: float = _f(16.67, 'Speed at which the published peak friction is '
+                                   'taken until the tyres first work at their limit, m/s; '
+                                   'from then on, the speed at which theta was learned. The '
+                                   'LuGre model\'s peak depends on speed (Stribeck), a '
+                                   'road\'s grip hardly does. 16.67 m/s = 60 km/h, where '
+                                   'Table 2 was identified and lugre-fit fits by default.',
+                                   0.0, lo_open=True)
     mu_sigma_cap: float = _f(1.0, 'Largest published sigma of mu, -.', 0.0, lo_open=True)
 
     def __post_init__(self):

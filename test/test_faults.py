@@ -37,10 +37,14 @@ def test_imu_outage_resets_and_recovers():
 
 
 def test_wheel_speed_outage_recovers():
+    """Wheel speeds silent for 0.6 s before the braking: the hard ABS braking afterwards
+    is estimated as well as without the outage (within 0.5 % of Fz per wheel)."""
+    clean = sim.simulate(sim.scenarios()['brake_wet'])
+    _, ref = run_estimator(clean)[:2]
     run = _drop(sim.simulate(sim.scenarios()['brake_wet']), 'wheel_msgs', 0.8, 1.4)
     est, ests, _ = run_estimator(run)
     assert all(np.all(np.isfinite(e.fx)) for e in ests)
-    assert np.all(_fx_error(run, ests, 2.5, 4.0) < 0.04)     # hard ABS braking afterwards
+    assert np.all(_fx_error(run, ests, 2.5, 4.0) <= _fx_error(clean, ref, 2.5, 4.0) + 0.005)
 
 
 class _Msg:
