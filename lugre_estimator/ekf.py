@@ -318,6 +318,25 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
 
 
 @njit(cache=True)
+def _inv3(S):
+    """Inverse of a 3x3 matrix (the IMU innovation covariance), by cofactors."""
+    a, b, c = S[0, 0], S[0, 1], S[0, 2]
+    d, e, f = S[1, 0], S[1, 1], S[1, 2]
+    g, h, k = S[2, 0], S[2, 1], S[2, 2]
+    A, B, C = e * k - f * h, f * g - d * k, d * h - e * g
+    det = a * A + b * B + c * C
+    out = np.empty((3, 3))
+    out[0, 0], out[1, 0], out[2, 0] = A / det, B / det, C / det
+    out[0, 1] = (c * h - b * k) / det
+    out[1, 1] = (a * k - c * g) / det
+    out[2, 1] = (b * g - a * h) / det
+    out[0, 2] = (b * f - c * e) / det
+    out[1, 2] = (c * d - a * f) / det
+    out[2, 2] = (a * e - b * d) / det
+    return out
+
+
+@njit(cache=True)
 def _joseph(x, P, Kg, H, Rm, y):
     """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place)."""
     n = x.size
@@ -462,7 +481,7 @@ class LugreEstimator:
         self.VP = V.pack(self.vp, self.tu.roll_front_share, self.tu.drag_coef)
         self.TP = tyre_mod.packed(self.tp)
         self.TU = _pack_tuning(self.tu)
-        peak_table(self.tp)                       # build once, up front
+        self._peak_tab = peak_table(self.tp)      # build once, up front
         #: Table 2's defaults are a generic tyre: its shape is not the car's.
         self.generic_tyre = self.tp == TyreParams()
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
@@ -614,7 +633,7 @@ class LugreEstimator:
         H, hx = self._H, self._hx
         PHT = kf.P @ H.T
         S = H @ PHT + self._R_imu
-        SI = np.linalg.inv(S)
+        SI = _inv3(S)
         y = z - hx
         nis = float(y @ SI @ y)
         self.last_nis = nis
@@ -766,7 +785,7 @@ class LugreEstimator:
         if need <= 0.05:
             return
         th = self.kf.x[TH]
-        mu, dmu = peak_mu(self.tp, th, self.kf.x[VX])
+        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]))
         if mu < need and dmu > 0:
             self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
 
@@ -795,16 +814,17 @@ class LugreEstimator:
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).
-        mu, dmu = peak_mu(self.tp, theta, self._v_theta)
-        util = float(np.max(np.hypot(fx, fy) / (max(mu, 1e-3) * fz)))
+        mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta)
+        used = float(np.max(np.hypot(fx, fy) / fz))
+        util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
-        mu_now = peak_mu(self.tp, theta, abs(x[VX]))[0]
-        self._util = float(np.max(np.hypot(fx, fy) / (max(mu_now, 1e-3) * fz)))
+        mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])))[0]
+        self._util = used / max(mu_now, 1e-3)
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
         u = min(util, 1.0)
         shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
         mu_sigma = min(math.hypot(dmu * theta_sigma, shape), self.tu.mu_sigma_cap)
-        cov = kf.P[np.ix_([VX, VY, R], [VX, VY, R])].copy()
+        cov = kf.P[VX:R + 1, VX:R + 1].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
                         mu, mu_sigma, min(util, 1.0), theta, theta_sigma, self.last_nis)

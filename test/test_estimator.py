@@ -316,3 +316,11 @@ def test_inputs_out_of_order_and_before_initialisation():
     est.wheel_speeds(1_005_000_000, np.full(4, 66.0))
     e = est.imu(1_010_000_000, 0.0, 0.0, 0.0)
     assert e is not None and abs(e.vx - 66.0 * 0.3) < 1e-3
+
+
+def test_inverse_of_the_innovation_covariance():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        A = rng.normal(size=(3, 3))
+        S = A @ A.T + np.diag([0.01, 0.01, 1e-5])
+        np.testing.assert_allclose(ekf._inv3(S) @ S, np.eye(3), atol=1e-8)
