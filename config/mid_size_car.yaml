@@ -129,6 +129,18 @@ lugre_estimator:
       theta_elasticity_off: 0.5
       # [ADVANCED] Above this elasticity theta takes its full Kalman gain.
       theta_elasticity_on: 0.8
+      # [ADVANCED] Below this speed the data stop moving theta (fully below half of it),
+      # m/s: the slips are mostly sensor noise there, and the LuGre model works in its
+      # static-friction regime.
+      theta_min_speed: 5.0
+      # Standstill: when every wheel and the estimated body move slower than this, m/s, the
+      # body velocity is taken as zero (a zero-velocity update). 0 to disable.
+      standstill_speed: 0.05
+      # Below this speed, m/s, the published per-wheel forces move from the tyre model's
+      # split to the load split of the same (IMU-anchored) sums, fully at half of it: the
+      # wheel speeds cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise is 0.15 %
+      # slip, several % of the load in force). 0 to disable.
+      split_speed: 3.0
       # [ADVANCED] Margin below |a|/g for the lower bound on the peak friction (the road
       # grips at least what the car uses).
       mu_bound_margin: 0.05

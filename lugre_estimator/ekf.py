@@ -461,6 +461,7 @@ class Counters:
     theta_reopened: int = 0
     resets: int = 0
     slip_constraint: int = 0
+    standstill_updates: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
 
@@ -654,8 +655,25 @@ class LugreEstimator:
             self.counters.imu_updates += 1
         self._theta_lower_bound()
         self._least_slip_constraint()
+        self._standstill_update()
         self._track_theta_speed(dt_imu)
         return self.estimate(t_ns)
+
+    def _standstill_update(self) -> None:
+        """Standstill: every wheel turns slower than ``standstill_speed`` (at its rolling
+        radius) and so does the estimated body. Then the body's velocity is zero (a
+        zero-velocity update, as inertial navigation does at rest), which keeps vx from
+        integrating the accelerometer's noise and bias into a creep. Counted."""
+        vs = self.tu.standstill_speed
+        x = self.kf.x
+        if vs <= 0 or abs(x[VX]) > vs or np.max(np.abs(self._u[0:4])) * self.vp.wheel_radius > vs:
+            return
+        H = np.zeros((2, N_STATE))
+        H[0, VX] = H[1, VY] = 1.0
+        Rm = np.eye(2) * (0.01 ** 2)
+        S = H @ self.kf.P @ H.T + Rm
+        self._update(np.array([-x[VX], -x[VY]]), H, S, Rm, 0.0, (0.0, 0.0))
+        self.counters.standstill_updates += 1
 
     def _track_theta_speed(self, dt: float) -> None:
         """The speed at which theta was learned: theta calibrates the model where the tyres
@@ -696,7 +714,11 @@ class LugreEstimator:
         forces hardly depend on theta and a tyre-shape mismatch would drag it; 1 where the
         forces are elastic in theta (near the limit). Between, linear in the elasticity."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
-        return min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
+        w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
+        # Below theta_min_speed the slips are mostly sensor noise and the model works in
+        # its static-friction regime, least like a tyre: the data do not move theta there.
+        v0 = self.tu.theta_min_speed
+        return w * min(max((abs(float(self.kf.x[VX])) - 0.5 * v0) / (0.5 * v0), 0.0), 1.0)
 
     def _stiffness_weights(self):
         """Shares of the gain the stiffness scales take, from the force the IMU shows in
@@ -809,6 +831,15 @@ class LugreEstimator:
         fz = self._fz.copy()
         fx = self._fw[:, 0].copy()
         fy = self._fw[:, 1].copy()
+        # Below split_speed the wheels' slips are mostly sensor noise (0.01 rad/s is 1 %
+        # slip at 0.3 m/s): the split between the wheels falls back towards the load split
+        # of the IMU-anchored sums, fully at half that speed.
+        vs = self.tu.split_speed
+        w = min(max((abs(float(x[VX])) - 0.5 * vs) / (0.5 * vs), 0.0), 1.0) if vs > 0 else 1.0
+        if w < 1.0:
+            share = fz / np.sum(fz)
+            fx = w * fx + (1.0 - w) * np.sum(fx) * share
+            fy = w * fy + (1.0 - w) * np.sum(fy) * share
         mz = np.empty(4)
         _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, mz)
         theta = float(x[TH])

@@ -220,6 +220,19 @@ class FilterTuning:
                                      'data do not move theta.', 0.0)
     theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
                                     'full Kalman gain.', 0.0, lo_open=True)
+    theta_min_speed: float = _f(5.0, '[ADVANCED] Below this speed the data stop moving '
+                                'theta (fully below half of it), m/s: the slips are mostly '
+                                'sensor noise there, and the LuGre model works in its '
+                                'static-friction regime.', 0.0)
+    standstill_speed: float = _f(0.05, 'Standstill: when every wheel and the estimated body '
+                                 'move slower than this, m/s, the body velocity is taken '
+                                 'as zero (a zero-velocity update). 0 to disable.', 0.0)
+    split_speed: float = _f(3.0, 'Below this speed, m/s, the published per-wheel forces move '
+                            'from the tyre model\'s split to the load split of the same '
+                            '(IMU-anchored) sums, fully at half of it: the wheel speeds '
+                            'cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise '
+                            'is 0.15 % slip, several % of the load in force). 0 to '
+                            'disable.', 0.0)
     mu_bound_margin: float = _f(0.05, '[ADVANCED] Margin below |a|/g for the lower bound on '
                                 'the peak friction (the road grips at least what the car '
                                 'uses).', 0.0)

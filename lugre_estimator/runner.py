@@ -182,7 +182,8 @@ class EstimatorRunner:
                   'velocity_updates': c.velocity_updates,
                   'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
-                  'slip_constraint': c.slip_constraint}
+                  'slip_constraint': c.slip_constraint,
+                  'standstill_updates': c.standstill_updates}
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
