@@ -129,6 +129,16 @@ lugre_estimator:
       theta_elasticity_off: 0.5
       # [ADVANCED] Above this elasticity theta takes its full Kalman gain.
       theta_elasticity_on: 0.8
+      # Divergence: when every IMU update is rejected by the gate for this long, s, the
+      # filter has left the data and restarts its fast states (counted as
+      # divergence_resets).
+      divergence_time: 0.5
+      # Divergence: when the NIS of the IMU updates, averaged over 0.25 s, exceeds this (3
+      # dof: 3 expected), the filter restarts its fast states.
+      divergence_nis: 30.0
+      # [ADVANCED] Divergence: a one-sigma of vx beyond this, m/s, restarts the fast states
+      # as well.
+      divergence_vx_std: 5.0
       # [ADVANCED] Below this speed the data stop moving theta (fully below half of it),
       # m/s: the slips are mostly sensor noise there, and the LuGre model works in its
       # static-friction regime.

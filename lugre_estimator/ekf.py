@@ -62,6 +62,7 @@ STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy
 # Packed tuning for the compiled prediction.
 T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN, T_QA = range(13)
 T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
+T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
@@ -73,7 +74,7 @@ def _pack_tuning(t: FilterTuning):
                      t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
                      t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
-                    + [t.wheel_speed_std] * 4)
+                    + [t.wheel_speed_std] * 4 + [0.0])
 
 
 @njit(cache=True)
@@ -207,6 +208,9 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
         # tyre model cannot pull off course where its forces are least certain.
         x_out[0] = vx + dt * (u0[7] - x[12] + r * vy)
     x_out[1] = vy + dt * (sfy / m - r * vx)
+    if TU[T_KINY] > 0.5:
+        # Steering unknown: the front slip angles are guesses, the accelerometer is not.
+        x_out[1] = vy + dt * (u0[8] - x[13] - r * vx)
     x_out[2] = r + dt * smz / VP[V.IZ]
     for col in range(17):
         F[0, col] = (1.0 if col == 0 else 0.0) + dt * dbody[0, col] / m
@@ -215,6 +219,14 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     F[0, 0] -= dt * 2 * VP[V.DRAG] * abs(vx) / m
     F[0, 1] += dt * r
     F[0, 2] += dt * vy
+    if TU[T_KINY] > 0.5:
+        for col in range(17):
+            F[1, col] = 0.0
+        F[1, 1] = 1.0
+        F[1, 0] = -dt * r
+        F[1, 2] = -dt * vx
+        F[1, 13] = -dt
+        Q[1, 1] += TU[T_QA] * dt * dt
     if TU[T_KIN] > 0.5:
         for col in range(17):
             F[0, col] = 0.0
@@ -462,6 +474,7 @@ class Counters:
     resets: int = 0
     slip_constraint: int = 0
     standstill_updates: int = 0
+    divergence_resets: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
 
@@ -492,6 +505,13 @@ class LugreEstimator:
         self._u = np.zeros(N_INPUT)              # held inputs
         self._u_prev = np.zeros(N_INPUT)
         self._util = 0.0
+        self._steer_t = None
+        self._steer_recovered = None
+        self._steer_stale = False
+        self._gated_since = None
+        self._slip_odd_since = None
+        self._nis_f = 0.0
+        self.last_divergence = ''
         self._have_wheels = False
         self._initialised = False
         self._t_ns = None
@@ -545,6 +565,13 @@ class LugreEstimator:
     def steering(self, t_ns: int, road_wheel_angle: float) -> None:
         """Hold the front road-wheel angle, rad."""
         self._u[4] = road_wheel_angle
+        self._steer_t = t_ns
+
+    def _steering_age(self) -> float:
+        """Seconds since the last steering message (0 before the first)."""
+        if self._steer_t is None or self._t_ns is None:
+            return 0.0
+        return max((self._t_ns - self._steer_t) * 1e-9, 0.0)
 
     def _initialise(self, t_ns: int, yaw_rate: float) -> None:
         x = np.zeros(N_STATE)
@@ -593,6 +620,17 @@ class LugreEstimator:
         if dt <= 0:
             return
         kf = self.kf
+        # A held steering angle grows uncertain with its age (a hand-wheel turns at up to
+        # about 0.5 rad/s of road-wheel angle): the process noise says so.
+        age = self._steering_age()
+        self.TU[T_SD] = math.hypot(self.tu.steering_std, 0.5 * max(age - 0.1, 0.0))
+        self.TU[T_KINY] = 1.0 if age > 0.1 else 0.0
+        if age > 0.1:
+            self._steer_stale = True
+            self._steer_recovered = None
+        elif self._steer_stale:
+            self._steer_stale = False
+            self._steer_recovered = t_ns
         self.elasticity = _predict(kf.x, self._u_prev, self._u, dt, self.VP, self.TP,
                                    self.TU, self._x1, self._F, self._Q, self._fz)
         kf.x = self._x1.copy()
@@ -643,9 +681,23 @@ class LugreEstimator:
         # Gated innovations count too: a persistent run of them is a changed road, not a
         # string of outliers (each is clipped, so that one spike cannot reopen theta).
         self._watch_innovation(y, S)
-        if nis > self.tu.gate_nis:
+        # Divergence watch: a fading average (0.25 s) of the NIS far beyond its 3 dof.
+        a = min(max(dt_imu, 0.0) / 0.25, 1.0)
+        self._nis_f += a * (min(nis, 100.0) - self._nis_f) if math.isfinite(nis) else 0.0
+        if self._nis_f > self.tu.divergence_nis:
+            self._recover(t_ns, yaw_rate, 'persistent_innovation')
+            return self.estimate(t_ns)
+        if nis > self.tu.gate_nis or not math.isfinite(nis):
             self.counters.imu_rejected_gate += 1
+            if self._gated_since is None:
+                self._gated_since = t_ns
+            elif (t_ns - self._gated_since) * 1e-9 > self.tu.divergence_time:
+                # Every IMU message rejected for divergence_time: not outliers, the filter
+                # has left the data. Restart the fast states (logged, counted).
+                self._recover(t_ns, yaw_rate, 'persistent_gating')
+                return self.estimate(t_ns)
         else:
+            self._gated_since = None
             self._acc_f[:] = acc_new
             self._u[5:7] = acc_new
             self._u_prev[5:7] = acc_new
@@ -657,17 +709,51 @@ class LugreEstimator:
         self._least_slip_constraint()
         self._standstill_update()
         self._track_theta_speed(dt_imu)
+        P = self.kf.P
+        if not (np.all(np.isfinite(self.kf.x)) and np.all(np.isfinite(P))) or \
+                P[VX, VX] > self.tu.divergence_vx_std ** 2:
+            self._recover(t_ns, yaw_rate, 'covariance')
         return self.estimate(t_ns)
+
+    def _recover(self, t_ns: int, yaw_rate: float, why: str) -> None:
+        """Divergence: restart the fast states as after an IMU gap; the slow ones too if
+        they are no longer finite. Counted in ``counters.divergence_resets`` and the last
+        cause kept in ``last_divergence``."""
+        slow = [TH, BAX, BAY, KX, KY, BR]
+        finite = np.all(np.isfinite(self.kf.x[slow])) and np.all(
+            np.isfinite(self.kf.P[np.ix_(slow, slow)]))
+        vx_old = float(self.kf.x[VX])
+        wheels = float(np.median(self._u[0:4])) * self.vp.wheel_radius
+        sliding = (math.isfinite(vx_old) and abs(wheels) < 0.5 * abs(vx_old)
+                   and math.hypot(self._acc_f[0], self._acc_f[1]) > 0.3 * V.G)
+        if finite:
+            self._t_ns = t_ns            # no gap to grow theta's variance by
+            self._reset(t_ns, yaw_rate)
+            self.counters.resets -= 1    # counted as a divergence, not as an input gap
+            if sliding:                  # locked wheels: they do not give the speed
+                self.kf.x[VX] = vx_old
+        else:
+            self._initialise(t_ns, yaw_rate)
+            self._zh[:] = 0.0
+        self._gated_since = None
+        self._slip_odd_since = None
+        self._nis_f = 0.0
+        self.counters.divergence_resets += 1
+        self.last_divergence = why
 
     def _standstill_update(self) -> None:
         """Standstill: every wheel turns slower than ``standstill_speed`` (at its rolling
         radius) and so does the estimated body. Then the body's velocity is zero (a
         zero-velocity update, as inertial navigation does at rest), which keeps vx from
-        integrating the accelerometer's noise and bias into a creep. Counted."""
+        integrating the accelerometer's noise and bias into a creep. Not while the body
+        accelerates (above 0.5 m/s^2): four locked wheels on a sliding car also stand
+        still. Counted."""
         vs = self.tu.standstill_speed
         x = self.kf.x
         if vs <= 0 or abs(x[VX]) > vs or np.max(np.abs(self._u[0:4])) * self.vp.wheel_radius > vs:
             return
+        if math.hypot(self._acc_f[0], self._acc_f[1]) > 0.5:
+            return                        # decelerating or sliding: locked wheels, not rest
         H = np.zeros((2, N_STATE))
         H[0, VX] = H[1, VY] = 1.0
         Rm = np.eye(2) * (0.01 ** 2)
@@ -696,7 +782,19 @@ class LugreEstimator:
             return
         smax = self.tu.max_least_slip
         s, wr, vwx = _least_slip(x, self._u, self.VP)
-        if abs(s) <= smax:
+        # Divergence: every wheel slips (|s| > 0.15) while the body hardly accelerates
+        # (< 0.1 g): forces the IMU would see are not there, so vx has left the wheels.
+        if abs(s) > 0.15 and math.hypot(self._acc_f[0], self._acc_f[1]) < 0.1 * V.G:
+            if self._slip_odd_since is None:
+                self._slip_odd_since = self._t_ns
+            elif (self._t_ns - self._slip_odd_since) * 1e-9 > 0.3:
+                self._recover(self._t_ns, float(x[R] + x[BR]), 'slip_without_force')
+                return
+        else:
+            self._slip_odd_since = None
+        if abs(s) <= smax or abs(s) > 0.5:
+            # Beyond 50 % the least-slipping wheel is locked or spinning freely: no ABS
+            # or traction control acts, and the accelerometer is the only speed reference.
             return
         # Speed of the wheel centre (along its heading) at which |slip| = smax.
         target_vwx = wr / (1.0 - smax) if s < 0 else wr * (1.0 - smax)
@@ -768,6 +866,15 @@ class LugreEstimator:
         bx, by = self._bias_weights()
         Kg[BAX, :] *= bx
         Kg[BAY, :] *= by
+        if self._steering_age() > 0.1 or (
+                self._steer_recovered is not None and self._t_ns is not None
+                and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0):
+            # Steering stale, or back for less than a second: the slip angles are guesses
+            # or still settling; learn nothing slow from them.
+            Kg[KY, :] = 0.0
+            Kg[BR, :] = 0.0
+            Kg[BAY, :] = 0.0
+            Kg[TH, :] = 0.0
         x = kf.x.copy()
         P = np.ascontiguousarray(kf.P)
         _joseph(x, P, np.ascontiguousarray(Kg), np.ascontiguousarray(H),

@@ -199,6 +199,14 @@ class LugreEstimatorNode(Node):
             return
         import time
         self._last_arrival = time.monotonic()
+        if self._queue and ns < self._max_stamp - self.runner.clock_jump_ns:
+            # The clock jumped back (a looped bag): feed the old time line, start anew.
+            self._drain(2 ** 62)
+            self._max_stamp, self._first_stamp = ns, None
+            self._latest = {k: None for k in self._latest}
+        elif ns < self._max_stamp - self.runner.clock_jump_ns:
+            self._max_stamp, self._first_stamp = ns, None
+            self._latest = {k: None for k in self._latest}
         heapq.heappush(self._queue, (ns, next(self._seq), kind, msg))
         self._max_stamp = max(self._max_stamp, ns)
         if self._first_stamp is None:
@@ -236,6 +244,8 @@ class LugreEstimatorNode(Node):
         for topic, values in outputs:
             self._pubs[topic].publish(fill(self._types[topic](), values))
             self.published += 1
+        while self.runner.notices:
+            self.get_logger().warning(self.runner.notices.pop(0))
 
     def publish_diagnostics(self):
         now = self.get_clock().now().nanoseconds

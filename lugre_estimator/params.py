@@ -220,6 +220,16 @@ class FilterTuning:
                                      'data do not move theta.', 0.0)
     theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
                                     'full Kalman gain.', 0.0, lo_open=True)
+    divergence_time: float = _f(0.5, 'Divergence: when every IMU update is rejected by the '
+                                'gate for this long, s, the filter has left the data and '
+                                'restarts its fast states (counted as divergence_resets).',
+                                0.0, lo_open=True)
+    divergence_nis: float = _f(30.0, 'Divergence: when the NIS of the IMU updates, averaged '
+                               'over 0.25 s, exceeds this (3 dof: 3 expected), the filter '
+                               'restarts its fast states.', 0.0, lo_open=True)
+    divergence_vx_std: float = _f(5.0, '[ADVANCED] Divergence: a one-sigma of vx beyond this, '
+                                  'm/s, restarts the fast states as well.', 0.0,
+                                  lo_open=True)
     theta_min_speed: float = _f(5.0, '[ADVANCED] Below this speed the data stop moving '
                                 'theta (fully below half of it), m/s: the slips are mostly '
                                 'sensor noise there, and the LuGre model works in its '

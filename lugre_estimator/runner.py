@@ -39,13 +39,22 @@ class EstimatorRunner:
     node_name : output topics live under ``/<node_name>/``.
     decimation : publish the estimate on every n-th IMU update.
     stale_timeout : an input older than this (s, in stamp time) is reported stale.
+    clock_jump : a stamp this much (s) older than its input's last one is a clock jump
+        (a looped bag under ``use_sim_time``, a restarted simulator): the estimator
+        starts afresh instead of rejecting every message from then on. Counted as
+        ``clock_jumps`` and reported in :attr:`notices`.
     """
 
     def __init__(self, vehicle: VehicleParams | None = None, tyre: TyreParams | None = None,
                  tuning: FilterTuning | None = None, node_name: str = 'lugre_estimator',
-                 decimation: int = 1, stale_timeout: float = 0.5):
+                 decimation: int = 1, stale_timeout: float = 0.5, clock_jump: float = 2.0):
         self.vehicle = vehicle or VehicleParams()
+        self._params = (tyre, tuning)
         self.est = LugreEstimator(self.vehicle, tyre, tuning)
+        self.clock_jump_ns = int(clock_jump * 1e9)
+        self.clock_jumps = 0
+        #: Human-readable events (clock jumps) for the node to log; drained by the caller.
+        self.notices: list[str] = []
         self.node_name = node_name
         self.decimation = max(int(decimation), 1)
         self.stale_ns = int(stale_timeout * 1e9)
@@ -76,9 +85,26 @@ class EstimatorRunner:
             self._reject(kind, 'zero_stamp')
             return None
         if st.last_ns is not None and ns < st.last_ns:
+            if st.last_ns - ns > self.clock_jump_ns:
+                self._restart_after_clock_jump(kind, ns, st.last_ns)
+                return ns
             self._reject(kind, 'stamp_backwards')
             return None
         return ns
+
+    def _restart_after_clock_jump(self, kind: str, ns: int, last_ns: int):
+        """Time went back by more than ``clock_jump``: a new run. The filter restarts
+        (nothing of the old run's state is right for the new time line); input statistics
+        keep their counts but forget their stamps."""
+        self.est = LugreEstimator(self.vehicle, *self._params)
+        for st in self.stats.values():
+            st.first_ns = st.last_ns = None
+        self.newest_ns = ns
+        self._last_diag_ns = None
+        self.last_estimate = None
+        self.clock_jumps += 1
+        self.notices.append(f'clock jumped back {(last_ns - ns) * 1e-9:.1f} s on {kind}: '
+                            'estimator restarted')
 
     def _reject(self, kind: str, reason: str):
         r = self.stats[kind].rejected
@@ -183,7 +209,8 @@ class EstimatorRunner:
                   'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint,
-                  'standstill_updates': c.standstill_updates}
+                  'standstill_updates': c.standstill_updates,
+                  'divergence_resets': c.divergence_resets, 'clock_jumps': self.clock_jumps}
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
@@ -198,6 +225,8 @@ class EstimatorRunner:
     def summary(self) -> dict:
         e = self.last_estimate
         return {'inputs': {k: s.count for k, s in self.stats.items()},
+                'clock_jumps': self.clock_jumps, 'resets': self.est.counters.resets,
+                'divergence_resets': self.est.counters.divergence_resets,
                 'rejected': {k: dict(s.rejected) for k, s in self.stats.items() if s.rejected},
                 'mu': None if e is None else e.mu, 'mu_sigma': None if e is None else e.mu_sigma}
 

@@ -96,6 +96,7 @@ class Scenario:
     drive_torque: callable = lambda t: 0.0
     mu_scale: callable = lambda t: 1.0
     abs_enabled: bool = True
+    wheel_mu: tuple = (1.0, 1.0, 1.0, 1.0)   # per-wheel friction factor (split mu), fl..rr
     description: str = ''
 
 
@@ -138,7 +139,8 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T):
 
 
 @njit(cache=True)
-def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out):
+def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out,
+              wheel_mu):
     """Integrate the car; write the truth at every step into ``out`` (n, 40)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
     L = a + b
@@ -210,7 +212,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
             denom = max(abs(vwx), 0.5)
             kappa = (wr - vwx) / denom
             tan_a = vwy / denom
-            fxs, fys = _tyre_forces(kappa, tan_a, fz[i], lam[k], T)
+            fxs, fys = _tyre_forces(kappa, tan_a, fz[i], lam[k] * wheel_mu[i], T)
             # Relaxation: first-order lag with time constant relax / speed (the speed
             # floored at 2 m/s: tyres are damped at low speed, where the lag vanishes).
             spd = max(math.sqrt(vwx * vwx + vwy * vwy), 2.0)
@@ -351,7 +353,8 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     lam = np.array([scn.mu_scale(x) for x in t])
     out = np.zeros((n, 36))
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
-              _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out)
+              _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out,
+              np.asarray(scn.wheel_mu, dtype=float))
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
     mu_peak = np.array([peaks[v] for v in lam])
     run = Run(scn, vehicle, car, out, [], [], [], mu_peak, t0_ns)

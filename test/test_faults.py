@@ -139,3 +139,95 @@ def test_imu_outlier_is_gated_and_does_not_move_the_estimate():
     after = r.last_estimate
     assert abs(after.vx - before.vx) < 0.01
     assert np.all(np.abs(after.fx - before.fx) < 0.01 * after.fz)
+
+
+def _messages(run, shift_ns=0):
+    """The run's inputs as (stamp, kind, message) in stamp order, duck-typed like rclpy's."""
+    out = []
+    for t, names, vel in run.wheel_msgs:
+        out.append((t + shift_ns, 'wheel_speeds',
+                    _Msg(t + shift_ns, name=list(names), velocity=list(vel), position=[])))
+    for t, angle in run.steer_msgs:
+        out.append((t + shift_ns, 'steering',
+                    _Msg(t + shift_ns, name=['steering'], position=[angle], velocity=[])))
+    for t, ax, ay, az, gx, gy, gz in run.imu_msgs:
+        m = _Msg(t + shift_ns, linear_acceleration=_vec(ax, ay, az),
+                 angular_velocity=_vec(gx, gy, gz))
+        out.append((t + shift_ns, 'imu', m))
+    out.sort(key=lambda e: (e[0], e[1]))
+    return out
+
+
+def _feed(r, msgs):
+    return [r.on_message(kind, m) for _, kind, m in msgs]
+
+
+def _forces(outputs):
+    return [m['wrench']['force']['x'] for out in outputs for tp, m in out
+            if tp.endswith('wheel_fl/wrench')]
+
+
+def test_a_looped_bag_restarts_the_estimator():
+    """use_sim_time with a looped bag: the clock jumps back. Rejecting every message as
+    'backwards' from then on would blind the node; instead it restarts once (counted,
+    noticed) and the second pass gives exactly the first pass's answers."""
+    msgs = _messages(sim.simulate(sim.scenarios()['step_steer']))
+    r = EstimatorRunner()
+    first = _forces(_feed(r, msgs))
+    second = _forces(_feed(r, msgs))
+    assert r.clock_jumps == 1 and len(r.notices) == 1 and 'clock jumped back' in r.notices[0]
+    assert len(first) > 1000 and second == first
+    assert sum(sum(s.rejected.values()) for s in r.stats.values()) <= 2   # the start only
+    levels = {name: v for _, name, _, v in r.diagnostic_statuses(msgs[-1][0])}
+    assert levels['lugre_estimator: filter']['clock_jumps'] == 1
+
+
+def test_small_reordering_is_dropped_not_a_restart():
+    """A message 10 ms older than its input's last one is out of order, not a clock jump."""
+    r = EstimatorRunner()
+    t = 1_700_000_000_000_000_000
+    r.on_message('wheel_speeds', _wheels(t))
+    r.on_message('imu', _imu(t + 20_000_000))
+    assert r.on_message('imu', _imu(t + 10_000_000)) == []
+    assert r.clock_jumps == 0 and r.stats['imu'].rejected == {'stamp_backwards': 1}
+
+
+def test_imu_silent_means_no_estimate_published():
+    """Policy: without the IMU the forces have no anchor (nothing pins their sums), so the
+    node publishes nothing rather than a guess; /diagnostics says the IMU is stale; the
+    wheel speeds and steering keep being taken, and publishing resumes with the IMU."""
+    run = _drop(sim.simulate(sim.scenarios()['cruise']), 'imu_msgs', 3.0, 6.0)
+    r = EstimatorRunner()
+    gap = []
+    for ns, kind, m in _messages(run):
+        out = r.on_message(kind, m)
+        if run.t0_ns + 3_000_000_000 <= ns < run.t0_ns + 6_000_000_000:
+            gap.extend(out)
+            if kind == 'wheel_speeds' and ns > run.t0_ns + 5_000_000_000 and not gap:
+                levels = {name: lv for lv, name, _, _ in r.diagnostic_statuses(ns)}
+                assert levels['lugre_estimator: input imu'] == WARN
+    assert gap == []
+    assert r.est.counters.resets == 1
+    assert r.stats['wheel_speeds'].count == len(run.wheel_msgs)
+    levels = {name: lv for lv, name, _, _ in r.diagnostic_statuses(r.newest_ns)}
+    assert levels['lugre_estimator: input imu'] == OK
+
+
+def test_steering_silent_holds_and_recovers():
+    """Steering silent for 1 s in the middle of a sine with dwell: the last angle is held
+    (stale on /diagnostics), nothing breaks, and a second after it returns the lateral
+    forces are as good as without the outage (within 1 % of Fz)."""
+    clean = sim.simulate(sim.scenarios()['sine_dwell'])
+    _, ref = run_estimator(clean)[:2]
+    run = _drop(sim.simulate(sim.scenarios()['sine_dwell']), 'steer_msgs', 2.0, 3.0)
+    est, ests, _ = run_estimator(run)
+    assert all(np.all(np.isfinite(e.fy)) for e in ests)
+
+    def fy_error(r, es):
+        st = np.array([e.stamp_ns for e in es]) - r.t0_ns
+        keep = st * 1e-9 > 4.0
+        tr = r.truth_at(st[keep])
+        fy = np.array([e.fy for e in es])[keep]
+        return np.sqrt(np.mean((fy - tr[:, C['fy']]) ** 2, 0)) / tr[:, C['fz']].mean(0)
+
+    assert np.all(fy_error(run, ests) <= fy_error(clean, ref) + 0.01)

@@ -1,0 +1,140 @@
+"""Driving regimes at the edge of the model (issue 6): standstill for minutes, creeping,
+reversing, locked wheels at speed, one wheel spinning on ice; and filter divergence.
+Truth from the Magic Formula simulator, never from the estimator's own model."""
+import numpy as np
+import pytest
+
+from lugre_estimator import ekf, sim
+from lugre_estimator.evaluate import run_estimator
+
+C = sim.COLS
+S = sim.Scenario
+
+
+def _run(scn):
+    run = sim.simulate(scn)
+    est, ests, _ = run_estimator(run)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    return run, est, ests, st * 1e-9, run.truth_at(st)
+
+
+def _healthy(est, ests):
+    for e in ests:
+        for arr in (e.fx, e.fy, e.fz, e.mz, e.velocity_cov):
+            assert np.all(np.isfinite(arr))
+        assert np.isfinite(e.mu) and np.isfinite(e.mu_sigma)
+    P = est.kf.P
+    assert np.allclose(P, P.T) and np.min(np.linalg.eigvalsh(P)) > 0
+
+
+def _per_wheel(ests, tr, keep, comp='fx'):
+    f = np.array([getattr(e, comp) for e in ests])[keep]
+    return np.sqrt(np.mean((f - tr[keep][:, C[comp]]) ** 2, 0)) / tr[keep][:, C['fz']].mean(0)
+
+
+def test_standstill_for_minutes():
+    """Three minutes parked, the IMU biased: no creep, no phantom forces, mu honest."""
+    run, est, ests, t, tr = _run(S('standstill', 180.0, 0.0, lambda t: 0.0))
+    _healthy(est, ests)
+    vx = np.array([e.vx for e in ests])
+    assert np.max(np.abs(vx)) < 0.02
+    assert np.all(_per_wheel(ests, tr, t > 1.0) < 0.01)
+    assert np.all(_per_wheel(ests, tr, t > 1.0, 'fy') < 0.01)
+    assert ests[-1].mu_sigma >= 0.15                    # nothing learned about the road
+    assert est.counters.standstill_updates > 1000
+    assert est.counters.resets == est.counters.divergence_resets == 0
+
+
+def test_creeping_below_half_a_metre_per_second():
+    run, est, ests, t, tr = _run(S('creep', 30.0, 0.3, lambda t: 0.0,
+                                   speed_target=lambda t: 0.3))
+    _healthy(est, ests)
+    keep = t > 1.0
+    vx = np.array([e.vx for e in ests])[keep]
+    assert np.max(np.abs(vx - tr[keep][:, C['vx']])) < 0.02
+    assert np.all(_per_wheel(ests, tr, keep) < 0.02)
+
+
+def test_reversing():
+    run, est, ests, t, tr = _run(S('reverse', 10.0, -3.0, lambda t: 0.0,
+                                   speed_target=lambda t: -3.0))
+    _healthy(est, ests)
+    keep = t > 1.0
+    vx = np.array([e.vx for e in ests])[keep]
+    assert np.max(np.abs(vx - tr[keep][:, C['vx']])) < 0.03 and np.all(vx < -2.9)
+    assert np.all(_per_wheel(ests, tr, keep) < 0.04)
+
+
+def test_locked_wheels_at_speed():
+    """A panic stop without ABS from 25 m/s: all four wheels lock and the car slides. vx
+    must follow the accelerometer, not the stopped wheels (neither the least-slip
+    constraint nor the standstill update may act), and the sliding forces are right."""
+    run, est, ests, t, tr = _run(S('lock', 5.0, 25.0, lambda t: 0.0, abs_enabled=False,
+                                   brake_demand=lambda t: 14.0 if t > 1.5 else 0.0))
+    _healthy(est, ests)
+    sliding = (t > 2.0) & (tr[:, C['vx']] > 3.0)
+    assert np.all(tr[sliding][:, C['kappa']] < -0.99)                 # locked indeed
+    vx = np.array([e.vx for e in ests])
+    assert np.sqrt(np.mean((vx[sliding] - tr[sliding][:, C['vx']]) ** 2)) < 0.2
+    assert np.all(_per_wheel(ests, tr, sliding) < 0.05)
+    # A sliding tyre shows its locked friction, a lower bound of the peak: mu stays above
+    # what the car uses and errs low, not high.
+    mu = np.array([e.mu for e in ests])[sliding]
+    used = np.max(np.abs(tr[sliding][:, C['fx']]) / tr[sliding][:, C['fz']], 1)
+    assert np.all(mu >= used - 0.05) and np.median(mu - run.mu_peak[-1]) <= 0.05
+    assert est.counters.divergence_resets == 0 and est.counters.standstill_updates == 0
+
+
+def test_one_wheel_spinning_on_ice():
+    """Split mu: full throttle (front drive) with the front-left wheel on ice (15 % of the
+    road's friction): it spins up to 165 % slip. vx stays on the others, nothing breaks,
+    and the single road friction estimate errs low (a split road is not a grippy one)."""
+    run, est, ests, t, tr = _run(S('split', 7.0, 3.0, lambda t: 0.0,
+                                   drive_torque=lambda t: 800.0 if t > 1.0 else 0.0,
+                                   wheel_mu=(0.15, 1.0, 1.0, 1.0)))
+    _healthy(est, ests)
+    keep = t > 1.0
+    assert tr[keep][:, C['kappa']][:, 0].max() > 1.0                 # it does spin
+    vx = np.array([e.vx for e in ests])[keep]
+    assert np.sqrt(np.mean((vx - tr[keep][:, C['vx']]) ** 2)) < 0.05
+    mu = np.array([e.mu for e in ests])[keep]
+    assert np.median(mu) < run.mu_peak[-1]
+    s = np.array([np.sum(e.fx) for e in ests])[keep]
+    assert np.sqrt(np.mean((s - tr[keep][:, C['fx']].sum(1)) ** 2)) < 0.02 * 1500 * sim.G
+
+
+@pytest.mark.parametrize('corrupt', ['velocity', 'nan'])
+def test_divergence_is_detected_and_recovered(corrupt):
+    """A filter knocked off the data (vx 8 m/s wrong, or a NaN in its covariance) while
+    cruising: detected (every wheel slipping 30 % with no force on the IMU for 0.3 s, or
+    a non-finite covariance),
+    restarted once, accurate again a second later; never a non-finite output."""
+    run = sim.simulate(sim.scenarios()['cruise'])
+    hit = run.t0_ns + 4_000_000_000
+    orig = ekf.LugreEstimator.imu
+    state = {'done': False}
+
+    def imu(self, t, *a):
+        if not state['done'] and t >= hit and self._initialised:
+            state['done'] = True
+            if corrupt == 'velocity':
+                self.kf.x[ekf.VX] += 8.0
+            else:
+                self.kf.P[ekf.VX, ekf.VX] = float('nan')
+        return orig(self, t, *a)
+
+    ekf.LugreEstimator.imu = imu
+    try:
+        est, ests, _ = run_estimator(run)
+    finally:
+        ekf.LugreEstimator.imu = orig
+    assert state['done'] and est.counters.divergence_resets == 1
+    assert est.last_divergence == ('slip_without_force' if corrupt == 'velocity'
+                                   else 'covariance')
+    _healthy(est, ests)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(st)
+    after = st * 1e-9 > 5.5
+    vx = np.array([e.vx for e in ests])[after]
+    assert np.max(np.abs(vx - tr[after][:, C['vx']])) < 0.1
+    assert np.all(_per_wheel(ests, tr, after) < 0.025)
