@@ -31,3 +31,21 @@ def test_every_shipped_config_loads(root):
     for name in os.listdir(os.path.join(root, 'config')):
         path = os.path.join(root, 'config', name)
         load_vehicle(path), load_tyre(path), load_tuning(path)
+
+
+def test_every_fault_row_names_a_test_that_exists(root):
+    """docs/faults.md: no row without a test, and every test it names is real."""
+    import re
+    text = open(os.path.join(root, 'docs', 'faults.md'), encoding='utf-8').read()
+    rows = [line for line in text.splitlines()
+            if line.startswith('| ') and not line.startswith('| fault') and '---' not in line]
+    assert len(rows) >= 20
+    current = None
+    for row in rows:
+        cell = row.rstrip(' |').split('|')[-1]
+        refs = re.findall(r'(test_\w+\.py)?::(test_\w+)', cell)
+        assert refs or cell.strip().startswith('same'), row
+        for f, n in refs:
+            current = f or current
+            src = open(os.path.join(root, 'test', current), encoding='utf-8').read()
+            assert f'def {n}(' in src, (current, n)
