@@ -436,12 +436,6 @@ def peak_table(tp: TyreParams):
     return thetas, speeds, table
 
 
-def peak_mu(tp: TyreParams, theta: float, speed: float):
-    """(mu_peak, d mu_peak / d theta) by bilinear interpolation of :func:`peak_table`."""
-    mu, d = _interp_peak(*peak_table(tp), float(theta), float(speed))
-    return float(mu), float(d)
-
-
 @dataclass
 class Estimate:
     """One published estimate. Forces in the wheel frames, road on tyre (INTERFACE.md)."""
@@ -595,7 +589,7 @@ class LugreEstimator:
         self._u_prev[:] = self._u
         self._initialised = True
 
-    def _reset(self, t_ns: int, yaw_rate: float) -> None:
+    def _reset(self, t_ns: int, yaw_rate: float, count: bool = True) -> None:
         """After an IMU gap longer than ``reset_gap`` predicting across it would be
         fiction: start the fast states afresh (body velocity from the wheels, tyre states
         at rest) and keep what changes slowly (theta, biases, stiffness scales), with its
@@ -611,7 +605,7 @@ class LugreEstimator:
         kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
-        self.counters.resets += 1
+        self.counters.resets += int(count)
 
     # ---- filter ----------------------------------------------------------------------
 
@@ -728,8 +722,7 @@ class LugreEstimator:
                    and math.hypot(self._acc_f[0], self._acc_f[1]) > 0.3 * V.G)
         if finite:
             self._t_ns = t_ns            # no gap to grow theta's variance by
-            self._reset(t_ns, yaw_rate)
-            self.counters.resets -= 1    # counted as a divergence, not as an input gap
+            self._reset(t_ns, yaw_rate, count=False)   # a divergence, not an input gap
             if sliding:                  # locked wheels: they do not give the speed
                 self.kf.x[VX] = vx_old
         else:

@@ -14,6 +14,11 @@ the signed mu error while the tyres work hard, and the mean NIS of the IMU updat
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
+import math
+import os
+import tempfile
 import time
 
 import numpy as np
@@ -26,17 +31,11 @@ from .params import FilterTuning, TyreParams, VehicleParams, load_tyre
 def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
     """lugre-fit (default options) on a simulated Magic Formula tyre's pure-slip curves at
     its nominal load and 60 km/h, in Table 1's form (slip in %, slip angle in deg)."""
-    import math
-    import os
-    import tempfile
-
     from . import fit
     args = (f'{mf.bx / 100},{mf.cx},{mf.mux * mf.fz0},{mf.ex};'
             f'{mf.by * math.pi / 180},{mf.cy},{mf.muy * mf.fz0},{mf.ey}')
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, 'own.yaml')
-        import contextlib
-        import io
         with contextlib.redirect_stdout(io.StringIO()):
             code = fit.main(['--mf', args, '--fz', str(mf.fz0), '--speed', '16.67',
                              '--output', out])

@@ -87,6 +87,8 @@ class FitResult:
     notes: list = field(default_factory=list)
     cost: float = 0.0
     nfev: int = 0
+    source: str = ''                 # what was fitted, for the report
+    ignored: dict | None = None      # .tir coefficients not used, by reason
 
 
 # --------------------------------------------------------------------------------------

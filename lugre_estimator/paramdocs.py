@@ -58,5 +58,29 @@ def markdown() -> str:
     return '\n'.join(lines)
 
 
+def estimator_block() -> str:
+    """The commented ``estimator`` block of config/mid_size_car.yaml, from the dataclass."""
+    import textwrap
+    lines = ['    estimator:']
+    for f in dataclasses.fields(FilterTuning):
+        lines += ['      # ' + line for line in textwrap.wrap(f.metadata['doc'], 84)]
+        lines.append(f'      {f.name}: {f.default!r}')
+    return '\n'.join(lines) + '\n'
+
+
+def update_config(path: str) -> None:
+    """Rewrite the estimator block of a commented parameters file in place."""
+    with open(path, encoding='utf-8') as f:
+        text = f.read()
+    i = text.index('    estimator:\n')
+    j = text.index('\n    # Input topics')
+    with open(path, 'w', encoding='utf-8') as f:
+        f.write(text[:i] + estimator_block() + text[j:])
+
+
 if __name__ == '__main__':
-    print(markdown(), end='')
+    import sys
+    if sys.argv[1:2] == ['--config']:
+        update_config(sys.argv[2])
+    else:
+        print(markdown(), end='')

@@ -19,6 +19,12 @@ def test_shipped_config_loads_to_the_defaults(root):
     assert load_tuning(path) == FilterTuning()
 
 
+def test_shipped_config_estimator_block_is_current(root):
+    text = open(os.path.join(root, 'config', 'mid_size_car.yaml'), encoding='utf-8').read()
+    assert paramdocs.estimator_block() in text, \
+        'run: python -m lugre_estimator.paramdocs --config config/mid_size_car.yaml'
+
+
 def test_shipped_config_documents_every_parameter(root):
     import dataclasses
     text = open(os.path.join(root, 'config', 'mid_size_car.yaml'), encoding='utf-8').read()
