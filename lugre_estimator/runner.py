@@ -29,6 +29,10 @@ class InputStats:
     first_ns: int | None = None
     last_ns: int | None = None
     rejected: dict = field(default_factory=dict)
+    #: Parts of accepted messages that were ignored (unknown joint names, a frame_id that
+    #: changed mid-stream), counted by reason.
+    ignored: dict = field(default_factory=dict)
+    frame_id: str | None = None
 
 
 class EstimatorRunner:
@@ -106,6 +110,24 @@ class EstimatorRunner:
         self.notices.append(f'clock jumped back {(last_ns - ns) * 1e-9:.1f} s on {kind}: '
                             'estimator restarted')
 
+    def _ignore(self, kind: str, reason: str, n: int = 1):
+        r = self.stats[kind].ignored
+        r[reason] = r.get(reason, 0) + n
+
+    def _note_names_and_frame(self, kind: str, msg, known):
+        """Inputs are taken in the body frame whatever their frame_id says; a frame_id that
+        changes mid-stream, and joint names other than the known ones, are counted."""
+        st = self.stats[kind]
+        frame = str(getattr(msg.header, 'frame_id', '') or '')
+        if st.frame_id is None:
+            st.frame_id = frame
+        elif frame != st.frame_id:
+            self._ignore(kind, 'frame_change')
+        if known:
+            extra = sum(1 for n in getattr(msg, 'name', ()) if n not in known)
+            if extra:
+                self._ignore(kind, 'unknown_name', extra)
+
     def _reject(self, kind: str, reason: str):
         r = self.stats[kind].rejected
         r[reason] = r.get(reason, 0) + 1
@@ -125,11 +147,13 @@ class EstimatorRunner:
         try:
             if kind == 'wheel_speeds':
                 omega = convert.wheel_speeds(msg)
+                self._note_names_and_frame(kind, msg, convert.WHEEL_NAMES)
                 self._seen(kind, ns)
                 self.est.wheel_speeds(ns, omega)
                 return []
             if kind == 'steering':
                 angle = convert.steering(msg, self.vehicle.steering_ratio)
+                self._note_names_and_frame(kind, msg, ('steering',))
                 self._seen(kind, ns)
                 self.est.steering(ns, angle)
                 return []
@@ -143,6 +167,7 @@ class EstimatorRunner:
                 return []
             if kind == 'imu':
                 ax, ay, gz = convert.imu(msg)
+                self._note_names_and_frame(kind, msg, ())
                 self._seen(kind, ns)
                 est = self.est.imu(ns, ax, ay, gz)
                 if est is None:
@@ -189,6 +214,7 @@ class EstimatorRunner:
             st = self.stats[kind]
             values = {'messages': st.count}
             values.update({f'rejected_{k}': v for k, v in sorted(st.rejected.items())})
+            values.update({f'ignored_{k}': v for k, v in sorted(st.ignored.items())})
             if st.last_ns is None:
                 level = OK if kind == 'velocity' else ERROR
                 msg = 'no data (optional)' if kind == 'velocity' else 'no data'

@@ -231,3 +231,23 @@ def test_steering_silent_holds_and_recovers():
         return np.sqrt(np.mean((fy - tr[:, C['fy']]) ** 2, 0)) / tr[:, C['fz']].mean(0)
 
     assert np.all(fy_error(run, ests) <= fy_error(clean, ref) + 0.01)
+
+
+def test_unknown_names_and_frame_changes_are_ignored_and_counted():
+    """A JointState with an extra joint, and an IMU whose frame_id changes: the data are
+    used (matched by name; body frame assumed), the oddities counted on /diagnostics."""
+    r = EstimatorRunner()
+    t = 1_700_000_000_000_000_000
+    names = ('wheel_fl', 'spare', 'wheel_fr', 'wheel_rl', 'wheel_rr')
+    r.on_message('wheel_speeds', _wheels(t, names=names, vel=[60.0, 1.0, 60.0, 60.0, 60.0]))
+    first = _imu(t + 5_000_000)
+    first.header.frame_id = 'imu_link'
+    assert r.on_message('imu', first)
+    moved = _imu(t + 10_000_000)
+    moved.header.frame_id = 'base_link'
+    assert r.on_message('imu', moved)
+    assert r.stats['wheel_speeds'].ignored == {'unknown_name': 1}
+    assert r.stats['imu'].ignored == {'frame_change': 1}
+    assert abs(r.last_estimate.vx - 60.0 * 0.3) < 0.01           # the spare is not a wheel
+    values = {name: v for _, name, _, v in r.diagnostic_statuses(t + 10_000_000)}
+    assert values['lugre_estimator: input wheel_speeds']['ignored_unknown_name'] == 1

@@ -167,6 +167,13 @@ def test_file_convention_with_positive_cornering_stiffness_is_undone(tmp_path):
 def test_output_feeds_the_other_tools(tmp_path):
     code, out = run_fit(tmp_path, '--tir', TIR52, '--base', 'config/small_robot_car.yaml')
     assert code == 0
+    import io
+    from lugre_estimator.replay import replay
+    alone = tmp_path / 'alone.yaml'                  # a tyre block and nothing else
+    assert fit_cli.main(['--tir', TIR61, '--output', str(alone)]) == 0
+    assert replay('bags/cruise.mcap', str(alone), str(tmp_path / 'out.mcap'),
+                  progress=False, stream=io.StringIO()) == 0
+    assert (tmp_path / 'out.mcap').stat().st_size > 10000
     assert load_vehicle(str(out)) == load_vehicle('config/small_robot_car.yaml')
     assert load_tyre(str(out)).sigma0_x != TyreParams().sigma0_x
     assert curves_cli.main(['--params', str(out), '--speed', '10', '--fz', '3000', '--sweep',
