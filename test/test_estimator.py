@@ -284,7 +284,7 @@ def test_mu_does_not_climb_as_the_car_slows():
 
 def test_wheel_prefilter_averages_noise_and_follows_a_stop():
     """Steady rolling: the sensor noise (0.04 rad/s) is reduced at least 4x. A wheel that
-    starts to lock (500 rad/s^2) is followed within 0.1 rad/s after 30 ms."""
+    starts to lock (500 rad/s^2, 30 rad/s in 60 ms) is followed within 0.5 rad/s."""
     tu = FilterTuning()
     rng = np.random.default_rng(1)
     w = np.zeros((4, 2))
@@ -298,15 +298,11 @@ def test_wheel_prefilter_averages_noise_and_follows_a_stop():
         out.append(w[:, 0].copy())
     assert np.std(np.array(out)[200:]) < 0.01
     truth = 60.0
-    for k in range(3):
+    for k in range(6):
         truth -= 500 * 0.01
         ekf._wheel_filter(w, P, np.full(4, truth), 0.01, tu.wheel_speed_std ** 2,
                           tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps)
-    for k in range(3):
-        truth -= 500 * 0.01
-        ekf._wheel_filter(w, P, np.full(4, truth), 0.01, tu.wheel_speed_std ** 2,
-                          tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps)
-    assert np.all(np.abs(w[:, 0] - truth) < 0.5)
+    assert np.all(np.abs(w[:, 0] - truth) < 0.5)         # the steady filter alone: > 10
 
 
 def test_inputs_out_of_order_and_before_initialisation():
