@@ -103,7 +103,8 @@ _LENGTH = {'meter': 1.0, 'meters': 1.0, 'metre': 1.0, 'm': 1.0, 'mm': 1e-3,
 _FORCE = {'newton': 1.0, 'newtons': 1.0, 'n': 1.0, 'kn': 1e3, 'kilonewton': 1e3}
 _TIME = {'second': 1.0, 'seconds': 1.0, 's': 1.0, 'sec': 1.0, 'millisecond': 1e-3, 'ms': 1e-3,
          'hour': 3600.0, 'h': 3600.0}
-_PRESSURE = {'pascal': 1.0, 'pa': 1.0, 'kpa': 1e3, 'bar': 1e5, 'mpa': 1e6, 'psi': 6894.757}
+_PRESSURE = {'pascal': 1.0, 'pa': 1.0, 'kpa': 1e3, 'kpascal': 1e3, 'bar': 1e5, 'mpa': 1e6,
+             'psi': 6894.757}
 
 #: Coefficients this module evaluates (at zero camber and turn slip).
 USED_FX = ('PCX1', 'PDX1', 'PDX2', 'PEX1', 'PEX2', 'PEX3', 'PEX4', 'PKX1', 'PKX2', 'PKX3',
@@ -114,7 +115,8 @@ USED_FY = ('PCY1', 'PDY1', 'PDY2', 'PEY1', 'PEY2', 'PEY3', 'PKY1', 'PKY2', 'PKY4
            'LCY', 'LMUY', 'LEY', 'LKY', 'LHY', 'LVY')
 USED_MZ = ('QBZ1', 'QBZ2', 'QBZ3', 'QBZ9', 'QBZ10', 'QCZ1', 'QDZ1', 'QDZ2', 'QDZ6', 'QDZ7',
            'QEZ1', 'QEZ2', 'QEZ3', 'QEZ4', 'QHZ1', 'QHZ2', 'PPZ1', 'LTR', 'LRES')
-USED_COMMON = ('FNOMIN', 'LONGVL', 'UNLOADED_RADIUS', 'INFLPRES', 'NOMPRES', 'LFZO', 'FITTYP',
+USED_COMMON = ('FNOMIN', 'LONGVL', 'UNLOADED_RADIUS', 'INFLPRES', 'NOMPRES', 'LFZO', 'LFZ0',
+               'FITTYP',
                'LAMU', 'FILE_VERSION')
 
 #: Why the rest is not used, by name pattern (first match wins).
@@ -134,7 +136,7 @@ IGNORED_REASONS = (
      r'Q_RA\d|Q_RB\d|Q_FCX\d*|Q_FCY\d*|VERTICAL_.*|BOTTOM_.*|MASS|IXX|IYY|IZZ|WIDTH|RIM_.*|'
      r'ASPECT_RATIO|LONGITUDINAL_STIFFNESS|LATERAL_STIFFNESS|YAW_STIFFNESS|.*_DAMPING|'
      r'.*_STIFFNESS|.*_RADIUS|KPUMIN|KPUMAX|ALPMIN|ALPMAX|CAMMIN|CAMMAX|FZMIN|FZMAX|'
-     r'PRESMIN|PRESMAX|VXLOW|LFZ0)$',
+     r'PRESMIN|PRESMAX|VXLOW)$',
      'vertical, structural and range data (not used by the steady-state fit)'),
 )
 
@@ -351,6 +353,8 @@ def load_tir(path: str, pressure: float | None = None) -> TirTyre:
     if angle not in ('radian', 'radians', 'rad'):
         raise TirError(f'{path}: [UNITS] ANGLE = {angle!r}: only radians are supported')
     v = dict(values)
+    if 'LFZO' not in v and isinstance(v.get('LFZ0'), float):
+        v['LFZO'] = v['LFZ0']          # written with a zero in some files
     fitttyp = v.get('FITTYP')
     fmt = str(v.get('PROPERTY_FILE_FORMAT', '')).upper()
     if isinstance(fitttyp, float):

@@ -273,3 +273,18 @@ def test_readme_shows_the_report_the_fixture_gives(tmp_path, capsys):
                if line.startswith(('Fx braking', 'Fy cornering', 'Mz cornering'))]
     readme = open('README.md').read()
     assert len(printed) == 3 and all(line in readme for line in printed), printed
+
+
+def test_rated_load_scaling_written_either_way(tmp_path):
+    """LFZO (often 0.8 in real files, and spelt LFZ0 in some) moves the rated load:
+    at FNOMIN the load increment is 1/LFZO - 1 and the peak is (PDX1 + PDX2 dfz) Fz."""
+    text = open(TIR52).read()
+    for key in ('LFZO', 'LFZ0'):
+        f = tmp_path / f'{key}.tir'
+        f.write_text(text.replace('LFZO\t= 1.0', f'{key}\t= 0.8'))
+        t = mf.load_tir(str(f))
+        dfz = 1 / 0.8 - 1
+        peak = np.max(np.abs(t.fx0(np.linspace(-1, 0, 20001))))
+        assert peak == pytest.approx((1.2541 - 0.0812 * dfz) * 5000 + abs(-1.2e-5 * 5000),
+                                     rel=1e-4), key
+        assert 'LFZ0' not in str(mf.ignored_coefficients(t))
