@@ -1,6 +1,6 @@
 """The estimator: the lumped LuGre model of four wheels inside an Extended Kalman Filter.
 
-State vector x (named indices below), n = 14:
+State vector x (named indices below), n = 17:
 
     VX, VY   body velocity at the CG, m/s          (body axes, x forward, y left)
     R        yaw rate, rad/s
@@ -20,14 +20,17 @@ are elastic in it (near the limit).
 The aligning-moment state zhat_y of each wheel is propagated beside the filter with the
 same exact step (it does not feed back into the body or the IMU), as is nothing else.
 
-Inputs, held between their messages: the four wheel spin rates, the front road-wheel angle
-and (for the load transfer) the bias-corrected, lightly filtered accelerations.
+Inputs, held between their messages (``N_INPUT``): the four pre-filtered wheel spin rates,
+the front road-wheel angle, the bias-corrected, lightly filtered accelerations (for the
+load transfer) and the raw accelerations (for the kinematics of vx, and of vy while the
+steering is stale).
 
 Prediction (to every IMU stamp): each wheel's tyre states advance with the exact
 linear-hold step of :func:`lugre_estimator._kernels.step_linear` between the inputs held
 at the previous and the current stamp; the body then advances with the forces of the
 new tyre states (Newton-Euler in body axes, :mod:`lugre_estimator.vehicle`), a
-semi-implicit step that stays stable at any speed. The Jacobian combines per-wheel
+semi-implicit step that stays stable at any speed; vx integrates the bias-corrected
+accelerometer instead (``vx_from_imu``). The Jacobian combines per-wheel
 central differences of the tyre step with the analytic kinematics and force sums. The
 noise of the inputs (wheel speeds, steering) is propagated into the process noise through
 the same derivatives.
@@ -61,6 +64,7 @@ STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy
 
 # Packed tuning for the compiled prediction.
 T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN, T_QA = range(13)
+# T_SW is the nominal wheel-speed sigma; the prediction uses the per-wheel T_SWI slots.
 T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
@@ -77,6 +81,13 @@ def _pack_tuning(t: FilterTuning):
                     + [t.wheel_speed_std] * 4 + [0.0])
 
 
+def _speed_ramp(v: float, v_full: float) -> float:
+    """0 below v_full / 2, 1 above v_full, linear between (1 when v_full <= 0)."""
+    if v_full <= 0:
+        return 1.0
+    return min(max((abs(v) - 0.5 * v_full) / (0.5 * v_full), 0.0), 1.0)
+
+
 @njit(cache=True)
 def _scaled(TP, kx, ky):
     """Tyre parameters with sigma_0x, sigma_0y scaled by the stiffness states."""
@@ -90,7 +101,7 @@ def _scaled(TP, kx, ky):
 def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
     """x_out = f(x, u0 -> u1, dt); F = df/dx; Q the process noise (inputs included).
 
-    u = (omega_fl, omega_fr, omega_rl, omega_rr, delta, ax_lt, ay_lt).
+    u = (omega_fl, omega_fr, omega_rl, omega_rr, delta, ax_lt, ay_lt, ax_raw, ay_raw).
     Returns the force-weighted elasticity of the tyre forces with respect to theta,
     sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the tyres, near 1
     at their limit. It measures how much the data can say about theta.
@@ -808,8 +819,7 @@ class LugreEstimator:
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
         # Below theta_min_speed the slips are mostly sensor noise and the model works in
         # its static-friction regime, least like a tyre: the data do not move theta there.
-        v0 = self.tu.theta_min_speed
-        return w * min(max((abs(float(self.kf.x[VX])) - 0.5 * v0) / (0.5 * v0), 0.0), 1.0)
+        return w * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)
 
     def _stiffness_weights(self):
         """Shares of the gain the stiffness scales take, from the force the IMU shows in
@@ -934,8 +944,7 @@ class LugreEstimator:
         # Below split_speed the wheels' slips are mostly sensor noise (0.01 rad/s is 1 %
         # slip at 0.3 m/s): the split between the wheels falls back towards the load split
         # of the IMU-anchored sums, fully at half that speed.
-        vs = self.tu.split_speed
-        w = min(max((abs(float(x[VX])) - 0.5 * vs) / (0.5 * vs), 0.0), 1.0) if vs > 0 else 1.0
+        w = _speed_ramp(float(x[VX]), self.tu.split_speed)
         if w < 1.0:
             share = fz / np.sum(fz)
             fx = w * fx + (1.0 - w) * np.sum(fx) * share
