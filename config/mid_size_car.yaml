@@ -43,6 +43,13 @@ lugre_estimator:
       sigma2_z: 0.0            # s/rad
       spin_velocity: 80.53     # rad/s, phi_dot_s of eq. (66b)
       spin_exponent: 0.930     # -, beta of eq. (66b)
+      # Tyre model: velenis2005, or romano2023 to add camber and turn spin (Romano et
+      # al. 2023, docs/romano.md) with the patch width, camber reduction and static
+      # camber below (rad, negative: top of the wheel towards the car).
+      model: velenis2005
+      patch_semi_width: 0.08   # m, romano2023 only
+      camber_reduction: 0.5    # -, romano2023 only
+      static_camber: 0.0       # rad, romano2023 only
 
     # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.
     # [ADVANCED] marks knobs that rarely need changing.
@@ -185,6 +192,9 @@ lugre_estimator:
       mu_reference_speed: 16.67
       # Largest published sigma of mu, -.
       mu_sigma_cap: 1.0
+      # tyre.model romano2023 without an IMU orientation: body roll per lateral
+      # acceleration, rad/(m/s^2) (0.007: 4 deg/g), for the wheels' camber.
+      roll_gradient: 0.007
 
     # Input topics (remappable; INTERFACE.md names).
     topics:

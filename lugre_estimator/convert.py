@@ -83,6 +83,27 @@ def imu(msg, max_accel: float = 80.0, max_rate: float = 10.0):
     return ax, ay, gz
 
 
+def imu_roll(msg):
+    """Body roll (rad, about +x) from an Imu's orientation, or None when it carries none.
+
+    REP-145: orientation_covariance[0] = -1 says "no orientation"; a zero or non-finite
+    quaternion is taken the same way (it is optional, and many drivers leave it zero).
+    """
+    try:
+        cov0 = float(msg.orientation_covariance[0])
+    except (AttributeError, IndexError, TypeError, ValueError):
+        cov0 = 0.0
+    try:
+        q = msg.orientation
+        w, x, y, z = float(q.w), float(q.x), float(q.y), float(q.z)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    n = w * w + x * x + y * y + z * z
+    if cov0 == -1.0 or not math.isfinite(n) or abs(n - 1.0) > 0.1:
+        return None
+    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+
+
 def velocity(msg, max_speed: float = 150.0):
     """(v_x, v_y) of a TwistStamped in the body frame; beyond max_speed (m/s) is rejected."""
     v = msg.twist.linear

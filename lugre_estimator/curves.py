@@ -2,11 +2,22 @@
 
     lugre-curves [--params FILE] --speed V --fz FZ --sweep slip|alpha --from A --to B
                  --points N [--slip S | --alpha RAD] [--csv OUT.csv] [--plot OUT.png]
+                 [--model velenis2005|romano2023 [--camber RAD | --camber-spin PER_M]
+                  [--turn-spin PER_M | --yaw-rate RAD_S] [--shape rectangle|ellipse]
+                  [--pressure trapezoid|parabolic] [--semi-width M] [--eps-gamma E]
+                  [--rolling-radius M]]
 
 Writes CSV (``slip,alpha_rad,fx,fy,mz``; N and N m, INTERFACE.md signs) to ``--csv`` or
 stdout. ``slip`` is eq. (40) of Velenis et al. with a sign: ``v_rx / max(|wr|, |v cos a|)``,
 -1 locked, > 0 driving. ``alpha_rad`` is positive when the wheel's velocity points left of
 its heading (then Fy < 0). ``--speed`` is the wheel's travel speed in m/s.
+
+``--model romano2023`` evaluates the extended LuGre-brush model of Romano et al. (2023)
+(:mod:`lugre_estimator.romano`) with the parameter set's tyre (a = L/2, C0 = sigma_0, the
+x friction law) and the spin: camber (the wheel's lean towards +y, rad; or the camber
+spin phi_gamma directly, 1/m) and turn spin (phi_psi, 1/m; or the wheel's yaw rate,
+rad/s, then phi_psi = -yaw_rate / |omega r| at each point). Without spin it equals the
+classic LuGre-brush model. ``velenis2005`` (default) is blind to spin.
 """
 from __future__ import annotations
 
@@ -15,7 +26,7 @@ import sys
 
 import numpy as np
 
-from . import tyre
+from . import romano, tyre
 from .params import ParameterError, load_tyre
 
 
@@ -28,6 +39,32 @@ def sweep(tp, speed, fz, kind, start, stop, points, slip=0.0, alpha=0.0, theta=1
         s, a = np.full_like(values, slip), values
     f = tyre.steady_state_slip(s, a, speed, fz, tp, theta)
     return s, a, f.fx, f.fy, f.mz
+
+
+def sweep_romano(tp, st, speed, fz, kind, start, stop, points, slip=0.0, alpha=0.0,
+                 theta=1.0, camber_spin=0.0, turn_spin=None, yaw_rate=None):
+    """Steady state of the extended model (quadrature of (13) over z- of (29)) along a
+    sweep; same columns as :func:`sweep`. The theoretical slips are sigma = v_r / |omega r|
+    with the relative velocity (28) of the sweep's (slip, alpha) point, and (15) uses the
+    parameter set's friction law (:func:`romano.operating_point_lugre`), so that without
+    spin the curves are the velenis2005 ones."""
+    values = np.linspace(start, stop, points)
+    s, a = (values, np.full_like(values, alpha)) if kind == 'slip' else \
+        (np.full_like(values, slip), values)
+    out = np.zeros((3, points))
+    quad = romano.quadrature(st)
+    for k in range(points):
+        wr = float(tyre.wheel_speed_for_slip(s[k], speed, a[k]))
+        vrx, vry = (float(c) for c in tyre.relative_velocity(speed, a[k], wr))
+        vr = abs(wr)
+        if vr <= 0:
+            continue                      # a locked wheel: no rolling, no spin model
+        pp = turn_spin if yaw_rate is None else -yaw_rate / vr
+        sp = romano.Spin(camber_spin + pp, camber_spin, pp, float('nan'), float('nan'))
+        op = romano.operating_point_lugre(vrx, vry, vr, sp, tp, theta)
+        z = romano.z_steady(quad.x, quad.y, op, st)
+        out[:, k] = romano.forces_from_z(z, quad, op, vr, fz, st)
+    return s, a, out[0], out[1], out[2]
 
 
 def write_csv(stream, columns):
@@ -70,6 +107,29 @@ def build_parser():
                        help='fixed slip angle of a slip sweep, rad')
     p.add_argument('--theta', type=float, default=1.0,
                    help='road friction scale (1 = the parameter set\'s road)')
+    p.add_argument('--model', choices=('velenis2005', 'romano2023'), default='velenis2005',
+                   help='tyre model: the lumped Velenis et al. 2005 model (default), or '
+                   'the extended LuGre-brush model of Romano et al. 2023 with spin')
+    cam = p.add_mutually_exclusive_group()
+    cam.add_argument('--camber', type=float, help='romano2023: camber, the wheel\'s lean '
+                     'towards +y (left), rad; phi_gamma = (1 - eps_gamma) sin(camber) / R_r')
+    cam.add_argument('--camber-spin', type=float, help='romano2023: camber spin phi_gamma, 1/m')
+    turn = p.add_mutually_exclusive_group()
+    turn.add_argument('--turn-spin', type=float, help='romano2023: turn spin phi_psi, 1/m')
+    turn.add_argument('--yaw-rate', type=float,
+                      help='romano2023: the wheel\'s yaw rate about +z, rad/s '
+                      '(phi_psi = -yaw_rate / |omega r|)')
+    p.add_argument('--shape', choices=romano.SHAPES, default='rectangle',
+                   help='romano2023: contact patch shape (default rectangle)')
+    p.add_argument('--pressure', choices=romano.PRESSURES, default='trapezoid',
+                   help='romano2023: pressure, the parameter set\'s trapezoid times a '
+                   'lateral parabola (default; rectangle only) or the 2D parabola')
+    p.add_argument('--semi-width', type=float, help='romano2023: patch semi-width b, m '
+                   '(default 2/3 of L/2)')
+    p.add_argument('--eps-gamma', type=float, default=0.5,
+                   help='romano2023: camber reduction factor (default 0.5)')
+    p.add_argument('--rolling-radius', type=float, default=0.3,
+                   help='romano2023: rolling radius R_r for --camber, m (default 0.3)')
     p.add_argument('--csv', help='write the CSV here instead of stdout')
     p.add_argument('--plot', help='write a PNG of Fx, Fy, Mz along the sweep')
     return p
@@ -98,12 +158,40 @@ def main(argv=None):
     angles = (args.start, args.stop) if args.sweep == 'alpha' else (args.alpha,)
     if any(abs(a) >= np.pi / 2 for a in angles):
         problems.append('|slip angle| must be < pi/2 rad')
+    spin_args = (args.camber, args.camber_spin, args.turn_spin, args.yaw_rate)
+    spin_given = any(v is not None for v in spin_args)
+    st = None
+    if args.model == 'velenis2005' and spin_given:
+        problems.append('--camber/--camber-spin/--turn-spin/--yaw-rate need --model '
+                        'romano2023 (the Velenis et al. 2005 model has no spin)')
+    if args.model == 'romano2023':
+        try:
+            st = romano.from_tyre_params(tp, args.semi_width, args.rolling_radius,
+                                         args.eps_gamma)
+            from dataclasses import replace
+            st = replace(st, shape=args.shape, pressure=args.pressure)
+        except ValueError as exc:
+            problems.append(str(exc))
     if problems:
         for msg in problems:
             print(f'lugre-curves: {msg}', file=sys.stderr)
         return 2
-    columns = sweep(tp, args.speed, args.fz, args.sweep, args.start, args.stop, args.points,
-                    args.slip, args.alpha, args.theta)
+    if st is not None:
+        if args.camber_spin is not None:
+            pg = args.camber_spin
+        else:
+            pg = (1 - st.eps_gamma) * np.sin(args.camber or 0.0) / st.rolling_radius
+        if abs(pg) >= st.max_camber_spin():
+            print(f'lugre-curves: |camber spin| = {abs(pg):.4g} 1/m must be < '
+                  f'{st.max_camber_spin():.4g} 1/m for this patch (cambering centre outside '
+                  'it)', file=sys.stderr)
+            return 2
+        columns = sweep_romano(tp, st, args.speed, args.fz, args.sweep, args.start, args.stop,
+                               args.points, args.slip, args.alpha, args.theta, pg,
+                               args.turn_spin or 0.0, args.yaw_rate)
+    else:
+        columns = sweep(tp, args.speed, args.fz, args.sweep, args.start, args.stop,
+                        args.points, args.slip, args.alpha, args.theta)
     if args.csv:
         with open(args.csv, 'w', encoding='utf-8') as out:
             write_csv(out, columns)
@@ -112,7 +200,7 @@ def main(argv=None):
     if args.plot:
         fixed = f'alpha = {args.alpha:g} rad' if args.sweep == 'slip' else f'slip = {args.slip:g}'
         plot(args.plot, columns, args.sweep,
-             f'LuGre steady state, v = {args.speed:g} m/s, Fz = {args.fz:g} N, {fixed}')
+             f'{args.model} steady state, v = {args.speed:g} m/s, Fz = {args.fz:g} N, {fixed}')
     return 0
 
 

@@ -50,6 +50,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from numba import njit
 
 from . import _kernels as K
+from . import _spin_kernels as SK
 from . import tyre as tyre_mod
 from . import vehicle as V
 from .params import FilterTuning, TyreParams, VehicleParams
@@ -98,10 +99,13 @@ def _scaled(TP, kx, ky):
 
 
 @njit(cache=True)
-def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
+def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     """x_out = f(x, u0 -> u1, dt); F = df/dx; Q the process noise (inputs included).
 
     u = (omega_fl, omega_fr, omega_rl, omega_rr, delta, ax_lt, ay_lt, ax_raw, ay_raw).
+    SA, TN, TD: the romano2023 spin tables (SA[0] = 0: velenis2005); PG the wheels'
+    camber spins, 1/m. The turn spin comes from the yaw rate state (plus the steering
+    rate at the front wheels), so with romano2023 the tyre states depend on r directly.
     Returns the force-weighted elasticity of the tyre forces with respect to theta,
     sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the tyres, near 1
     at their limit. It measures how much the data can say about theta.
@@ -133,35 +137,44 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
         vrx0, vry0, wr0 = V.k_relative_velocity(vx, vy, r, d0, u0[i], i, VP)
         vrx1, vry1, wr1 = V.k_relative_velocity(vx, vy, r, d1, u1[i], i, VP)
         zx, zy = x[3 + i], x[7 + i]
-        zx1, zy1, _ = K.step_linear(zx, zy, 0.0, vrx0, vry0, wr0, vrx1, vry1, wr1, dt, nsub,
-                                    th, TP)
+        pg = PG[i]
+        yw = r + (d1 - d0) / dt if i < 2 else r       # the wheel's yaw rate
+        if u1[i] < 0.0:                               # rolling backwards: no spin model
+            pg, yw = 0.0, 0.0
+        zx1, zy1 = SK.step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, dt, nsub, th, TP,
+                                  SA, TN, TD, pg, yw)
         x_out[3 + i] = zx1
         x_out[7 + i] = zy1
         # Central differences of the frozen-input step at the newest input.
         ez = 1e-7
         ev = 1e-5
         et = 1e-5
-        a = K.step(zx + ez, zy, 0.0, vrx1, vry1, wr1, dt, th, TP)
-        b = K.step(zx - ez, zy, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
         dzx_zx, dzy_zx = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = K.step(zx, zy + ez, 0.0, vrx1, vry1, wr1, dt, th, TP)
-        b = K.step(zx, zy - ez, 0.0, vrx1, vry1, wr1, dt, th, TP)
+        a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
         dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = K.step(zx, zy, 0.0, vrx1 + ev, vry1, wr1, dt, th, TP)
-        b = K.step(zx, zy, 0.0, vrx1 - ev, vry1, wr1, dt, th, TP)
+        a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
         dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = K.step(zx, zy, 0.0, vrx1, vry1 + ev, wr1, dt, th, TP)
-        b = K.step(zx, zy, 0.0, vrx1, vry1 - ev, wr1, dt, th, TP)
+        a = SK.step(zx, zy, vrx1, vry1 + ev, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1 - ev, wr1, dt, th, TP, SA, TN, TD, pg, yw)
         dzx_vy, dzy_vy = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th + et, TP)
-        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th - et, TP)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th + et, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th - et, TP, SA, TN, TD, pg, yw)
         dzx_th, dzy_th = (a[0] - b[0]) / (2 * et), (a[1] - b[1]) / (2 * et)
-        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPxp)
-        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPxm)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPxp, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPxm, SA, TN, TD, pg, yw)
         dzx_kx, dzy_kx = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
-        a = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPyp)
-        b = K.step(zx, zy, 0.0, vrx1, vry1, wr1, dt, th, TPym)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPyp, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPym, SA, TN, TD, pg, yw)
         dzx_ky, dzy_ky = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
+        dzx_r = dzy_r = 0.0
+        if SA[0] > 0.5:
+            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw + ev)
+            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw - ev)
+            dzx_r, dzy_r = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
         F[3 + i, 14], F[3 + i, 15] = dzx_kx, dzx_ky
         F[7 + i, 14], F[7 + i, 15] = dzy_kx, dzy_ky
         # Kinematics: d(v_rx, v_ry)/d(vx, vy, r) and /d(delta).
@@ -173,6 +186,8 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz):
         for k in range(3):
             F[3 + i, k] = dzx_vx * dvrx[k] + dzx_vy * dvry[k]
             F[7 + i, k] = dzy_vx * dvrx[k] + dzy_vy * dvry[k]
+        F[3 + i, 2] += dzx_r                # romano2023: turn spin from the yaw rate
+        F[7 + i, 2] += dzy_r
         F[3 + i, 3 + i], F[3 + i, 7 + i], F[3 + i, 11] = dzx_zx, dzx_zy, dzx_th
         F[7 + i, 3 + i], F[7 + i, 7 + i], F[7 + i, 11] = dzy_zx, dzy_zy, dzy_th
         # Process noise of the tyre states: model mismatch per step, plus the wheel-speed
@@ -484,6 +499,11 @@ class Counters:
     nis_count: int = 0
 
 
+#: Grid of the romano2023 kappa tables: |phi a| <= 0.1 covers a car's camber and
+#: roll and turns down to about 1 m/s (docs/romano.md gives the interpolation error).
+SPIN_TABLE_GRID = dict(spin_max_a=0.1, n_u=33, n_spin=9, n_quad=32)
+
+
 class LugreEstimator:
     """Asynchronous, multi-rate EKF over the lumped LuGre model of four wheels.
 
@@ -501,6 +521,17 @@ class LugreEstimator:
         self.TP = tyre_mod.packed(self.tp)
         self.TU = _pack_tuning(self.tu)
         self._peak_tab = peak_table(self.tp)      # build once, up front
+        #: romano2023: the spin tables (computed once per tyre and cached on disk).
+        self.spin_table = None
+        self._SA, self._TN, self._TD = SK.off()
+        if self.tp.model == 'romano2023':
+            from . import romano
+            st = romano.from_tyre_params(self.tp, self.tp.patch_semi_width,
+                                         self.vp.wheel_radius, self.tp.camber_reduction)
+            self.spin_table = romano.KappaTable.cached(st, **SPIN_TABLE_GRID)
+            self._SA, self._TN, self._TD = self.spin_table.packed()
+        self._PG = np.zeros(4)                   # camber spin of each wheel, 1/m
+        self._roll = None                        # from the IMU orientation, when given
         #: Table 2's defaults are a generic tyre: its shape is not the car's.
         self.generic_tyre = self.tp == TyreParams()
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
@@ -636,8 +667,11 @@ class LugreEstimator:
         elif self._steer_stale:
             self._steer_stale = False
             self._steer_recovered = t_ns
+        if self.spin_table is not None:
+            self._camber_spins()
         self.elasticity = _predict(kf.x, self._u_prev, self._u, dt, self.VP, self.TP,
-                                   self.TU, self._x1, self._F, self._Q, self._fz)
+                                   self.TU, self._x1, self._F, self._Q, self._fz,
+                                   self._SA, self._TN, self._TD, self._PG)
         kf.x = self._x1.copy()
         self._clamp()
         P = self._F @ kf.P @ self._F.T + self._Q
@@ -653,8 +687,25 @@ class LugreEstimator:
         self._t_ns = t_ns
         self._u_prev[:] = self._u
 
-    def imu(self, t_ns: int, ax: float, ay: float, yaw_rate: float) -> Estimate | None:
-        """Predict to the IMU stamp and update with (a_x, a_y, yaw rate)."""
+    def _camber_spins(self) -> None:
+        """romano2023: each wheel's camber spin (1 - eps) sin(lean) / r, 1/m, with the lean
+        towards +y = the static camber (automotive sign, mirrored left/right) minus the
+        body roll (from the IMU orientation, else roll_gradient times a_y)."""
+        roll = self._roll if self._roll is not None else self.tu.roll_gradient * self._u[6]
+        gs = self.tp.static_camber
+        k = (1.0 - self.tp.camber_reduction) / self.vp.wheel_radius
+        for i in range(4):
+            lean = (gs if i in (0, 2) else -gs) - roll
+            self._PG[i] = k * math.sin(lean)
+
+    def imu(self, t_ns: int, ax: float, ay: float, yaw_rate: float,
+            roll: float | None = None) -> Estimate | None:
+        """Predict to the IMU stamp and update with (a_x, a_y, yaw rate).
+
+        ``roll`` (rad, about +x), from the IMU's orientation when it carries one, is used
+        by tyre.model romano2023 for the wheels' camber; otherwise ignored."""
+        if roll is not None and math.isfinite(roll):
+            self._roll = float(roll)
         if not self._have_wheels:
             return None
         if not self._initialised:

@@ -429,7 +429,8 @@ def write_params(path, tp: TyreParams, header_lines, base_path=None, node_name=N
         params = ros_parameters(load_yaml(base_path), node_name)
         document = {node_name: {'ros__parameters': params}}
     params = document[node_name]['ros__parameters']
-    params['tyre'] = {k: float(v) for k, v in dataclasses.asdict(tp).items()}
+    params['tyre'] = {k: (v if isinstance(v, str) else float(v))
+                      for k, v in dataclasses.asdict(tp).items()}
     body = yaml.safe_dump(document, sort_keys=False)
     with open(path, 'w', encoding='utf-8') as out:
         for line in header_lines:

@@ -30,7 +30,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
 from . import convert
-from .params import FilterTuning, ParameterError, TyreParams, VehicleParams
+from .params import FilterTuning, ParameterError, TyreParams, VehicleParams, is_choice
 from .replay import DEFAULT_TOPICS
 from .runner import EstimatorRunner
 
@@ -93,6 +93,13 @@ class LugreEstimatorNode(Node):
             values = {}
             for f in dataclasses.fields(cls):
                 name = f'{block}.{f.name}'
+                if is_choice(f):
+                    p = self.declare_parameter(name, f.default, ParameterDescriptor(
+                        name=name, type=ParameterType.PARAMETER_STRING,
+                        description=f'{f.metadata["doc"]} One of: '
+                                    f'{", ".join(f.metadata["choices"])}.'))
+                    values[f.name] = str(p.value)
+                    continue
                 try:
                     p = self.declare_parameter(name, float(f.default), _descriptor(f, block))
                 except Exception as exc:       # rclpy raises on a wrong type in the file

@@ -44,6 +44,10 @@ def markdown() -> str:
         lines += [f'## `{block}`', '', doc, '', '| parameter | default | range | meaning |',
                   '| --- | --- | --- | --- |']
         for f in dataclasses.fields(cls):
+            if 'choices' in f.metadata:
+                lines.append(f'| `{block}.{f.name}` | `{f.default}` | '
+                             f'{" or ".join(f.metadata["choices"])} | {f.metadata["doc"]} |')
+                continue
             lo, hi = f.metadata.get('range', (None, None))
             op = '>' if f.metadata.get('lo_open') else '>='
             rng = ' and '.join(x for x in ((f'{op} {lo:g}' if lo is not None else ''),

@@ -35,6 +35,19 @@ def _f(default: float, doc: str, lo: float | None = None, hi: float | None = Non
     return field(default=default, metadata={'doc': doc, 'range': (lo, hi), 'lo_open': lo_open})
 
 
+def _c(default: str, doc: str, choices: tuple):
+    """A string field that takes one of ``choices``."""
+    return field(default=default, metadata={'doc': doc, 'choices': tuple(choices)})
+
+
+def is_choice(f) -> bool:
+    """Whether a dataclass field is a choice (string) parameter."""
+    return 'choices' in f.metadata
+
+
+TYRE_MODELS = ('velenis2005', 'romano2023')
+
+
 @dataclass(frozen=True)
 class TyreParams:
     """LuGre tyre parameters (Velenis et al. 2005, eqs. (18)-(27), (37), (66)-(67)).
@@ -84,6 +97,20 @@ class TyreParams:
                               're-identified from eq. (75).', 0.0, lo_open=True)
     spin_exponent: float = _f(0.930, 'Torsional Stribeck exponent beta of eq. (66b), -; '
                               're-identified from eq. (75).', 0.0, lo_open=True)
+    model: str = _c('velenis2005', 'Tyre model of the estimator: velenis2005 (the lumped '
+                    'model of Velenis et al. 2005) or romano2023 (the same with the spin of '
+                    'Romano et al. 2023: camber and turn spin, through tabulated kappa '
+                    'functions of the extended LuGre-brush model; docs/romano.md).',
+                    TYRE_MODELS)
+    patch_semi_width: float = _f(0.08, 'romano2023: contact patch semi-width b, m (the '
+                                 'patch is 2 x patch_length/2 by 2 b, rectangular).', 0.0,
+                                 lo_open=True)
+    camber_reduction: float = _f(0.5, 'romano2023: camber reduction factor eps_gamma of the '
+                                 'camber spin (1 - eps) sin(gamma) / r; 0.4-0.7 for car '
+                                 'tyres, about 0 for motorcycles. -.', 0.0, 1.0)
+    static_camber: float = _f(0.0, 'romano2023: static camber of every wheel, rad, '
+                              'automotive sign (negative: top of the wheel towards the car). '
+                              'Body roll adds to it.', -0.5, 0.5)
 
     def __post_init__(self):
         validate(self, 'tyre')
@@ -278,6 +305,9 @@ class FilterTuning:
                                    'Table 2 was identified and lugre-fit fits by default.',
                                    0.0, lo_open=True)
     mu_sigma_cap: float = _f(1.0, 'Largest published sigma of mu, -.', 0.0, lo_open=True)
+    roll_gradient: float = _f(0.007, 'tyre.model romano2023 without an IMU orientation: body '
+                              'roll per lateral acceleration, rad/(m/s^2) (0.007: 4 deg/g), '
+                              'for the wheels\' camber.', 0.0)
 
     def __post_init__(self):
         validate(self, 'estimator')
@@ -290,6 +320,11 @@ def validate(obj: Any, prefix: str) -> None:
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         name = f'{prefix}.{f.name}'
+        if is_choice(f):
+            if value not in f.metadata['choices']:
+                raise ParameterError(f'{name} must be one of {", ".join(f.metadata["choices"])}'
+                                     f', got {value!r}')
+            continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f'{name} must be a number, got {value!r} '
                                  f'({type(value).__name__})')
@@ -313,7 +348,11 @@ def from_mapping(cls, values: Mapping[str, Any] | None, prefix: str):
         raise ParameterError(f'unknown parameter {prefix}.{unknown[0]} (known: '
                              f'{", ".join(sorted(known))})')
     kwargs = {}
+    choice = {f.name for f in dataclasses.fields(cls) if is_choice(f)}
     for key, value in values.items():
+        if key in choice:
+            kwargs[key] = value if isinstance(value, str) else repr(value)
+            continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f'{prefix}.{key} must be a number, got {value!r} '
                                  f'({type(value).__name__})')

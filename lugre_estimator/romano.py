@@ -202,6 +202,21 @@ def operating_point(sigma_x, sigma_y, sp: Spin, v_r, tyre: SpinTyre, theta=1.0) 
                      k * tyre.c0x, k * tyre.c0y)
 
 
+def operating_point_lugre(vrx, vry, wr_abs, sp: Spin, tp, theta=1.0) -> Operating:
+    """(15) with the friction law of a Velenis et al. parameter set (``TyreParams``).
+
+    sigma = v_r / |omega r| and phi_ii = C0i(v_r) / |omega r| with C0i of their (27) -
+    for isotropic friction exactly |sigma| c0 / g of (15); with anisotropic M_k it keeps
+    each direction's own friction. With this operating point and
+    :func:`from_tyre_params`, the extended model without spin *is* the parameter set's
+    distributed steady state (test_romano).
+    """
+    from . import tyre as _tyre
+    cx, cy = (float(c) for c in _tyre.c0(vrx, vry, tp, theta))
+    return Operating(float(vrx) / wr_abs, float(vry) / wr_abs, float(sp.phi_gamma),
+                     float(sp.phi_psi), cx / wr_abs, cy / wr_abs)
+
+
 def a_tilde(op: Operating) -> np.ndarray:
     """The modified turn spin tensor (17) (C0 diagonal: phi_xy = phi_yx = 0)."""
     return np.array([[-op.p_x, -op.phi_psi], [op.phi_psi, -op.p_y]])
@@ -234,9 +249,14 @@ def coefficients(op: Operating, rhs=None):
     M = coefficient_matrix(op.p_x, op.p_y, op.phi_gamma, op.phi_psi)
     if rhs is None:
         rhs = np.array([0.0, -op.phi, op.phi, 0.0, op.sigma_x, op.sigma_y])
-    sol = np.linalg.solve(M, rhs)
+    rhs = np.asarray(rhs, dtype=float)
+    try:
+        sol = np.linalg.solve(M, rhs)
+        cond = float(np.linalg.cond(M))
+    except np.linalg.LinAlgError:          # no slip and phi_gamma = +-phi_psi (or no spin)
+        sol, cond = np.full(rhs.shape, np.nan), math.inf
     alpha = sol[:4].reshape((2, 2) + sol.shape[1:])
-    return alpha, sol[4:], float(np.linalg.cond(M))
+    return alpha, sol[4:], cond
 
 
 def expm2(M, s):
@@ -380,6 +400,8 @@ def z_steady(x, y, op: Operating, tyre: SpinTyre, rhs=None):
     y = np.asarray(y, dtype=float)
     alpha, beta, cond = coefficients(op, rhs)
     if cond > COND_LIMIT:
+        if op.phi == 0 and op.sigma_x == 0 and op.sigma_y == 0 and rhs is None:
+            return np.zeros(x.shape + (2,))              # free rolling, no spin: z = 0
         return z_steady_reference(x, y, op, tyre, rhs)
     x0, y0, _ = leading_edge_points(x, y, op.phi_gamma, tyre)
     S = np.maximum(travel(x, y, x0, y0, op.phi_gamma), 0.0)
@@ -423,14 +445,29 @@ def z_steady_reference(x, y, op: Operating, tyre: SpinTyre, rhs=None):
             A = 0.0 if op.phi == 0 else col[2] / op.phi
             sources.append(dict(A=A, sigma=col[4:6]))
     out = np.empty(x.shape + (2, len(sources)))
-    flat_S, fx0, fy0 = S.reshape(-1), x0.reshape(-1), y0.reshape(-1)
     res = out.reshape(-1, 2, len(sources))
+    w0 = np.stack([np.zeros(S.size), np.zeros(S.size), x0.reshape(-1), y0.reshape(-1),
+                   np.ones(S.size)], axis=-1)
     for k, src in enumerate(sources):
-        M = _augmented(op, src)
-        for i in range(flat_S.size):
-            w = expm(M * flat_S[i]) @ np.array([0.0, 0.0, fx0[i], fy0[i], 1.0])
-            res[i, :, k] = w[:2]
+        E = expm(_augmented(op, src)[None] * S.reshape(-1, 1, 1))     # batched
+        res[:, :, k] = np.einsum('nij,nj->ni', E, w0)[:, :2]
     return out[..., 0] if rhs is None else out
+
+
+def _phi1(u):
+    """(1 - e^-u) / u, 1 at u = 0."""
+    u = np.asarray(u, dtype=float)
+    with np.errstate(all='ignore'):
+        return np.where(u > 1e-6, -np.expm1(-u) / np.where(u > 1e-6, u, 1.0), 1 - u / 2)
+
+
+def _psi(u):
+    """(u - 1 + e^-u) / u^2, 1/2 at u = 0."""
+    u = np.asarray(u, dtype=float)
+    with np.errstate(all='ignore'):
+        big = u > 1e-3
+        us = np.where(big, u, 1.0)
+        return np.where(big, (us + np.expm1(-us)) / (us * us), 0.5 - u / 6 + u * u / 24)
 
 
 def z_classic(x, y, op: Operating, tyre: SpinTyre):
@@ -445,9 +482,12 @@ def z_classic(x, y, op: Operating, tyre: SpinTyre):
         xl = tyre.a * np.sqrt(np.clip(1 - (y / tyre.b) ** 2, 0, None))
     xi = xl - x
     phi = op.phi
-    lx, ly = 1.0 / op.p_x, 1.0 / op.p_y
-    zx = lx * (op.sigma_x - phi * y) * -np.expm1(-xi / lx)
-    zy = ly * (op.sigma_y + phi * (xl + ly)) * -np.expm1(-xi / ly) - ly * phi * xi
+    # lambda (1 - e^{-xi/lambda}) = xi phi1(p xi) and lambda^2 (1 - e^{-xi/lambda}) - lambda xi
+    # = -xi^2 psi(p xi), finite as p -> 0 (no sliding: z_x = (sigma_x - phi y) xi).
+    hx = xi * _phi1(op.p_x * xi)
+    hy = xi * _phi1(op.p_y * xi)
+    zx = (op.sigma_x - phi * y) * hx
+    zy = (op.sigma_y + phi * xl) * hy - phi * xi * xi * _psi(op.p_y * xi)
     return np.stack([zx, zy], axis=-1)
 
 
@@ -698,8 +738,10 @@ class KappaTable:
     functionals of the three unit responses (:func:`unit_functionals`) - smooth in their
     axes - and kappa = (D @ w) / (N @ w) is formed after interpolation with the actual
     weights w = (sigma_x, sigma_y, 1). That is exact in the slips; only the three
-    coefficient axes are interpolated (trilinearly). For an anisotropic C0 each channel is
-    read at its own p (p_x for the x channels, p_y for the y channels), exact at phi = 0.
+    coefficient axes are interpolated (trilinearly). The table is computed for an
+    isotropic phi_xx = phi_yy = p; with an anisotropic C0 (or friction) each channel is
+    read at its own p (p_x for the x channels, p_y for the y channels): exact at phi = 0,
+    where the channels decouple, an approximation of order (p_x - p_y) phi otherwise.
     """
 
     tyre: SpinTyre
@@ -723,15 +765,50 @@ class KappaTable:
         quad = quadrature(tyre, n_quad)
         N = np.empty((n_u, n_spin, n_spin, N_CH, 3))
         D = np.empty_like(N)
-        ratio = tyre.c0y / tyre.c0x
         for i, ui in enumerate(u):
             pa = max(_pa_of(ui), 1e-4)
             for j, gj in enumerate(g):
                 for k, tk in enumerate(t):
                     op = Operating(0.0, 0.0, gj / tyre.a, tk / tyre.a, pa / tyre.a,
-                                   ratio * pa / tyre.a)
+                                   pa / tyre.a)
                     N[i, j, k], D[i, j, k] = unit_functionals(op, tyre, quad)
         return KappaTable(tyre, u, g, t, N, D)
+
+    @staticmethod
+    def cached(tyre: SpinTyre, directory: str | None = None, **grid) -> 'KappaTable':
+        """:meth:`generate`, kept in ``directory`` (default: $XDG_CACHE_HOME or
+        ~/.cache, /lugre_estimator) under a name that hashes the tyre and the grid, so
+        that it is computed once per tyre. A cache that cannot be written is skipped."""
+        import hashlib
+        import os
+        key = hashlib.sha1((repr(tyre) + repr(sorted(grid.items())) + repr(P_AXIS)
+                            + '1').encode()).hexdigest()[:16]
+        base = directory or os.path.join(os.environ.get('XDG_CACHE_HOME') or
+                                         os.path.join(os.path.expanduser('~'), '.cache'),
+                                         'lugre_estimator')
+        path = os.path.join(base, f'kappa_{key}.npz')
+        try:
+            return KappaTable.load(path, tyre)
+        except (OSError, ValueError, KeyError):
+            pass
+        table = KappaTable.generate(tyre, **grid)
+        try:
+            os.makedirs(base, exist_ok=True)
+            tmp = path + f'.{os.getpid()}.tmp.npz'
+            table.save(tmp)
+            os.replace(tmp, path)
+        except OSError:
+            pass
+        return table
+
+    def packed(self):
+        """(SA, TN, TD) for the compiled step (:mod:`lugre_estimator._spin_kernels`):
+        the uniform axes and the force channels of N and D, (nu, ng, nt, 2, 3)."""
+        SA = np.array([1.0, len(self.u), len(self.g), len(self.t), self.u[1] - self.u[0],
+                       self.g[1] - self.g[0], self.t[1] - self.t[0], self.g[0], self.t[0],
+                       self.tyre.a, P_AXIS, 0.5])
+        return (SA, np.ascontiguousarray(self.N[..., :2, :]),
+                np.ascontiguousarray(self.D[..., :2, :]))
 
     def save(self, path):
         np.savez_compressed(path, u=self.u, g=self.g, t=self.t, N=self.N, D=self.D,

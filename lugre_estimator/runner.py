@@ -169,7 +169,7 @@ class EstimatorRunner:
                 ax, ay, gz = convert.imu(msg)
                 self._note_names_and_frame(kind, msg, ())
                 self._seen(kind, ns)
-                est = self.est.imu(ns, ax, ay, gz)
+                est = self.est.imu(ns, ax, ay, gz, convert.imu_roll(msg))
                 if est is None:
                     self._reject(kind, 'waiting_for_wheel_speeds')
                     return []

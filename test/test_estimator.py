@@ -40,18 +40,34 @@ def _state():
     return x, u
 
 
+def _spin_off():
+    from lugre_estimator import _spin_kernels
+    return (*_spin_kernels.off(), np.zeros(4))
+
+
 def _packed():
     tu = FilterTuning()
     return (V.pack(VehicleParams(), tu.roll_front_share, tu.drag_coef),
             tyre.packed(TyreParams()), ekf._pack_tuning(tu))
 
 
-def test_prediction_jacobian_matches_central_differences():
+@pytest.mark.parametrize('model', ['velenis2005', 'romano2023'])
+def test_prediction_jacobian_matches_central_differences(model):
+    """Analytic kinematics and force sums with per-wheel central differences of the tyre
+    step, against central differences of the whole prediction; with romano2023 the tyre
+    states also depend on the yaw rate through the turn spin."""
     VP, TP, TU = _packed()
     x, u = _state()
     n = ekf.N_STATE
+    sp = _spin_off()
+    if model == 'romano2023':
+        est = ekf.LugreEstimator(tyre=TyreParams(model='romano2023', static_camber=-0.03))
+        est._u[6] = 3.0
+        est._camber_spins()
+        sp = (est._SA, est._TN, est._TD, est._PG)
+        x[ekf.R] = 0.6                      # a tight turn: turn spin matters
     x1, F, Q, fz = np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(4)
-    ekf._predict(x, u, u, 0.005, VP, TP, TU, x1, F, Q, fz)
+    ekf._predict(x, u, u, 0.005, VP, TP, TU, x1, F, Q, fz, *sp)
     Fn = np.empty((n, n))
     for j in range(n):
         h = max(abs(x[j]) * 1e-6, 1e-9)
@@ -59,8 +75,10 @@ def test_prediction_jacobian_matches_central_differences():
         xp, xm = x.copy(), x.copy()
         xp[j] += h
         xm[j] -= h
-        ekf._predict(xp, u, u, 0.005, VP, TP, TU, a, np.empty((n, n)), np.empty((n, n)), fz)
-        ekf._predict(xm, u, u, 0.005, VP, TP, TU, b, np.empty((n, n)), np.empty((n, n)), fz)
+        ekf._predict(xp, u, u, 0.005, VP, TP, TU, a, np.empty((n, n)), np.empty((n, n)), fz,
+                     *sp)
+        ekf._predict(xm, u, u, 0.005, VP, TP, TU, b, np.empty((n, n)), np.empty((n, n)), fz,
+                     *sp)
         Fn[:, j] = (a - b) / (2 * h)
     scale = np.abs(Fn).max(axis=0, keepdims=True)
     np.testing.assert_allclose(F, Fn, rtol=2e-3, atol=1e-6 * scale.max())

@@ -1,0 +1,161 @@
+"""Compiled step of the ``romano2023`` tyre option: Velenis et al.'s lumped model with the
+spin of Romano et al. (2023) read from a :class:`lugre_estimator.romano.KappaTable`.
+
+Per wheel and frozen inputs (v_r, |omega r|, theta) plus the camber spin phi_gamma (1/m)
+and the wheel's yaw rate psi_dot (rad/s, turn spin phi_psi = -psi_dot / |omega r|):
+
+    dz/dt = -B (z - z_ss),    B = [[a_x, -psi_dot], [psi_dot, a_y]]
+
+* z_ss = the Velenis steady state v_r / a plus the spin's change of the extended
+  model's steady state, zhat(sigma, phi_gamma, phi_psi) - zhat(sigma, 0, 0), both from
+  the table (the same interpolation on both sides, so that without spin the step is
+  exactly the velenis2005 one);
+* a_i = the Velenis rate plus |omega r| (kappa_i(spin) - kappa_i(0)), the kappa functions
+  of (40) from the table;
+* the skew part of B is the turn-spin term V_r A_phi_psi of (38): the deflection, fixed
+  to the road, turns in the wheel's frame at -psi_dot.
+
+With the table's kappas this is the aggregate model (38) (its rest point is
+-(A~ - K)^-1 (sigma + A_phi xbar)); written about z_ss it stays stable where the kappas
+of z- would make it unstable (test_romano): a corrected rate below half the Velenis one
+falls back to the Velenis rate. Below a rolling speed of 0.5 m/s, and when the tables are
+off (SA[0] = 0), it is the velenis2005 step.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import _kernels as K
+
+# SA layout (romano.KappaTable.packed)
+ON, NU, NG, NT, DU, DG, DT, G0, T0, A, PAX, WRMIN = range(12)
+
+
+def off():
+    """Packed arrays that switch the spin off (velenis2005)."""
+    return np.zeros(12), np.zeros((2, 2, 2, 2, 3)), np.zeros((2, 2, 2, 2, 3))
+
+
+@njit(cache=True)
+def _axis(v, v0, dv, n):
+    f = (v - v0) / dv
+    if f < 0.0:
+        f = 0.0
+    if f > n - 1:
+        f = n - 1.0
+    i = int(f)
+    if i > n - 2:
+        i = n - 2
+    return i, f - i
+
+
+@njit(cache=True)
+def _lookup(T, SA, pa, ga, ta, ch, w0, w1, w2):
+    """Trilinear interpolation of channel ``ch`` of T, contracted with (w0, w1, w2)."""
+    i, fu = _axis(math.log1p(pa / SA[PAX]), 0.0, SA[DU], int(SA[NU]))
+    j, fg = _axis(ga, SA[G0], SA[DG], int(SA[NG]))
+    k, ft = _axis(ta, SA[T0], SA[DT], int(SA[NT]))
+    s = 0.0
+    for di in range(2):
+        wu = fu if di else 1.0 - fu
+        for dj in range(2):
+            wg = fg if dj else 1.0 - fg
+            for dk in range(2):
+                wt = ft if dk else 1.0 - ft
+                c = T[i + di, j + dj, k + dk, ch]
+                s += wu * wg * wt * (c[0] * w0 + c[1] * w1 + c[2] * w2)
+    return s
+
+
+@njit(cache=True)
+def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
+    """(z_ss_x, z_ss_y, a_x, a_y, yaw_used) of the step (module docstring)."""
+    cx, cy = K.c0(vrx, vry, theta, P)
+    ax, ay, _ = K.rates(cx, cy, wr, P)
+    zx = vrx / ax if ax > 0.0 else 0.0
+    zy = vry / ay if ay > 0.0 else 0.0
+    if SA[ON] < 0.5 or wr < SA[WRMIN]:
+        return zx, zy, ax, ay, 0.0
+    a = SA[A]
+    sx, sy = vrx / wr, vry / wr
+    ga, ta = pg * a, -yaw / wr * a
+    pxa, pya = cx / wr * a, cy / wr * a
+    nx = _lookup(TN, SA, pxa, ga, ta, 0, sx, sy, 1.0)
+    nx0 = _lookup(TN, SA, pxa, 0.0, 0.0, 0, sx, sy, 1.0)
+    ny = _lookup(TN, SA, pya, ga, ta, 1, sx, sy, 1.0)
+    ny0 = _lookup(TN, SA, pya, 0.0, 0.0, 1, sx, sy, 1.0)
+    zx += nx - nx0
+    zy += ny - ny0
+    tiny = 1e-12
+    if abs(nx) > tiny and abs(nx0) > tiny:
+        dx = _lookup(TD, SA, pxa, ga, ta, 0, sx, sy, 1.0)
+        dx0 = _lookup(TD, SA, pxa, 0.0, 0.0, 0, sx, sy, 1.0)
+        axn = ax + wr * (dx / nx - dx0 / nx0)
+        if axn > 0.5 * ax:
+            ax = axn
+    if abs(ny) > tiny and abs(ny0) > tiny:
+        dy = _lookup(TD, SA, pya, ga, ta, 1, sx, sy, 1.0)
+        dy0 = _lookup(TD, SA, pya, 0.0, 0.0, 1, sx, sy, 1.0)
+        ayn = ay + wr * (dy / ny - dy0 / ny0)
+        if ayn > 0.5 * ay:
+            ay = ayn
+    return zx, zy, ax, ay, yaw
+
+
+@njit(cache=True)
+def _expm_neg(ax, ay, w, h):
+    """exp(-B h) for B = [[ax, -w], [w, ay]]: (e11, e12, e21, e22)."""
+    m11, m12, m21, m22 = -ax * h, w * h, -w * h, -ay * h
+    t = 0.5 * (m11 + m22)
+    q2 = t * t - (m11 * m22 - m12 * m21)
+    if q2 > 1e-24:
+        q = math.sqrt(q2)
+        e1, e2 = math.exp(t + q), math.exp(t - q)
+        c = 0.5 * (e1 + e2)
+        S = 0.5 * (e1 - e2) / q
+    elif q2 < -1e-24:
+        q = math.sqrt(-q2)
+        et = math.exp(t)
+        c = et * math.cos(q)
+        S = et * math.sin(q) / q
+    else:
+        et = math.exp(t)
+        c, S = et, et
+    return c + S * (m11 - t), S * m12, S * m21, c + S * (m22 - t)
+
+
+@njit(cache=True)
+def step(zx, zy, vrx, vry, wr, h, theta, P, SA, TN, TD, pg, yaw):
+    """Exact step of the romano2023 mean states over h for frozen inputs; (zx, zy)."""
+    if SA[ON] < 0.5 or wr < SA[WRMIN]:
+        z = K.step(zx, zy, 0.0, vrx, vry, wr, h, theta, P)
+        return z[0], z[1]
+    sx, sy, ax, ay, w = terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw)
+    e11, e12, e21, e22 = _expm_neg(ax, ay, w, h)
+    dx, dy = zx - sx, zy - sy
+    return sx + e11 * dx + e12 * dy, sy + e21 * dx + e22 * dy
+
+
+@njit(cache=True)
+def step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, SA, TN, TD, pg,
+                yaw):
+    """Linear hold of the inputs over h, n exact substeps (as _kernels.step_linear)."""
+    if SA[ON] < 0.5:
+        z = K.step_linear(zx, zy, 0.0, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P)
+        return z[0], z[1]
+    hs = h / n
+    for k in range(n):
+        w = (k + 0.5) / n
+        zx, zy = step(zx, zy, vrx0 + w * (vrx1 - vrx0), vry0 + w * (vry1 - vry0),
+                      wr0 + w * (wr1 - wr0), hs, theta, P, SA, TN, TD, pg, yaw)
+    return zx, zy
+
+
+@njit(cache=True)
+def steady(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
+    """Rest point (z_x, z_y) of the romano2023 step."""
+    sx, sy, _, _, _ = terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw)
+    return sx, sy
