@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat requirements.txt setup.py | cksum | cut -d' ' -f1)
 
-.PHONY: venv demo bags evaluate test bench fig11 clean
+.PHONY: venv demo bags evaluate test bench fig11 romano clean clean-numba
 
 $(STAMP): requirements.txt setup.py
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -36,5 +36,16 @@ bench: $(STAMP)
 fig11: $(STAMP)
 	$(BIN)/python examples/fig11_braking.py --output docs/fig11.png
 
-clean:
+romano: $(STAMP)
+	$(BIN)/python examples/romano_fig1.py --output docs/romano_fig1.png
+	$(BIN)/python examples/romano_transients.py --output docs/romano_transients.png
+	$(BIN)/python examples/romano_tight_turn.py --markdown
+	$(BIN)/python benchmarks/bench_romano.py
+
+# numba's on-disk cache is checked against each function's own file only: after editing a
+# compiled kernel that others call (e.g. _spin_kernels.py), clear it.
+clean-numba:
+	find . -path ./$(VENV) -prune -o \( -name '*.nbi' -o -name '*.nbc' \) -print0 | xargs -0 rm -f
+
+clean: clean-numba
 	rm -rf $(VENV) out .pytest_cache

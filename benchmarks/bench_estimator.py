@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost of the estimator: one predict+update cycle, and real-time factors.
 
-    python benchmarks/bench_estimator.py [SCENARIO]
+    python benchmarks/bench_estimator.py [SCENARIO] [--model velenis2005|romano2023]
 
 Prints, on one run: the cost of one IMU cycle (predict to the stamp, update, build the
 estimate) in us; the real-time factor of the core filter over a whole simulated scenario
@@ -17,22 +17,27 @@ import numpy as np
 
 from lugre_estimator import make_bags, sim
 from lugre_estimator.evaluate import run_estimator
+from lugre_estimator.params import TyreParams
 from lugre_estimator.replay import replay
 
 
 def main():
-    name = sys.argv[1] if len(sys.argv) > 1 else 'brake_in_turn'
-    run = sim.simulate(sim.scenarios()[name])
-    run_estimator(run)                       # warm-up: compiled kernels, peak table
+    args = [a for a in sys.argv[1:] if not a.startswith('--')]
+    model = 'romano2023' if '--model' in sys.argv and 'romano2023' in sys.argv else \
+        'velenis2005'
+    name = args[0] if args and args[0] != model else 'brake_in_turn'
+    tp = TyreParams(model=model)
+    run = sim.simulate({**sim.scenarios(), **sim.extra_scenarios()}[name])
+    run_estimator(run, tyre=tp)              # warm-up: compiled kernels, peak table
     walls = []
     for _ in range(3):
-        est, ests, wall = run_estimator(run)
+        est, ests, wall = run_estimator(run, tyre=tp)
         walls.append(wall)
     wall = min(walls)
     n_imu = len(run.imu_msgs)
     n_all = n_imu + len(run.wheel_msgs) + len(run.steer_msgs)
-    print(f'scenario {name}: {run.scenario.duration:.1f} s, {n_all} messages '
-          f'({n_imu} IMU updates)')
+    print(f'scenario {name}, tyre.model {model}: {run.scenario.duration:.1f} s, {n_all} '
+          f'messages ({n_imu} IMU updates)')
     print(f'core filter: {wall / n_imu * 1e6:.0f} us per IMU cycle (all messages included), '
           f'real-time factor {run.scenario.duration / wall:.0f}x')
     # One cycle in isolation, on the warmed-up filter's state.
@@ -43,6 +48,8 @@ def main():
         est.imu(t + (k + 1) * 5_000_000, m[0], m[1], m[5])
     per = (time.perf_counter() - t0) / reps
     print(f'one predict+update+estimate cycle: {per * 1e6:.0f} us')
+    if model != 'velenis2005':
+        return np.nan                        # lugre-replay reads its model from --params
     with tempfile.TemporaryDirectory() as tmp:
         bag = os.path.join(tmp, 'in.mcap')
         make_bags.write_run(run, bag)

@@ -10,15 +10,19 @@ and the wheel's yaw rate psi_dot (rad/s, turn spin phi_psi = -psi_dot / |omega r
   model's steady state, zhat(sigma, phi_gamma, phi_psi) - zhat(sigma, 0, 0), both from
   the table (the same interpolation on both sides, so that without spin the step is
   exactly the velenis2005 one);
-* a_i = the Velenis rate plus |omega r| (kappa_i(spin) - kappa_i(0)), the kappa functions
-  of (40) from the table;
+* a_i = the Velenis rate; with SA[RATES] = 1 (the full aggregate model (38), used by the
+  benchmark) plus |omega r| (kappa_i(spin) - kappa_i(0)), the kappa functions of (40)
+  from the table. The estimator leaves the rates classic: the kappas are ratios of
+  functionals that vanish where a channel's mean deflection does (at small slip against
+  the spin), so there they jump - 7e-4 1/m of camber spin at a slip angle of 1e-4 rad
+  moves a_y by 11 % - and can turn the model unstable (test_romano);
 * the skew part of B is the turn-spin term V_r A_phi_psi of (38): the deflection, fixed
   to the road, turns in the wheel's frame at -psi_dot.
 
 With the table's kappas this is the aggregate model (38) (its rest point is
--(A~ - K)^-1 (sigma + A_phi xbar)); written about z_ss it stays stable where the kappas
-of z- would make it unstable (test_romano): a corrected rate below half the Velenis one
-falls back to the Velenis rate. Below a rolling speed of 0.5 m/s, and when the tables are
+-(A~ - K)^-1 (sigma + A_phi xbar)); written about z_ss and with a corrected rate below
+half the Velenis one falling back to it, it stays stable where the kappas of z- would
+make it unstable. Below a rolling speed of 0.5 m/s, and when the tables are
 off (SA[0] = 0), it is the velenis2005 step.
 """
 from __future__ import annotations
@@ -31,12 +35,12 @@ from numba import njit
 from . import _kernels as K
 
 # SA layout (romano.KappaTable.packed)
-ON, NU, NG, NT, DU, DG, DT, G0, T0, A, PAX, WRMIN = range(12)
+ON, NU, NG, NT, DU, DG, DT, G0, T0, A, PAX, WRMIN, RATES = range(13)
 
 
 def off():
     """Packed arrays that switch the spin off (velenis2005)."""
-    return np.zeros(12), np.zeros((2, 2, 2, 2, 3)), np.zeros((2, 2, 2, 2, 3))
+    return np.zeros(13), np.zeros((2, 2, 2, 2, 3)), np.zeros((2, 2, 2, 2, 3))
 
 
 @njit(cache=True)
@@ -89,6 +93,8 @@ def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     ny0 = _lookup(TN, SA, pya, 0.0, 0.0, 1, sx, sy, 1.0)
     zx += nx - nx0
     zy += ny - ny0
+    if SA[RATES] < 0.5:
+        return zx, zy, ax, ay, yaw
     tiny = 1e-12
     if abs(nx) > tiny and abs(nx0) > tiny:
         dx = _lookup(TD, SA, pxa, ga, ta, 0, sx, sy, 1.0)

@@ -42,6 +42,7 @@ gate on the normalised innovation squared (NIS).
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -533,7 +534,9 @@ class LugreEstimator:
         self._PG = np.zeros(4)                   # camber spin of each wheel, 1/m
         self._roll = None                        # from the IMU orientation, when given
         #: Table 2's defaults are a generic tyre: its shape is not the car's.
-        self.generic_tyre = self.tp == TyreParams()
+        spin_fields = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber')
+        self.generic_tyre = dataclasses.replace(
+            self.tp, **{f: getattr(TyreParams(), f) for f in spin_fields}) == TyreParams()
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
                              else self.tu.shape_uncertainty_limit)
         self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)

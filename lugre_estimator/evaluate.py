@@ -2,6 +2,7 @@
 
     python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
                                        [--params FILE | --own] [--markdown]
+                                       [--model velenis2005|romano2023]
 
 ``--own`` gives the estimator the car's own tyre the way a user (and the hidden
 evaluation) gets it: ``lugre-fit`` with default options on the simulated car's Magic
@@ -147,17 +148,23 @@ def main(argv=None):
     src.add_argument('--own', action='store_true', help='the car\'s own tyre, fitted by '
                      'lugre-fit to the simulated Magic Formula')
     ap.add_argument('--markdown', action='store_true', help='one table row per scenario')
+    ap.add_argument('--model', choices=('velenis2005', 'romano2023'),
+                    help='override the tyre block\'s model')
     args = ap.parse_args(argv)
+    everything = {**sim.scenarios(), **sim.extra_scenarios()}
     names = args.scenarios or list(sim.scenarios())
     car = sim.CarTruth() if args.tyre == 'table1' else sim.CarTruth(tyre=sim.SPORT_TYRE)
     tp = load_tyre(args.params) if args.params else fitted_tyre(car.tyre) if args.own else None
+    if args.model:
+        import dataclasses
+        tp = dataclasses.replace(tp or TyreParams(), model=args.model)
     if args.markdown:
         print('| scenario | Fx error per wheel, % Fz (whole / v > 5) | Fy error, % Fz | '
               'model-free Fx | μ: truth within 2σ | median μ error, working hard | '
               'median σ/μ, working hard | μ at the end (truth) | vx RMS, m/s | mean NIS |')
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for name in names:
-        run = sim.simulate(sim.scenarios()[name], VehicleParams(), car)
+        run = sim.simulate(everything[name], VehicleParams(), car)
         est, ests, wall = run_estimator(run, tyre=tp)
         s = score(run, ests, wall)
         if args.markdown:

@@ -801,12 +801,14 @@ class KappaTable:
             pass
         return table
 
-    def packed(self):
+    def packed(self, rates: bool = False):
         """(SA, TN, TD) for the compiled step (:mod:`lugre_estimator._spin_kernels`):
-        the uniform axes and the force channels of N and D, (nu, ng, nt, 2, 3)."""
+        the uniform axes and the force channels of N and D, (nu, ng, nt, 2, 3).
+        ``rates``: correct the decay rates with the kappa functions too (the full
+        aggregate model); the estimator does not (see the kernel's docstring)."""
         SA = np.array([1.0, len(self.u), len(self.g), len(self.t), self.u[1] - self.u[0],
                        self.g[1] - self.g[0], self.t[1] - self.t[0], self.g[0], self.t[0],
-                       self.tyre.a, P_AXIS, 0.5])
+                       self.tyre.a, P_AXIS, 0.5, 1.0 if rates else 0.0])
         return (SA, np.ascontiguousarray(self.N[..., :2, :]),
                 np.ascontiguousarray(self.D[..., :2, :]))
 

@@ -461,3 +461,18 @@ def scenarios() -> dict[str, Scenario]:
                  description='full throttle from 2 m/s on a wet road, front-wheel drive'),
     ]
     return {x.name: x for x in s}
+
+
+def extra_scenarios() -> dict[str, Scenario]:
+    """Scenarios outside the standard set (no bags): the low-speed tight turns of the
+    romano2023 comparison (docs/romano.md)."""
+    s = [
+        Scenario('tight_turn', 9.0, 5.0, lambda t: _ramp(t, 1.0, 2.0, 0.0, 0.38),
+                 speed_target=lambda t: 5.0 + 1.5 * _ramp(t, 4.0, 7.0, 0.0, 1.0),
+                 description='tight turn at 5 m/s (radius about 7 m, 0.35 g) with a '
+                             'gentle acceleration to 6.5 m/s'),
+        Scenario('parking_turn', 9.0, 2.5, lambda t: _ramp(t, 1.0, 2.5, 0.0, 0.5),
+                 speed_target=lambda t: 2.5,
+                 description='parking-speed turn at 2.5 m/s, full lock (radius about 5 m)'),
+    ]
+    return {x.name: x for x in s}

@@ -264,7 +264,7 @@ def test_pressure_meets_assumption_5_1(shape, pressure):
     assert np.abs(qb).max() < 1e-9 * q.q.max()      # zero on the whole boundary
 
 
-@pytest.mark.parametrize('shape,tol', [('rectangle', 0.002), ('ellipse', 0.01)])
+@pytest.mark.parametrize('shape,tol', [('rectangle', 0.002), ('ellipse', 0.003)])
 def test_finite_volume_pde_reaches_the_closed_form_steady_state(shape, tol):
     t = R.SpinTyre(shape=shape)
     op = R.operating_point(0.14, 0.07, SPIN, VR, t)
