@@ -81,6 +81,12 @@ lugre_estimator:
       # tyre model's pull only while the tyres work in their linear range; 0: vx integrates
       # the model's forces.
       vx_from_imu: 1.0
+      # [ADVANCED] Below this friction utilisation the IMU innovations may move the
+      # accelerometer biases fully, -.
+      bias_trust_util_on: 0.2
+      # [ADVANCED] Above this utilisation they do not move the biases: near the limit an
+      # innovation is the tyre model's error, not the sensor's.
+      bias_trust_util_off: 0.5
       # [ADVANCED] Below this friction utilisation the IMU innovations may correct vx fully
       # (through the slips). -.
       vx_trust_util_on: 0.5

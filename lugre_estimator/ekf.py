@@ -900,10 +900,17 @@ class LugreEstimator:
     def _bias_weights(self):
         """Shares of the gain the accelerometer biases take: a bias is told apart from the
         tyre forces only while those are small and well modelled, so it fades out as the
-        acceleration in its direction rises (0.1 g to 0.3 g)."""
+        acceleration in its direction rises (0.1 g to 0.3 g), and as the tyres work
+        closer to their limit (bias_trust_util_on to _off). Without the second fade, a
+        traction-control cycle (the acceleration dips below 0.3 g between its torque
+        cuts) fed the model's error at the limit into the bias: on a wet launch it grew
+        from 0.09 to 0.15 m/s^2 (truth 0.12), vx drifted 0.06 m/s low and the free-rolling
+        rear wheels were given 900 N of drive."""
         wx = 1.0 - (abs(self._acc_f[0]) / V.G - 0.1) / 0.2
         wy = 1.0 - (abs(self._acc_f[1]) / V.G - 0.1) / 0.2
-        return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
+        lo, hi = self.tu.bias_trust_util_on, self.tu.bias_trust_util_off
+        wu = min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
+        return min(max(wx, 0.0), 1.0) * wu, min(max(wy, 0.0), 1.0) * wu
 
     def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0), Kg=None):
         """EKF update in Joseph form (as filterpy writes it), valid for any gain: the rows

@@ -197,6 +197,13 @@ class FilterTuning:
                             '(bias removed) and takes the tyre model\'s pull only while the '
                             'tyres work in their linear range; 0: vx integrates the model\'s '
                             'forces.', 0.0, 1.0)
+    bias_trust_util_on: float = _f(0.2, '[ADVANCED] Below this friction utilisation the IMU '
+                                   'innovations may move the accelerometer biases fully, -.',
+                                   0.0, 1.0)
+    bias_trust_util_off: float = _f(0.5, '[ADVANCED] Above this utilisation they do not move '
+                                    'the biases: near the limit an innovation is the tyre '
+                                    'model\'s error, not the sensor\'s.', 0.0, 1.0,
+                                    lo_open=True)
     vx_trust_util_on: float = _f(0.5, '[ADVANCED] Below this friction utilisation the IMU '
                                  'innovations may correct vx fully (through the slips). -.',
                                  0.0, 1.0)
@@ -313,6 +320,9 @@ class FilterTuning:
         validate(self, 'estimator')
         if self.theta_min >= self.theta_max:
             raise ParameterError('estimator.theta_min must be < estimator.theta_max')
+        if self.bias_trust_util_on >= self.bias_trust_util_off:
+            raise ParameterError('estimator.bias_trust_util_on must be < '
+                                 'estimator.bias_trust_util_off')
 
 
 def validate(obj: Any, prefix: str) -> None:

@@ -222,18 +222,11 @@ def test_mu_errs_low_when_working_hard(name, own):
     assert np.median((mu - mu_t)[hard]) <= 0.05
 
 
-_TRACTION = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): in full-throttle traction from 2 m/s the IMU '
-    'innovations of the spinning front wheels are partly taken by the free-rolling rear '
-    'wheels\' tyre states; coverage 0.85'))
-
-
-@pytest.mark.parametrize('name', [pytest.param(n, marks=_TRACTION)
-                                  if n == 'traction_low_speed' else n
-                                  for n in sim.scenarios()])
+@pytest.mark.parametrize('name', list(sim.scenarios()))
 def test_mu_is_honest_with_the_generic_tyre(name):
     """Table 2 on the car's Table 1 tyre: the truth within 2 sigma at least 90 % of the
-    time after the first second."""
+    time after the first second (in every scenario since the bias stopped learning near
+    the tyres' limit: traction was at 0.82)."""
     run, est, ests, t, tr, mu_t = scenario(name)
     keep = t >= 1.0
     mu = np.array([e.mu for e in ests])[keep]
