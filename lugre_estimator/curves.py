@@ -125,9 +125,10 @@ def build_parser():
                    help='romano2023: pressure, the parameter set\'s trapezoid times a '
                    'lateral parabola (default; rectangle only) or the 2D parabola')
     p.add_argument('--semi-width', type=float, help='romano2023: patch semi-width b, m '
-                   '(default 2/3 of L/2)')
-    p.add_argument('--eps-gamma', type=float, default=0.5,
-                   help='romano2023: camber reduction factor (default 0.5)')
+                   '(default: the tyre block\'s patch_semi_width)')
+    p.add_argument('--eps-gamma', type=float,
+                   help='romano2023: camber reduction factor (default: the tyre block\'s '
+                   'camber_reduction)')
     p.add_argument('--rolling-radius', type=float, default=0.3,
                    help='romano2023: rolling radius R_r for --camber, m (default 0.3)')
     p.add_argument('--csv', help='write the CSV here instead of stdout')

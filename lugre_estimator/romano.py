@@ -121,15 +121,18 @@ class SpinTyre:
 
 
 def from_tyre_params(tp, semi_width: float | None = None, rolling_radius: float = 0.3,
-                     eps_gamma: float = 0.5) -> SpinTyre:
+                     eps_gamma: float | None = None) -> SpinTyre:
     """The extended model with the parameters of a Velenis et al. set (``TyreParams``).
 
     a = L/2, C0 = diag(sigma_0x, sigma_0y), the x friction coefficients and Stribeck law,
-    the trapezoidal load along x. The patch width is not in Velenis et al.'s model:
-    ``semi_width`` defaults to 2/3 of a (a = 0.075 m, b = 0.05 m as in the paper).
+    the trapezoidal load along x. The patch width and the camber reduction are not in
+    Velenis et al.'s model: they default to the set's ``patch_semi_width`` and
+    ``camber_reduction`` (the estimator's romano2023 parameters).
     """
     a = 0.5 * tp.patch_length
-    return SpinTyre(a=a, b=(2.0 / 3.0) * a if semi_width is None else semi_width,
+    if eps_gamma is None:
+        eps_gamma = tp.camber_reduction
+    return SpinTyre(a=a, b=tp.patch_semi_width if semi_width is None else semi_width,
                     c0x=tp.sigma0_x, c0y=tp.sigma0_y, c1x=tp.sigma1_x, c1y=tp.sigma1_y,
                     c2x=tp.sigma2_x, c2y=tp.sigma2_y, mu_s=tp.mu_s_x, mu_d=tp.mu_k_x,
                     v_delta=tp.stribeck_velocity, delta=tp.stribeck_exponent,
@@ -660,8 +663,8 @@ class Aggregate:
         d zhat / ds = (A~ - K) zhat + sigma + A_phi xbar,    F = Fz (C0 zhat) (+ C1, C2 terms)
     where xbar = int x q / Fz (0 for the parabolic pressures; the trapezoid's centroid
     lies ahead of the centre). Moment, (42)-(44): (zhat_xx, zhat_yx) and (zhat_xy,
-    zhat_yy) obey two 2x2 systems with the sources int x (sigma - A_phi-ish) q of (43)-(44)
-    from the moments of q, and
+    zhat_yy) obey two 2x2 systems whose sources, int x (sigma_x - phi y) q / (a Fz) and
+    the like, are moments of q, and
         Mz = Fz (a c0y zhat_yx - b c0x zhat_xy)   (C1 = C2 = 0).
     The kappa functions are those of z- at the operating point (the paper's choice).
     """

@@ -225,7 +225,7 @@ def test_classic_limit(shape, sx, sy):
     np.testing.assert_allclose(a, b, rtol=1e-11, atol=1e-9)
 
 
-def test_spin_changes_the_steady_state_and_the_classic_model_sees_less():
+def test_spin_separates_the_two_models_continuously():
     """The two models part as the spin grows (Fig. 1), and the extended one is continuous
     in it: the difference vanishes as phi -> 0, and is second order in phi for the force
     the spin does not drive (Fx at pure longitudinal slip)."""
