@@ -390,6 +390,22 @@ def _joseph(x, P, Kg, H, Rm, y):
 
 
 @njit(cache=True)
+def _propagate(F, P, Q, theta_cap, out):
+    """out = F P F^T + Q with theta's variance scaled down to ``theta_cap`` (row and
+    column, so the matrix stays positive semi-definite), symmetrised."""
+    n = P.shape[0]
+    Pn = F @ P @ F.T + Q
+    if Pn[TH, TH] > theta_cap:
+        s = math.sqrt(theta_cap / Pn[TH, TH])
+        for i in range(n):
+            Pn[TH, i] *= s
+            Pn[i, TH] *= s
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit(cache=True)
 def _aligning_step(x, u, zh, dt, VP, TP):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
     TPk = _scaled(TP, x[14], x[15])
@@ -677,14 +693,12 @@ class LugreEstimator:
                                    self._SA, self._TN, self._TD, self._PG)
         kf.x = self._x1.copy()
         self._clamp()
-        P = self._F @ kf.P @ self._F.T + self._Q
-        # theta's uncertainty grows with its random walk, but never beyond its prior.
-        cap = self.tu.theta_init_std ** 2
-        if P[TH, TH] > cap:
-            s = math.sqrt(cap / P[TH, TH])
-            P[TH, :] *= s
-            P[:, TH] *= s
-        kf.P = 0.5 * (P + P.T)
+        # P = F P F^T + Q, theta's variance capped at its prior (its random walk never
+        # makes it less known than at the start), symmetrised; compiled.
+        P = np.empty((N_STATE, N_STATE))
+        _propagate(self._F, np.ascontiguousarray(kf.P), self._Q, self.tu.theta_init_std ** 2,
+                   P)
+        kf.P = P
         # The aligning-moment states follow with the same exact step (open loop).
         _aligning_step(kf.x, self._u, self._zh, dt, self.VP, self.TP)
         self._t_ns = t_ns
