@@ -132,6 +132,15 @@ lugre_estimator:
       # [ADVANCED] Standard deviation theta is given back when a persistent innovation at
       # the limit says the road changed.
       theta_reopen_std: 0.25
+      # Share of the load transfer that follows the body's pitch and roll (through the
+      # springs) and so lags the acceleration; the rest (roll centres, anti-dive, unsprung
+      # masses) is immediate. 0: quasi-static loads. -.
+      load_transfer_lag_share: 0.7
+      # Natural frequency of the body's pitch and roll for that lag, Hz (passenger cars:
+      # 1.2-2.2; the estimates hardly change within that range).
+      load_transfer_freq: 1.5
+      # Damping ratio of the body's pitch and roll, -.
+      load_transfer_damping: 0.4
       # Share of the lateral load transfer on the front axle (front roll stiffness share),
       # -.
       roll_front_share: 0.55

@@ -390,6 +390,20 @@ def _joseph(x, P, Kg, H, Rm, y):
 
 
 @njit(cache=True)
+def _second_order_lag(state, target, h, w, zeta):
+    """Advance y'' = w^2 (target - y) - 2 zeta w y' over h seconds for each row
+    (y, y') of ``state`` (in place), in semi-implicit substeps of at most 1 ms."""
+    n = max(1, int(math.ceil(h / 0.001)))
+    hs = h / n
+    for k in range(state.shape[0]):
+        y, yd = state[k, 0], state[k, 1]
+        for _ in range(n):
+            yd += hs * (w * w * (target[k] - y) - 2.0 * zeta * w * yd)
+            y += hs * yd
+        state[k, 0], state[k, 1] = y, yd
+
+
+@njit(cache=True)
 def _propagate(F, P, Q, theta_cap, out):
     """out = F P F^T + Q with theta's variance scaled down to ``theta_cap`` (row and
     column, so the matrix stays positive semi-definite), symmetrised."""
@@ -572,6 +586,7 @@ class LugreEstimator:
         self._t_ns = None
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
+        self._lt = None                          # load-transfer lag state (value, rate) x 2
         self._F = np.empty((N_STATE, N_STATE))
         self._Q = np.empty((N_STATE, N_STATE))
         self._x1 = np.empty(N_STATE)
@@ -648,6 +663,7 @@ class LugreEstimator:
         self.kf.P = np.diag(p ** 2)
         self._t_ns = t_ns
         self._u_prev[:] = self._u
+        self._lt = None
         self._initialised = True
 
     def _reset(self, t_ns: int, yaw_rate: float, count: bool = True) -> None:
@@ -739,7 +755,17 @@ class LugreEstimator:
         acc = np.array([ax - kf.x[BAX], ay - kf.x[BAY]])
         acc_new = self._acc_f + 0.5 * (acc - self._acc_f)
         u_try = self._u.copy()
-        u_try[5:7] = acc_new
+        # The loads follow the body's pitch and roll, which lag the acceleration: the
+        # elastic share of the transfer passes a second-order lag (load_transfer_*).
+        if self._lt is None:
+            self._lt = np.array([[acc_new[0], 0.0], [acc_new[1], 0.0]])
+        lt_new = self._lt.copy()
+        share = self.tu.load_transfer_lag_share
+        if share > 0.0:
+            _second_order_lag(lt_new, acc_new, max(dt_imu, 0.0),
+                              2.0 * math.pi * self.tu.load_transfer_freq,
+                              self.tu.load_transfer_damping)
+        u_try[5:7] = share * lt_new[:, 0] + (1.0 - share) * acc_new
         _imu_model(kf.x, u_try, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
         z = np.array([ax, ay, yaw_rate])
         H, hx = self._H, self._hx
@@ -772,8 +798,9 @@ class LugreEstimator:
         else:
             self._gated_since = None
             self._acc_f[:] = acc_new
-            self._u[5:7] = acc_new
-            self._u_prev[5:7] = acc_new
+            self._lt = lt_new
+            self._u[5:7] = u_try[5:7]
+            self._u_prev[5:7] = u_try[5:7]
             self._u[7:9] = (ax, ay)
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)

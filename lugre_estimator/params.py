@@ -246,6 +246,17 @@ class FilterTuning:
     theta_reopen_std: float = _f(0.25, '[ADVANCED] Standard deviation theta is given back '
                                  'when a persistent innovation at the limit says the road '
                                  'changed.', 0.0, lo_open=True)
+    load_transfer_lag_share: float = _f(0.7, 'Share of the load transfer that follows the '
+                                        'body\'s pitch and roll (through the springs) and so '
+                                        'lags the acceleration; the rest (roll centres, '
+                                        'anti-dive, unsprung masses) is immediate. 0: '
+                                        'quasi-static loads. -.', 0.0, 1.0)
+    load_transfer_freq: float = _f(1.5, 'Natural frequency of the body\'s pitch and roll '
+                                   'for that lag, Hz (passenger cars: 1.2-2.2; the '
+                                   'estimates hardly change within that range).', 0.0,
+                                   lo_open=True)
+    load_transfer_damping: float = _f(0.4, 'Damping ratio of the body\'s pitch and roll, -.',
+                                      0.0, lo_open=True)
     roll_front_share: float = _f(0.55, 'Share of the lateral load transfer on the front axle '
                                  '(front roll stiffness share), -.', 0.0, 1.0)
     drag_coef: float = _f(0.4, 'Aerodynamic drag 0.5 rho Cd A, N/(m/s)^2 (0 to ignore).', 0.0)

@@ -133,12 +133,12 @@ def test_imu_pins_the_force_sums(name):
     assert np.sqrt(np.mean((sy - ty) ** 2)) < 0.02 * fz_total
 
 
-@pytest.mark.parametrize('name, limit', [('brake_dry', 0.05), ('brake_wet', 0.045),
-                                         ('mu_drop_brake', 0.065)])
+@pytest.mark.parametrize('name, limit', [('brake_dry', 0.045), ('brake_wet', 0.045),
+                                         ('mu_drop_brake', 0.06)])
 def test_straight_braking_per_wheel_forces(name, limit):
     """Per-wheel Fx over the wheel's mean load while moving (v > 5 m/s): the brake
     balance (70/30, not the load split) is recovered from the wheels' slips. The limits
-    guard the measured level (fronts 2.2-3.9 %, rears 3.4-5.9 %); issue 3's 3 % is not
+    guard the measured level (fronts 1.7-3.6 %, rears 3.6-5.2 %); issue 3's 3 % is not
     reached on the rear wheels (docs/estimator.md, known limitations)."""
     run, est, ests, t, tr, mu_t = scenario(name)
     mv = (t > 1.0) & (tr[:, C['vx']] > 5.0)
@@ -162,6 +162,44 @@ def test_lateral_manoeuvres_beat_the_model_free_split_on_fx(name):
     worse = base > 0.03
     assert worse.any()
     assert np.all(ours[worse] <= 0.5 * base[worse] + 1e-3), (ours, base)
+
+
+def test_load_transfer_lag_step_response():
+    """The lag of the elastic load transfer against the closed-form step response of a
+    damped second-order system."""
+    w, z = 2 * np.pi * 1.5, 0.4
+    state = np.zeros((2, 2))
+    t, out = 0.0, []
+    for _ in range(200):                     # 1 s at the IMU's 200 Hz
+        ekf._second_order_lag(state, np.array([1.0, -2.0]), 0.005, w, z)
+        t += 0.005
+        wd = w * np.sqrt(1 - z * z)
+        ref = 1 - np.exp(-z * w * t) * (np.cos(wd * t) + z / np.sqrt(1 - z * z) * np.sin(wd * t))
+        out.append((state[0, 0] - ref, state[1, 0] + 2 * ref))
+    assert np.abs(np.array(out)).max() < 0.01
+
+
+@functools.lru_cache(maxsize=None)
+def _quasi_static(name):
+    run = sim.simulate(sim.scenarios()[name])
+    _, ests, _ = run_estimator(run, tuning=FilterTuning(load_transfer_lag_share=0.0))
+    return ests
+
+
+@pytest.mark.parametrize('name, axis, gain', [('sine_dwell', 'fy', 0.85),
+                                              ('brake_dry', 'fx', 0.9)])
+def test_dynamic_load_transfer_improves_the_split(name, axis, gain):
+    """The simulator's loads follow a roll mode (1.4 Hz) and a pitch mode (1.8 Hz); the
+    estimator's lag (1.5 Hz, damping 0.4, 70 % elastic: generic passenger-car values, not
+    the simulator's) lowers the worst per-wheel error against quasi-static loads."""
+    run, est, ests, t, tr, mu_t = scenario(name)
+    keep = t > 1.0
+    truth, fz = tr[keep][:, C[axis]], tr[keep][:, C['fz']].mean(0)
+    lag = np.array([getattr(e, axis) for e in ests])[keep]
+    qs = np.array([getattr(e, axis) for e in _quasi_static(name)])[keep]
+    e_lag = np.sqrt(np.mean((lag - truth) ** 2, 0)) / fz
+    e_qs = np.sqrt(np.mean((qs - truth) ** 2, 0)) / fz
+    assert e_lag.max() <= gain * e_qs.max(), (e_lag, e_qs)
 
 
 def test_low_excitation_mu_is_honest():
