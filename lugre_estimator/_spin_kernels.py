@@ -75,6 +75,19 @@ def _lookup(T, SA, pa, ga, ta, ch, w0, w1, w2):
 
 
 @njit(cache=True)
+def _kappa_rate(rate, wr, n, n0, TD, SA, pa, ga, ta, ch, sx, sy):
+    """The Velenis rate of channel ``ch`` corrected by |omega r| (kappa(spin) - kappa(0)),
+    kappa = D / N from the table; kept classic where N vanishes or the corrected rate
+    falls below half of it (stability)."""
+    if abs(n) <= 1e-12 or abs(n0) <= 1e-12:
+        return rate
+    d = _lookup(TD, SA, pa, ga, ta, ch, sx, sy, 1.0)
+    d0 = _lookup(TD, SA, pa, 0.0, 0.0, ch, sx, sy, 1.0)
+    corrected = rate + wr * (d / n - d0 / n0)
+    return corrected if corrected > 0.5 * rate else rate
+
+
+@njit(cache=True)
 def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     """(z_ss_x, z_ss_y, a_x, a_y, yaw_used) of the step (module docstring)."""
     cx, cy = K.c0(vrx, vry, theta, P)
@@ -95,19 +108,8 @@ def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     zy += ny - ny0
     if SA[RATES] < 0.5:
         return zx, zy, ax, ay, yaw
-    tiny = 1e-12
-    if abs(nx) > tiny and abs(nx0) > tiny:
-        dx = _lookup(TD, SA, pxa, ga, ta, 0, sx, sy, 1.0)
-        dx0 = _lookup(TD, SA, pxa, 0.0, 0.0, 0, sx, sy, 1.0)
-        axn = ax + wr * (dx / nx - dx0 / nx0)
-        if axn > 0.5 * ax:
-            ax = axn
-    if abs(ny) > tiny and abs(ny0) > tiny:
-        dy = _lookup(TD, SA, pya, ga, ta, 1, sx, sy, 1.0)
-        dy0 = _lookup(TD, SA, pya, 0.0, 0.0, 1, sx, sy, 1.0)
-        ayn = ay + wr * (dy / ny - dy0 / ny0)
-        if ayn > 0.5 * ay:
-            ay = ayn
+    ax = _kappa_rate(ax, wr, nx, nx0, TD, SA, pxa, ga, ta, 0, sx, sy)
+    ay = _kappa_rate(ay, wr, ny, ny0, TD, SA, pya, ga, ta, 1, sx, sy)
     return zx, zy, ax, ay, yaw
 
 
