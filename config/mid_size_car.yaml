@@ -195,7 +195,7 @@ lugre_estimator:
       shape_uncertainty: 0.15
       # Relative uncertainty of the peak friction left at the limit when the tyre block is
       # the car's own (e.g. from lugre-fit): the fitted curve is not the tyre. -.
-      shape_uncertainty_limit: 0.04
+      shape_uncertainty_limit: 0.045
       # Relative uncertainty of the peak friction left at the limit when the tyre block is
       # Table 2's generic defaults: a peak inferred from forces below it depends on the
       # shape assumed (up to about 0.2 mu for passenger tyres). -.

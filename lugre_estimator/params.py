@@ -306,7 +306,7 @@ class FilterTuning:
     shape_uncertainty: float = _f(0.15, 'Relative uncertainty of the peak friction that comes '
                                   'from the assumed tyre-curve shape, at low utilisation; it '
                                   'shrinks as the tyres approach their limit. -.', 0.0)
-    shape_uncertainty_limit: float = _f(0.04, 'Relative uncertainty of the peak friction left '
+    shape_uncertainty_limit: float = _f(0.045, 'Relative uncertainty of the peak friction left '
                                         'at the limit when the tyre block is the car\'s own '
                                         '(e.g. from lugre-fit): the fitted curve is not the '
                                         'tyre. -.', 0.0)

@@ -260,19 +260,13 @@ def test_mu_errs_low_when_working_hard(name, own):
     assert np.median((mu - mu_t)[hard]) <= 0.05
 
 
-_OWN_AFTER_DROP = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): with the car\'s own tyre the 4 % shape floor is '
-    'tight and mu errs low after the dry-to-wet drop; coverage 0.83'))
-
-
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
 @pytest.mark.parametrize('name', list(sim.scenarios()))
-def test_mu_is_honest(name, own, request):
+def test_mu_is_honest(name, own):
     """The truth within 2 sigma at least 90 % of the time after the first second, with
     Table 2 on the car's Table 1 tyre (in every scenario since the bias stopped learning
-    near the tyres' limit: traction was at 0.82) and with the car's own fitted tyre."""
-    if own and name == 'mu_drop_brake':
-        request.applymarker(_OWN_AFTER_DROP)
+    near the tyres' limit: traction was at 0.82) and with the car's own fitted tyre (after
+    the friction drop 0.92, since the own tyre's shape floor is 4.5 % rather than 4 %)."""
     run, est, ests, t, tr, mu_t = scenario(name, own)
     keep = t >= 1.0
     mu = np.array([e.mu for e in ests])[keep]
