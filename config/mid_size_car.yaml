@@ -132,6 +132,24 @@ lugre_estimator:
       # [ADVANCED] Standard deviation theta is given back when a persistent innovation at
       # the limit says the road changed.
       theta_reopen_std: 0.25
+      # Optional /vehicle/wheel_torques: one-sigma relative error of a wheel torque, -. A
+      # brake torque estimated from its pressure is a few % off, and that error is a bias
+      # per wheel, which white noise does not describe: hence twice the 5 % the simulator
+      # puts in.
+      torque_rel_std: 0.1
+      # [ADVANCED] Share of J w' counted as noise in the torque update (the wheel-speed pre-
+      # filter lags the wheel's acceleration in anti-lock cycles), -.
+      torque_wdot_rel: 0.3
+      # Optional /vehicle/wheel_torques: one-sigma absolute torque noise, N m.
+      torque_abs_std: 10.0
+      # A wheel turning slower than this at its rolling radius, m/s (stopped, locked, or
+      # creeping), gives no torque update.
+      torque_min_speed: 1.0
+      # Wheel torques older than this, s, are not used.
+      torque_max_age: 0.05
+      # [ADVANCED] Torque updates whose normalised innovation squared exceeds this are
+      # rejected (4 dof).
+      torque_gate_nis: 40.0
       # Share of the load transfer that follows the body's pitch and roll (through the
       # springs) and so lags the acceleration; the rest (roll centres, anti-dive, unsprung
       # masses) is immediate. 0: quasi-static loads. -.

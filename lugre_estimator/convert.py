@@ -56,6 +56,26 @@ def wheel_speeds(msg, max_speed: float = 400.0) -> np.ndarray:
     return out
 
 
+def wheel_torques(msg, max_torque: float = 20000.0) -> np.ndarray:
+    """The four net wheel torques (N m, drive minus brake, positive driving forward; order
+    fl, fr, rl, rr) of a JointState's ``effort``, matched by name."""
+    names = list(msg.name)
+    eff = list(msg.effort)
+    if len(eff) < len(names):
+        raise Rejected('effort_shorter_than_name', f'{len(eff)} efforts, {len(names)} names')
+    if len(set(names)) != len(names):
+        raise Rejected('duplicate_name')
+    out = np.empty(4)
+    for i, n in enumerate(WHEEL_NAMES):
+        if n not in names:
+            raise Rejected('missing_wheel', n)
+        out[i] = float(eff[names.index(n)])
+    _finite(*out)
+    if np.any(np.abs(out) > max_torque):
+        raise Rejected('out_of_range', 'wheel torque')
+    return out
+
+
 def steering(msg, steering_ratio: float = 1.0, max_angle: float = 1.0) -> float:
     """The front road-wheel angle (rad) of the ``steering`` joint."""
     names = list(msg.name)

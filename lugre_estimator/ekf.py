@@ -526,6 +526,8 @@ class Counters:
     slip_constraint: int = 0
     standstill_updates: int = 0
     divergence_resets: int = 0
+    torque_updates: int = 0
+    torque_rejected_gate: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
 
@@ -587,6 +589,8 @@ class LugreEstimator:
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
         self._lt = None                          # load-transfer lag state (value, rate) x 2
+        self._torque = None                      # newest wheel torques (N m) and stamp
+        self._torque_t = None
         self._F = np.empty((N_STATE, N_STATE))
         self._Q = np.empty((N_STATE, N_STATE))
         self._x1 = np.empty(N_STATE)
@@ -636,6 +640,59 @@ class LugreEstimator:
         """Hold the front road-wheel angle, rad."""
         self._u[4] = road_wheel_angle
         self._steer_t = t_ns
+
+    def wheel_torques(self, t_ns: int, torques) -> None:
+        """Hold the four net wheel torques (N m: drive minus brake, positive driving
+        forward; order fl, fr, rl, rr), the optional /vehicle/wheel_torques. With them
+        each IMU cycle also measures every wheel's Fx through its spin dynamics,
+        J w' = T - r Fx (:meth:`_torque_update`)."""
+        self._torque = np.asarray(torques, dtype=float).copy()
+        self._torque_t = t_ns
+
+    def _torque_update(self) -> None:
+        """Fx_i = (T_i - J w'_i) / r per wheel, w'_i from the wheel pre-filter, against the
+        model's Fx_i = Fz_i k_x sigma_0x zbar_x,i, in one update of the four. Its noise: the
+        torque's scale error and noise (torque_rel_std, torque_abs_std), w'_i's posterior
+        sigma and a share of w'_i itself (torque_wdot_rel: the pre-filter lags the wheel's
+        acceleration in anti-lock cycles), all through 1/r. Gated by its NIS."""
+        if self._torque is None or self._t_ns is None or \
+                abs(self._t_ns - self._torque_t) * 1e-9 > self.tu.torque_max_age:
+            return
+        x = self.kf.x
+        r, J = self.vp.wheel_radius, self.vp.wheel_inertia
+        # Only turning wheels: on a stopped or locked wheel the brake holds with whatever
+        # torque it takes, not the one it was asked for, and J w' = T - r Fx says nothing.
+        on = [i for i in range(4) if abs(self._u[i]) * r > self.tu.torque_min_speed]
+        if not on:
+            return
+        _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
+        wdot, wdot_var = self._w[on, 1], self._wP[on, 1, 1]
+        torque = self._torque[on]
+        y = (torque - J * wdot) / r - self._fw[on, 0]
+        H = np.zeros((len(on), N_STATE))
+        s0 = self.TP[K.S0X]
+        for row, i in enumerate(on):
+            H[row, ZX[i]] = self._fz[i] * s0 * x[KX]
+            H[row, KX] = self._fz[i] * s0 * x[ZX[i]]
+        Rm = np.diag(((self.tu.torque_rel_std * torque) ** 2
+                      + self.tu.torque_abs_std ** 2 + J * J * wdot_var
+                      + (self.tu.torque_wdot_rel * J * wdot) ** 2) / (r * r))
+        S = H @ self.kf.P @ H.T + Rm
+        nis = float(y @ np.linalg.solve(S, y))
+        if not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
+            self.counters.torque_rejected_gate += 1
+            return
+        # The split between the wheels: the update moves their longitudinal tyre states
+        # and the stiffness scale only. Through their correlations it also moved the
+        # lateral states (Fy 0.8 % of Fz worse in the sine with dwell), vx (0.4 m/s off
+        # at the end of the snow braking) and theta (with the car's own tyre, mu sharper
+        # than its shape supports: coverage on snow 51 %); theta keeps learning from the
+        # IMU, which the right split helps (dry braking's mu error +0.08 -> +0.02).
+        Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
+        for k in (VX, VY, R, TH, BAX, BAY, KY, BR) + ZY:
+            Kg[k, :] = 0.0
+        self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
+        self.counters.torque_updates += 1
 
     def _steering_age(self) -> float:
         """Seconds since the last steering message (0 before the first)."""
@@ -805,6 +862,7 @@ class LugreEstimator:
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)
             self.counters.imu_updates += 1
+            self._torque_update()
         self._theta_lower_bound()
         self._least_slip_constraint()
         self._standstill_update()

@@ -2,7 +2,7 @@
 
     python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
                                        [--params FILE | --own] [--markdown]
-                                       [--model velenis2005|romano2023]
+                                       [--model velenis2005|romano2023] [--torques]
 
 ``--own`` gives the estimator the car's own tyre the way a user (and the hidden
 evaluation) gets it: ``lugre-fit`` with default options on the simulated car's Magic
@@ -49,7 +49,8 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
     """Feed a simulated run's messages through the estimator in stamp order."""
     est = LugreEstimator(vehicle or run.vehicle, tyre or TyreParams(), tuning or FilterTuning())
     events = ([(t, 0, m) for t, *m in run.wheel_msgs] + [(t, 1, m) for t, *m in run.steer_msgs]
-              + [(t, 2, m) for t, *m in run.imu_msgs])
+              + [(t, 2, m) for t, *m in run.imu_msgs]
+              + [(t, 3, m) for t, *m in getattr(run, 'torque_msgs', [])])
     events.sort(key=lambda e: (e[0], e[1]))
     order = {f'wheel_{w}': i for i, w in enumerate(sim.WHEELS)}
     out = []
@@ -63,6 +64,12 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
             est.wheel_speeds(t, omega)
         elif kind == 1:
             est.steering(t, m[0])
+        elif kind == 3:
+            names, eff = m
+            torque = np.empty(4)
+            for n, v in zip(names, eff):
+                torque[order[n]] = v
+            est.wheel_torques(t, torque)
         else:
             e = est.imu(t, m[0], m[1], m[5])
             if e is not None:
@@ -150,6 +157,8 @@ def main(argv=None):
     ap.add_argument('--markdown', action='store_true', help='one table row per scenario')
     ap.add_argument('--model', choices=('velenis2005', 'romano2023'),
                     help='override the tyre block\'s model')
+    ap.add_argument('--torques', action='store_true',
+                    help='also give the estimator the optional /vehicle/wheel_torques')
     args = ap.parse_args(argv)
     everything = {**sim.scenarios(), **sim.extra_scenarios()}
     names = args.scenarios or list(sim.scenarios())
@@ -164,7 +173,7 @@ def main(argv=None):
               'median σ/μ, working hard | μ at the end (truth) | vx RMS, m/s | mean NIS |')
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for name in names:
-        run = sim.simulate(everything[name], VehicleParams(), car)
+        run = sim.simulate(everything[name], VehicleParams(), car, torques=args.torques)
         est, ests, wall = run_estimator(run, tyre=tp)
         s = score(run, ests, wall)
         if args.markdown:

@@ -246,6 +246,24 @@ class FilterTuning:
     theta_reopen_std: float = _f(0.25, '[ADVANCED] Standard deviation theta is given back '
                                  'when a persistent innovation at the limit says the road '
                                  'changed.', 0.0, lo_open=True)
+    torque_rel_std: float = _f(0.1, 'Optional /vehicle/wheel_torques: one-sigma relative '
+                               'error of a wheel torque, -. A brake torque estimated from its '
+                               'pressure is a few % off, and that error is a bias per wheel, '
+                               'which white noise does not describe: hence twice the 5 % the '
+                               'simulator puts in.', 0.0)
+    torque_wdot_rel: float = _f(0.3, '[ADVANCED] Share of J w\' counted as noise in the torque '
+                                'update (the wheel-speed pre-filter lags the wheel\'s '
+                                'acceleration in anti-lock cycles), -.', 0.0)
+    torque_abs_std: float = _f(10.0, 'Optional /vehicle/wheel_torques: one-sigma absolute '
+                               'torque noise, N m.', 0.0, lo_open=True)
+    torque_min_speed: float = _f(1.0, 'A wheel turning slower than this at its rolling radius, '
+                                 'm/s (stopped, locked, or creeping), gives no torque update.',
+                                 0.0)
+    torque_max_age: float = _f(0.05, 'Wheel torques older than this, s, are not used.', 0.0,
+                               lo_open=True)
+    torque_gate_nis: float = _f(40.0, '[ADVANCED] Torque updates whose normalised '
+                                'innovation squared exceeds this are rejected (4 dof).', 0.0,
+                                lo_open=True)
     load_transfer_lag_share: float = _f(0.7, 'Share of the load transfer that follows the '
                                         'body\'s pitch and roll (through the springs) and so '
                                         'lags the acceleration; the rest (roll centres, '

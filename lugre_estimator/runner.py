@@ -163,7 +163,10 @@ class EstimatorRunner:
                 self.est.velocity(ns, vx, vy)
                 return []
             if kind == 'wheel_torques':
-                self._seen(kind, ns)            # accepted, not used by the model yet
+                torques = convert.wheel_torques(msg)
+                self._note_names_and_frame(kind, msg, convert.WHEEL_NAMES)
+                self._seen(kind, ns)
+                self.est.wheel_torques(ns, torques)
                 return []
             if kind == 'imu':
                 ax, ay, gz = convert.imu(msg)
@@ -236,7 +239,9 @@ class EstimatorRunner:
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint,
                   'standstill_updates': c.standstill_updates,
-                  'divergence_resets': c.divergence_resets, 'clock_jumps': self.clock_jumps}
+                  'divergence_resets': c.divergence_resets, 'clock_jumps': self.clock_jumps,
+                  'torque_updates': c.torque_updates,
+                  'torque_rejected_gate': c.torque_rejected_gate}
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})

@@ -237,6 +237,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
                     tgain[i] = min(tgain[i] + 2.0 * dt, 1.0)
                 td = drive / 2 * tgain[i]
             # Wheel spin, J w' = T - r Fx; a brake cannot reverse the wheel.
+            out[k, 36 + i] = td - (tb if omega[i] >= 0.0 else -tb)   # net torque, N m
             wdot = (td - re * fx[i]) / J
             w_new = omega[i] + dt * wdot
             if tb > 0.0:
@@ -284,7 +285,7 @@ SIM_DT = 2.5e-4      # s, integration step
 
 COLS = dict(t=0, vx=1, vy=2, r=3, fx=slice(4, 8), fy=slice(8, 12), fz=slice(12, 16),
             omega=slice(16, 20), mz=slice(20, 24), kappa=slice(24, 28), alpha=slice(28, 32),
-            ax=32, ay=33, steer=34, mu_scale=35)
+            ax=32, ay=33, steer=34, mu_scale=35, torque=slice(36, 40))
 
 
 def _pack_vehicle(vp: VehicleParams):
@@ -320,12 +321,13 @@ class Run:
     scenario: Scenario
     vehicle: VehicleParams
     car: CarTruth
-    truth: np.ndarray               # (n, 36), columns in COLS
+    truth: np.ndarray               # (n, 40), columns in COLS
     wheel_msgs: list                # (stamp_ns, names, velocities)
     steer_msgs: list                # (stamp_ns, angle)
     imu_msgs: list                  # (stamp_ns, ax, ay, az, gx, gy, gz)
     mu_peak: np.ndarray             # truth peak friction per truth row
     t0_ns: int = 0                  # stamp of the run's start, ns
+    torque_msgs: list = field(default_factory=list)   # (stamp_ns, names, efforts)
 
     def truth_at(self, stamps_ns):
         """Truth rows at the given stamps (nearest earlier integration step)."""
@@ -337,8 +339,13 @@ class Run:
 
 def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth | None = None,
              seed: int = 0, imu_bias=(0.12, -0.08, 0.0015), noise: dict | None = None,
-             t0_ns: int = 1_700_000_000_000_000_000) -> Run:
-    """Run a scenario; return the truth and the sensor messages (stamps in ns)."""
+             t0_ns: int = 1_700_000_000_000_000_000, torques: bool = False) -> Run:
+    """Run a scenario; return the truth and the sensor messages (stamps in ns).
+
+    ``torques``: also the optional /vehicle/wheel_torques messages (100 Hz), the net drive
+    minus brake torque per wheel with a 5 % scale error per wheel (a brake-pressure
+    estimate is no better) and 5 N m of noise. Drawn after every other message, so the
+    other messages do not change."""
     vehicle = vehicle or VehicleParams()
     car = car or CarTruth()
     noise = dict(dict(wheel=0.04, steer=0.0008, acc=0.06, gyro=0.0015, jitter=0.8e-3),
@@ -351,7 +358,7 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     vtarget = np.array([scn.speed_target(x) for x in t])
     tdrive = np.array([scn.drive_torque(x) for x in t])
     lam = np.array([scn.mu_scale(x) for x in t])
-    out = np.zeros((n, 36))
+    out = np.zeros((n, 40))
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
               _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out,
               np.asarray(scn.wheel_mu, dtype=float))
@@ -385,6 +392,12 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
                              float(rng.normal(0, noise['gyro'])),
                              float(rng.normal(0, noise['gyro'])),
                              float(row[COLS['r']] + bg + rng.normal(0, noise['gyro']))))
+    if torques:
+        scale = 1.0 + rng.normal(0, 0.05, 4)
+        for ts in sample_times(100.0, 0.7):
+            row = run.truth_at([int(ts * 1e9)])[0]
+            eff = row[COLS['torque']] * scale + rng.normal(0, 5.0, 4)
+            run.torque_msgs.append((t0_ns + int(ts * 1e9), list(names), [float(v) for v in eff]))
     return run
 
 

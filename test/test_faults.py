@@ -251,3 +251,32 @@ def test_unknown_names_and_frame_changes_are_ignored_and_counted():
     assert abs(r.last_estimate.vx - 60.0 * 0.3) < 0.01           # the spare is not a wheel
     values = {name: v for _, name, _, v in r.diagnostic_statuses(t + 10_000_000)}
     assert values['lugre_estimator: input wheel_speeds']['ignored_unknown_name'] == 1
+
+
+def _torques(ns, names=('wheel_fl', 'wheel_fr', 'wheel_rl', 'wheel_rr'), eff=None):
+    return _Msg(ns, name=list(names), effort=list(eff if eff is not None else
+                                                  [-300.0] * len(names)), position=[],
+                velocity=[])
+
+
+@pytest.mark.parametrize('msg, reason', [
+    (_torques(10, names=('wheel_fl', 'wheel_fr', 'wheel_rl')), 'missing_wheel'),
+    (_torques(10, names=('wheel_fl', 'wheel_fl', 'wheel_rl', 'wheel_rr')), 'duplicate_name'),
+    (_torques(10, eff=[1.0, 2.0]), 'effort_shorter_than_name'),
+    (_torques(10, eff=[1.0, float('nan'), 1.0, 1.0]), 'non_finite'),
+    (_torques(10, eff=[1.0, 1e6, 1.0, 1.0]), 'out_of_range'),
+    (_torques(0), 'zero_stamp'),
+])
+def test_malformed_wheel_torques_are_counted_not_raised(msg, reason):
+    r = EstimatorRunner()
+    assert r.on_message('wheel_torques', msg) == []
+    assert r.stats['wheel_torques'].rejected == {reason: 1}
+
+
+def test_wheel_torques_reach_the_estimator_matched_by_name():
+    r = EstimatorRunner()
+    t = 1_700_000_000_000_000_000
+    names = ('wheel_rr', 'wheel_fl', 'wheel_rl', 'wheel_fr')
+    r.on_message('wheel_torques', _torques(t, names=names, eff=[4.0, 1.0, 3.0, 2.0]))
+    np.testing.assert_array_equal(r.est._torque, [1.0, 2.0, 3.0, 4.0])
+    assert r.stats['wheel_torques'].rejected == {}
