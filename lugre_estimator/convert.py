@@ -37,43 +37,35 @@ def _finite(*values, reason='non_finite'):
             raise Rejected(reason)
 
 
-def wheel_speeds(msg, max_speed: float = 400.0) -> np.ndarray:
-    """The four spin rates (rad/s, order fl, fr, rl, rr) of a JointState, matched by name."""
+def _per_wheel(msg, values, what: str, limit: float, label: str) -> np.ndarray:
+    """The four ``values`` of a JointState (order fl, fr, rl, rr), matched by name;
+    ``what`` names the array in rejections, beyond ``limit`` is out of range."""
     names = list(msg.name)
-    vel = list(msg.velocity)
-    if len(vel) < len(names):
-        raise Rejected('velocity_shorter_than_name', f'{len(vel)} velocities, {len(names)} names')
+    values = list(values)
+    if len(values) < len(names):
+        raise Rejected(f'{what}_shorter_than_name', f'{len(values)} {what}, {len(names)} names')
     if len(set(names)) != len(names):
         raise Rejected('duplicate_name')
     out = np.empty(4)
     for i, n in enumerate(WHEEL_NAMES):
         if n not in names:
             raise Rejected('missing_wheel', n)
-        out[i] = float(vel[names.index(n)])
+        out[i] = float(values[names.index(n)])
     _finite(*out)
-    if np.any(np.abs(out) > max_speed):
-        raise Rejected('out_of_range', 'wheel speed')
+    if np.any(np.abs(out) > limit):
+        raise Rejected('out_of_range', label)
     return out
+
+
+def wheel_speeds(msg, max_speed: float = 400.0) -> np.ndarray:
+    """The four spin rates (rad/s, order fl, fr, rl, rr) of a JointState, matched by name."""
+    return _per_wheel(msg, msg.velocity, 'velocity', max_speed, 'wheel speed')
 
 
 def wheel_torques(msg, max_torque: float = 20000.0) -> np.ndarray:
     """The four net wheel torques (N m, drive minus brake, positive driving forward; order
     fl, fr, rl, rr) of a JointState's ``effort``, matched by name."""
-    names = list(msg.name)
-    eff = list(msg.effort)
-    if len(eff) < len(names):
-        raise Rejected('effort_shorter_than_name', f'{len(eff)} efforts, {len(names)} names')
-    if len(set(names)) != len(names):
-        raise Rejected('duplicate_name')
-    out = np.empty(4)
-    for i, n in enumerate(WHEEL_NAMES):
-        if n not in names:
-            raise Rejected('missing_wheel', n)
-        out[i] = float(eff[names.index(n)])
-    _finite(*out)
-    if np.any(np.abs(out) > max_torque):
-        raise Rejected('out_of_range', 'wheel torque')
-    return out
+    return _per_wheel(msg, msg.effort, 'effort', max_torque, 'wheel torque')
 
 
 def steering(msg, steering_ratio: float = 1.0, max_angle: float = 1.0) -> float:

@@ -45,6 +45,17 @@ def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
         return load_tyre(out)
 
 
+_ORDER = {f'wheel_{w}': i for i, w in enumerate(sim.WHEELS)}
+
+
+def by_wheel(names, values) -> np.ndarray:
+    """A simulated message's per-wheel values in the order fl, fr, rl, rr."""
+    out = np.empty(4)
+    for n, v in zip(names, values):
+        out[_ORDER[n]] = v
+    return out
+
+
 def run_estimator(run, tyre=None, tuning=None, vehicle=None):
     """Feed a simulated run's messages through the estimator in stamp order."""
     est = LugreEstimator(vehicle or run.vehicle, tyre or TyreParams(), tuning or FilterTuning())
@@ -52,24 +63,15 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
               + [(t, 2, m) for t, *m in run.imu_msgs]
               + [(t, 3, m) for t, *m in getattr(run, 'torque_msgs', [])])
     events.sort(key=lambda e: (e[0], e[1]))
-    order = {f'wheel_{w}': i for i, w in enumerate(sim.WHEELS)}
     out = []
     t0 = time.perf_counter()
     for t, kind, m in events:
         if kind == 0:
-            names, vel = m
-            omega = np.empty(4)
-            for n, v in zip(names, vel):
-                omega[order[n]] = v
-            est.wheel_speeds(t, omega)
+            est.wheel_speeds(t, by_wheel(*m))
         elif kind == 1:
             est.steering(t, m[0])
         elif kind == 3:
-            names, eff = m
-            torque = np.empty(4)
-            for n, v in zip(names, eff):
-                torque[order[n]] = v
-            est.wheel_torques(t, torque)
+            est.wheel_torques(t, by_wheel(*m))
         else:
             e = est.imu(t, m[0], m[1], m[5])
             if e is not None:
