@@ -83,6 +83,22 @@ def _pack_tuning(t: FilterTuning):
                     + [t.wheel_speed_std] * 4 + [0.0])
 
 
+def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
+    """Sigma of N(mean, sigma^2) once told that the value is at least ``bound`` (the
+    standard deviation of the normal truncated below at the bound). The car's use of the
+    road is such a bound on mu: while theta is still near its prior in a turn at 0.6 g,
+    the road's peak is not below 0.6 whatever the prior allowed. Only sigma is taken
+    from it; the published mean stays the untruncated one, which errs low."""
+    if sigma <= 0.0 or bound <= 0.0:
+        return sigma
+    a = min((bound - mean) / sigma, 3.0)
+    if a < -4.0:
+        return sigma
+    tail = 0.5 * math.erfc(a / math.sqrt(2.0))
+    lam = math.exp(-0.5 * a * a) / math.sqrt(2.0 * math.pi) / tail
+    return sigma * math.sqrt(max(1.0 + a * lam - lam * lam, 0.0))
+
+
 def _speed_ramp(v: float, v_full: float) -> float:
     """0 below v_full / 2, 1 above v_full, linear between (1 when v_full <= 0)."""
     if v_full <= 0:
@@ -1069,11 +1085,17 @@ class LugreEstimator:
                 self.counters.theta_reopened += 1
                 self._innov_f[:] = 0.0
 
+    def _mu_need(self) -> float:
+        """What the car uses: the road's peak friction is at least |a| / g over the car
+        (the filtered, bias-corrected specific force, less mu_bound_margin for its noise),
+        since no wheel's |F| / Fz exceeds it."""
+        return math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
+
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at
         least |a| / g over the car (filtered, bias-corrected specific force), less a
         noise margin. Project theta up to that bound when the estimate falls below it."""
-        need = math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
+        need = self._mu_need()
         if need <= 0.05:
             return
         th = self.kf.x[TH]
@@ -1124,7 +1146,8 @@ class LugreEstimator:
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
         u = min(util, 1.0)
         shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
-        mu_sigma = min(math.hypot(dmu * theta_sigma, shape), self.tu.mu_sigma_cap)
+        mu_sigma = min(math.hypot(_bounded_sigma(mu, dmu * theta_sigma, self._mu_need()),
+                                  shape), self.tu.mu_sigma_cap)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
                         mu, mu_sigma, min(util, 1.0), theta, theta_sigma, self.last_nis)

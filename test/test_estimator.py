@@ -310,22 +310,37 @@ def test_mu_is_honest(name, own):
     assert np.mean(np.abs(mu - mu_t[keep]) <= 2 * sg) >= 0.9
 
 
-_LATERAL_BLANKET = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): cornering at 50-70 % of the grip does not make '
-    'theta observable with a generic tyre shape; sigma stays near its prior, 0.34 mu'))
+_COMBINED_BLANKET = pytest.mark.xfail(strict=True, reason=(
+    'known limitation (docs/estimator.md): braking in a turn at 50-70 % of the grip leaves '
+    'theta at its prior; with the bound from what the car uses sigma is 0.301 mu'))
 
 
 @pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake',
-                                  'traction_low_speed',
-                                  pytest.param('step_steer', marks=_LATERAL_BLANKET),
-                                  pytest.param('sine_dwell', marks=_LATERAL_BLANKET),
-                                  pytest.param('brake_in_turn', marks=_LATERAL_BLANKET)])
+                                  'traction_low_speed', 'step_steer', 'sine_dwell',
+                                  pytest.param('brake_in_turn', marks=_COMBINED_BLANKET)])
 def test_sigma_is_no_blanket_when_working_hard(name):
-    """Where the tyres work hard (true utilisation > 0.5) the median sigma is <= 0.3 mu."""
+    """Where the tyres work hard (true utilisation > 0.5) the median sigma is <= 0.3 mu.
+    In the turns at 50-70 % of the grip theta stays near its prior (a generic tyre shape
+    does not make it observable there); what the car uses bounds mu below, and that
+    bound is what brings sigma from 0.34 mu to 0.27-0.30 mu."""
     run, est, ests, t, tr, mu_t = scenario(name)
     sg = np.array([e.mu_sigma for e in ests])
     hard = _util_true(tr, mu_t) > 0.5
     assert hard.any() and np.median(sg[hard] / mu_t[hard]) <= 0.3
+
+
+def test_bounded_sigma_is_the_truncated_normal_sigma():
+    """Sigma of mu told that mu >= what the car uses: the standard deviation of the
+    normal truncated below at the bound (scipy's truncnorm, an independent computation);
+    unchanged far below the bound or without one."""
+    from scipy.stats import truncnorm
+    for mean, sigma, bound in ((1.0, 0.4, 0.6), (1.0, 0.4, 1.0), (0.5, 0.1, 0.55),
+                               (1.2, 0.3, 0.2)):
+        a = (bound - mean) / sigma
+        expect = truncnorm.std(a, np.inf, loc=mean, scale=sigma)
+        assert ekf._bounded_sigma(mean, sigma, bound) == pytest.approx(expect, rel=1e-9)
+    assert ekf._bounded_sigma(1.0, 0.4, -0.1) == 0.4
+    assert ekf._bounded_sigma(1.0, 0.0, 0.6) == 0.0
 
 
 def test_accelerometer_bias_is_learned_while_cruising():
