@@ -823,6 +823,7 @@ class LugreEstimator:
         dt_imu = (t_ns - self._t_ns) * 1e-9
         self._predict_to(t_ns)
         kf = self.kf
+        p_theta = float(kf.P[TH, TH])
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
         # measurement that passes the gate may move them (and the |a|/g bound on mu).
         acc = np.array([ax - kf.x[BAX], ay - kf.x[BAY]])
@@ -882,7 +883,7 @@ class LugreEstimator:
         self._theta_lower_bound()
         self._least_slip_constraint()
         self._standstill_update()
-        self._track_theta_speed(dt_imu)
+        self._track_theta_speed(p_theta)
         P = self.kf.P
         if not (np.all(np.isfinite(self.kf.x)) and np.all(np.isfinite(P))) or \
                 P[VX, VX] > self.tu.divergence_vx_std ** 2:
@@ -934,15 +935,21 @@ class LugreEstimator:
         self._update(np.array([-x[VX], -x[VY]]), H, S, Rm, 0.0, (0.0, 0.0))
         self.counters.standstill_updates += 1
 
-    def _track_theta_speed(self, dt: float) -> None:
+    def _track_theta_speed(self, p_before: float) -> None:
         """The speed at which theta was learned: theta calibrates the model where the tyres
         worked at their limit, and the model's peak depends on speed (Stribeck) where a
         road's grip hardly does. The published peak is the model's at that speed, so that
         it stays what the data showed as the car slows down or speeds up. It starts at
-        mu_reference_speed (where Table 2 and lugre-fit identify the tyre) and follows the
-        speed at the rate theta takes its gain, over about half a second."""
-        g = self._theta_weight() * min(max(dt, 0.0) / 0.5, 1.0)
-        self._v_theta += g * (abs(float(self.kf.x[VX])) - self._v_theta)
+        mu_reference_speed (where Table 2 and lugre-fit identify the tyre, with the prior's
+        information 1 / theta_init_std^2) and is the information-weighted mean of the
+        speeds at which theta was told: this cycle's updates brought theta's information
+        from 1 / p_before to 1 / P_theta, and that gain is weighed at the current speed. The
+        random walk's forgetting (P_theta growing between updates) fades old speeds."""
+        p_after = float(self.kf.P[TH, TH])
+        if not (0.0 < p_after < p_before):
+            return
+        gain = 1.0 / p_after - 1.0 / p_before
+        self._v_theta += gain * p_after * (abs(float(self.kf.x[VX])) - self._v_theta)
 
     def _least_slip_constraint(self) -> None:
         """Anti-lock brakes and traction control keep at least one wheel near rolling: when

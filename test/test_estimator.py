@@ -279,17 +279,22 @@ def test_mu_follows_a_friction_drop_while_braking(own, delay):
 
 
 _HIGH_ON_DRY = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): in dry ABS braking theta overshoots at the '
-    'onset and stays, because above the true peak the model no longer works at its '
-    'limit and the data stop moving theta; mu errs high by about +0.1'))
+    'known limitation (docs/estimator.md): in dry ABS braking from 25 m/s the own fitted '
+    'tyre, identified at 16.7 m/s, is told theta at 22-23 m/s, where its curve is not the '
+    'Magic Formula\'s; mu errs high by +0.06'))
 
 
-@pytest.mark.parametrize('own', [False, True])
-@pytest.mark.parametrize('name', [pytest.param('brake_dry', marks=_HIGH_ON_DRY), 'brake_wet',
-                                  'brake_snow', 'mu_drop_brake', 'brake_in_turn'])
-def test_mu_errs_low_when_working_hard(name, own):
+@pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
+@pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake',
+                                  'brake_in_turn', 'step_steer', 'sine_dwell',
+                                  'traction_low_speed'])
+def test_mu_errs_low_when_working_hard(name, own, request):
     """While the tyres work hard (true utilisation > 0.5) the median signed error of mu
-    is at most +0.05: an ABS told the road grips more than it does is the danger."""
+    is at most +0.05: an ABS told the road grips more than it does is the danger. (Dry
+    braking with Table 2 erred +0.08 until the published peak was taken at the
+    information-weighted speed of theta's updates: theta is told at 22-23 m/s there.)"""
+    if name == 'brake_dry' and own:
+        request.applymarker(_HIGH_ON_DRY)
     run, est, ests, t, tr, mu_t = scenario(name, own)
     hard = _util_true(tr, mu_t) > 0.5
     mu = np.array([e.mu for e in ests])
@@ -372,9 +377,32 @@ def test_sigma_carries_the_shape_of_a_generic_tyre():
     assert est.generic_tyre is False and scenario('brake_wet')[1].generic_tyre is True
 
 
+def test_theta_speed_is_the_information_weighted_speed_of_its_updates():
+    """The speed at which the published peak is taken: the prior's information at
+    mu_reference_speed plus each update's information gain at the speed it came at."""
+    est = ekf.LugreEstimator()
+    est.wheel_speeds(0, np.full(4, 60.0))
+    est.imu(5_000_000, 0.0, 0.0, 0.0)
+    est._v_theta = v0 = est.tu.mu_reference_speed
+    p = [0.16, 0.04, 0.01]
+    speeds = [25.0, 10.0]
+    est.kf.P[ekf.TH, ekf.TH] = p[0]
+    for k, v in enumerate(speeds):
+        est.kf.x[ekf.VX] = v
+        est.kf.P[ekf.TH, ekf.TH] = p[k + 1]
+        est._track_theta_speed(p[k])
+    info = [1 / p[0], 1 / p[1] - 1 / p[0], 1 / p[2] - 1 / p[1]]
+    expect = (info[0] * v0 + info[1] * speeds[0] + info[2] * speeds[1]) / sum(info)
+    assert est._v_theta == pytest.approx(expect, rel=1e-12)
+    est.kf.P[ekf.TH, ekf.TH] = 0.02             # no information gained: unchanged
+    est._track_theta_speed(0.015)
+    assert est._v_theta == pytest.approx(expect, rel=1e-12)
+
+
 def test_mu_does_not_climb_as_the_car_slows():
-    """The LuGre peak rises at low speed (static friction); the published mu is taken at
-    no less than mu_reference_speed, so a stop does not talk the road up."""
+    """The LuGre peak rises at low speed (static friction); the published mu is the
+    model's peak at the speed where the data told theta (not the current one), so a stop
+    does not talk the road up."""
     run, est, ests, t, tr, mu_t = scenario('brake_wet', True)
     v = tr[:, C['vx']]
     mu = np.array([e.mu for e in ests])
