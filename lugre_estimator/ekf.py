@@ -69,9 +69,13 @@ T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN,
 # T_SW is the nominal wheel-speed sigma; the prediction uses the per-wheel T_SWI slots.
 T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
+T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
+#: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
+#: a large innovation is the model's (a changed road), vx moves smoothly.
+VX_NIS = 9.0
 
 
 def _pack_tuning(t: FilterTuning):
@@ -80,7 +84,7 @@ def _pack_tuning(t: FilterTuning):
                      t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
                      t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
-                    + [t.wheel_speed_std] * 4 + [0.0])
+                    + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0])
 
 
 def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
@@ -104,6 +108,15 @@ def _speed_ramp(v: float, v_full: float) -> float:
     if v_full <= 0:
         return 1.0
     return min(max((abs(v) - 0.5 * v_full) / (0.5 * v_full), 0.0), 1.0)
+
+
+@njit(cache=True)
+def _load_factor(fz, TU):
+    """Load sensitivity of friction: a wheel's friction scale is theta times
+    1 + load_sensitivity (Fz / Fz_nominal - 1), no less than 0.3 (Fz_nominal: the static
+    load per wheel, m g / 4). Real tyres grip less per newton the more they carry (the
+    Magic Formula's pDx2, typically -0.05 to -0.1)."""
+    return max(1.0 + TU[T_LS] * (fz / TU[T_FZ0] - 1.0), 0.3)
 
 
 @njit(cache=True)
@@ -155,10 +168,12 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         vrx1, vry1, wr1 = V.k_relative_velocity(vx, vy, r, d1, u1[i], i, VP)
         zx, zy = x[3 + i], x[7 + i]
         pg = PG[i]
+        lf = _load_factor(fz[i], TU)
+        thi = th * lf                                 # this wheel's friction scale
         yw = r + (d1 - d0) / dt if i < 2 else r       # the wheel's yaw rate
         if u1[i] < 0.0:                               # rolling backwards: no spin model
             pg, yw = 0.0, 0.0
-        zx1, zy1 = SK.step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, dt, nsub, th, TP,
+        zx1, zy1 = SK.step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, dt, nsub, thi, TP,
                                   SA, TN, TD, pg, yw)
         x_out[3 + i] = zx1
         x_out[7 + i] = zy1
@@ -166,31 +181,31 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         ez = 1e-7
         ev = 1e-5
         et = 1e-5
-        a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         dzx_zx, dzy_zx = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = SK.step(zx, zy, vrx1, vry1 + ev, wr1, dt, th, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1 - ev, wr1, dt, th, TP, SA, TN, TD, pg, yw)
+        a = SK.step(zx, zy, vrx1, vry1 + ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1 - ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         dzx_vy, dzy_vy = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th + et, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th - et, TP, SA, TN, TD, pg, yw)
-        dzx_th, dzy_th = (a[0] - b[0]) / (2 * et), (a[1] - b[1]) / (2 * et)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPxp, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPxm, SA, TN, TD, pg, yw)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi - et, TP, SA, TN, TD, pg, yw)
+        dzx_th, dzy_th = lf * (a[0] - b[0]) / (2 * et), lf * (a[1] - b[1]) / (2 * et)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxp, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxm, SA, TN, TD, pg, yw)
         dzx_kx, dzy_kx = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPyp, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TPym, SA, TN, TD, pg, yw)
+        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPyp, SA, TN, TD, pg, yw)
+        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPym, SA, TN, TD, pg, yw)
         dzx_ky, dzy_ky = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
         dzx_r = dzy_r = 0.0
         if SA[0] > 0.5:
-            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw + ev)
-            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, th, TP, SA, TN, TD, pg, yw - ev)
+            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw + ev)
+            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw - ev)
             dzx_r, dzy_r = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
         F[3 + i, 14], F[3 + i, 15] = dzx_kx, dzx_ky
         F[7 + i, 14], F[7 + i, 15] = dzy_kx, dzy_ky
@@ -436,29 +451,34 @@ def _propagate(F, P, Q, theta_cap, out):
 
 
 @njit(cache=True)
-def _aligning_step(x, u, zh, dt, VP, TP):
+def _aligning_step(x, u, zh, dt, VP, TP, TU):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
     TPk = _scaled(TP, x[14], x[15])
+    fz = np.empty(4)
+    V.k_normal_loads(u[5], u[6], VP, fz)
     for i in range(4):
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
-        zh[i] = K.step(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, dt, x[11], TPk)[2]
+        zh[i] = K.step(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, dt,
+                       x[11] * _load_factor(fz[i], TU), TPk)[2]
 
 
 @njit(cache=True)
-def _aligning_moments(x, u, zh, fz, VP, TP, mz):
+def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
     """Aligning moments (61) of the four wheels, N m."""
     TPk = _scaled(TP, x[14], x[15])
     for i in range(4):
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
-        mz[i] = K.forces(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, fz[i], x[11], TPk)[2]
+        mz[i] = K.forces(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, fz[i],
+                         x[11] * _load_factor(fz[i], TU), TPk)[2]
 
 
 @njit(cache=True)
 def _least_slip(x, u, VP):
-    """(slip, omega r, v_wx) of the wheel that slips least, for the least-slip constraint."""
-    best_s, best_wr, best_vwx = 1e9, 0.0, 0.0
+    """(slip, omega r, v_wx, index) of the wheel that slips least, for the least-slip
+    constraint."""
+    best_s, best_wr, best_vwx, best_i = 1e9, 0.0, 0.0, 0
     for i in range(4):
         d = u[4] if i < 2 else 0.0
         vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
@@ -466,8 +486,8 @@ def _least_slip(x, u, VP):
         den = max(abs(wr), abs(vwx), 1e-3)
         s = (wr - vwx) / den
         if abs(s) < abs(best_s):
-            best_s, best_wr, best_vwx = s, wr, vwx
-    return best_s, best_wr, best_vwx
+            best_s, best_wr, best_vwx, best_i = s, wr, vwx, i
+    return best_s, best_wr, best_vwx, best_i
 
 
 @njit(cache=True)
@@ -569,6 +589,8 @@ class LugreEstimator:
         self.VP = V.pack(self.vp, self.tu.roll_front_share, self.tu.drag_coef)
         self.TP = tyre_mod.packed(self.tp)
         self.TU = _pack_tuning(self.tu)
+        self.TU[T_LS] = self.tp.load_sensitivity
+        self.TU[T_FZ0] = self.vp.mass * V.G / 4.0
         self._peak_tab = peak_table(self.tp)      # build once, up front
         #: romano2023: the spin tables (computed once per tyre and cached on disk).
         self.spin_table = None
@@ -789,7 +811,7 @@ class LugreEstimator:
                    P)
         kf.P = P
         # The aligning-moment states follow with the same exact step (open loop).
-        _aligning_step(kf.x, self._u, self._zh, dt, self.VP, self.TP)
+        _aligning_step(kf.x, self._u, self._zh, dt, self.VP, self.TP, self.TU)
         self._t_ns = t_ns
         self._u_prev[:] = self._u
 
@@ -961,7 +983,7 @@ class LugreEstimator:
         if abs(vx) < 1.0:
             return
         smax = self.tu.max_least_slip
-        s, wr, vwx = _least_slip(x, self._u, self.VP)
+        s, wr, vwx, _ = _least_slip(x, self._u, self.VP)
         # Divergence: every wheel slips (|s| > 0.15) while the body hardly accelerates
         # (< 0.1 g): forces the IMU would see are not there, so vx has left the wheels.
         if abs(s) > 0.15 and math.hypot(self._acc_f[0], self._acc_f[1]) < 0.1 * V.G:
@@ -1048,7 +1070,7 @@ class LugreEstimator:
         Kg[KX, :] *= stiffness_weights[0]
         Kg[KY, :] *= stiffness_weights[1]
         if H.shape[0] == 3:
-            Kg[VX, 0:2] *= self._vx_weight()
+            Kg[VX, 0:2] *= self._vx_weight() * min(1.0, VX_NIS / max(self.last_nis, 1e-9))
         bx, by = self._bias_weights()
         Kg[BAX, :] *= bx
         Kg[BAY, :] *= by
@@ -1139,7 +1161,7 @@ class LugreEstimator:
             fx = w * fx + (1.0 - w) * np.sum(fx) * share
             fy = w * fy + (1.0 - w) * np.sum(fy) * share
         mz = np.empty(4)
-        _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, mz)
+        _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, self.TU, mz)
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).

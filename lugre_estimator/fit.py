@@ -547,6 +547,19 @@ def _band_curves(src, fz, speeds, args):
     return curves
 
 
+def tir_load_sensitivity(src: TirTyre, fz: float) -> float:
+    """The file's load sensitivity of friction about ``fz``: the relative change of the
+    peak |Fx|/Fz (pure braking) and of the peak |Fy|/Fz (pure cornering) per relative
+    change of load, from the curves at 0.8 and 1.2 fz, averaged over the two."""
+    slip = -np.linspace(0.0, 1.0, 401)
+    alpha = np.radians(np.linspace(0.0, 30.0, 301))
+    out = []
+    for curve, x in ((src.fx0, slip), (src.fy0, alpha)):
+        peak = [np.max(np.abs(curve(x, f))) / f for f in (0.8 * fz, fz, 1.2 * fz)]
+        out.append((peak[2] - peak[0]) / peak[1] / 0.4)
+    return float(np.mean(out))
+
+
 def run(args) -> FitResult:
     base = load_tyre(args.base) if args.base else TyreParams()
     ignored = None
@@ -605,6 +618,12 @@ def run(args) -> FitResult:
         result.curves = curves
         result.report = [curve_report(result.params, c) for c in curves]
         result.notes.append('Mz reported, not fitted (--mz-weight 0)')
+    if args.tir:
+        # The load sensitivity is the file's (the LuGre curves of one load cannot tell it).
+        ls = min(max(tir_load_sensitivity(src, fz), -0.5), 0.5)
+        result.params = dataclasses.replace(result.params, load_sensitivity=round(ls, 4))
+        extra.append(f'load sensitivity of friction from the file: {ls:+.4f} '
+                     '(relative peak per relative load, mean of Fx and Fy)')
     result.notes[:0] = extra
     result.source = source
     result.ignored = ignored

@@ -111,6 +111,14 @@ class TyreParams:
     static_camber: float = _f(0.0, 'romano2023: static camber of every wheel, rad, '
                               'automotive sign (negative: top of the wheel towards the car). '
                               'Body roll adds to it.', -0.5, 0.5)
+    load_sensitivity: float = _f(-0.08, 'Load sensitivity of friction: a wheel carrying Fz '
+                                 'grips with theta (1 + load_sensitivity (Fz / Fz_s - 1)), '
+                                 'Fz_s the static load per wheel (m g / 4), so the published '
+                                 'mu is the one at Fz_s. Real tyres grip less per newton the '
+                                 'more they carry; the default is generic (the Magic Formula '
+                                 'files in test/data have PDX2/PDX1 = -0.06 to -0.065 and '
+                                 'PDY2/PDY1 = -0.12 to -0.14); lugre-fit --tir sets the '
+                                 'file\'s own. 0: none (Velenis et al. 2005). -.', -0.5, 0.5)
 
     def __post_init__(self):
         validate(self, 'tyre')

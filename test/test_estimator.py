@@ -1,5 +1,6 @@
 """The estimator core: Jacobians, covariance health, the IMU anchoring of the force sums,
 accuracy and honesty on simulated scenarios whose tyres are Magic Formula, not LuGre."""
+import dataclasses
 import functools
 
 import numpy as np
@@ -133,13 +134,13 @@ def test_imu_pins_the_force_sums(name):
     assert np.sqrt(np.mean((sy - ty) ** 2)) < 0.02 * fz_total
 
 
-@pytest.mark.parametrize('name, limit', [('brake_dry', 0.045), ('brake_wet', 0.045),
-                                         ('mu_drop_brake', 0.06)])
+@pytest.mark.parametrize('name, limit', [('brake_dry', 0.03), ('brake_wet', 0.04),
+                                         ('mu_drop_brake', 0.055)])
 def test_straight_braking_per_wheel_forces(name, limit):
     """Per-wheel Fx over the wheel's mean load while moving (v > 5 m/s): the brake
-    balance (70/30, not the load split) is recovered from the wheels' slips. The limits
-    guard the measured level (fronts 1.7-3.6 %, rears 3.6-5.2 %); issue 3's 3 % is not
-    reached on the rear wheels (docs/estimator.md, known limitations)."""
+    balance (70/30, not the load split) is recovered from the wheels' slips. Dry braking
+    meets issue 3's 3 % on every wheel (1.2-2.8 %); on the wet road and across the
+    friction drop the rears do not (3.2-3.4 % and 4.6-5.0 %; docs/estimator.md)."""
     run, est, ests, t, tr, mu_t = scenario(name)
     mv = (t > 1.0) & (tr[:, C['vx']] > 5.0)
     fx = np.array([e.fx for e in ests])[mv]
@@ -200,6 +201,22 @@ def test_dynamic_load_transfer_improves_the_split(name, axis, gain):
     e_lag = np.sqrt(np.mean((lag - truth) ** 2, 0)) / fz
     e_qs = np.sqrt(np.mean((qs - truth) ** 2, 0)) / fz
     assert e_lag.max() <= gain * e_qs.max(), (e_lag, e_qs)
+
+
+def test_load_sensitivity_of_friction_improves_the_split():
+    """The simulator's Magic Formula grips less per newton on the loaded front wheels
+    than on the unloaded rears (d_mu = -0.06): at the same slip the rears brake at 0.98
+    of their load and the fronts at 0.92. The estimator's generic load sensitivity
+    (-0.08) brings the rears' error while moving down against a load-blind friction."""
+    run, est, ests, t, tr, mu_t = scenario('brake_dry')
+    blind_tyre = dataclasses.replace(TyreParams(), load_sensitivity=0.0)
+    _, blind, _ = run_estimator(run, tyre=blind_tyre)
+    mv = (t > 1.0) & (tr[:, C['vx']] > 5.0)
+    truth, fz = tr[mv][:, C['fx']], tr[mv][:, C['fz']].mean(0)
+    e_ls = np.sqrt(np.mean((np.array([e.fx for e in ests])[mv] - truth) ** 2, 0)) / fz
+    e_0 = np.sqrt(np.mean((np.array([e.fx for e in blind])[mv] - truth) ** 2, 0)) / fz
+    assert e_ls[2:].max() <= 0.85 * e_0[2:].max(), (e_ls, e_0)
+    assert e_ls.max() <= 0.03
 
 
 @functools.lru_cache(maxsize=None)

@@ -154,6 +154,21 @@ def test_tir_fit_meets_the_curve_targets(tmp_path, path):
     assert 'RMS/peak' in text and 'ignored (combined-slip' in text
 
 
+@pytest.mark.parametrize('path', [TIR61, TIR52])
+def test_tir_fit_writes_the_files_load_sensitivity(tmp_path, path):
+    """The LuGre curves of one load cannot tell how friction changes with load; the
+    file can: the peak of the Magic Formula is D = (PDX1 + PDX2 dfz) Fz (and likewise in
+    y), so its relative sensitivity at FNOMIN is PDX2 / PDX1 (PDY2 / PDY1); the written
+    value is their mean to within the curves' shift terms."""
+    code, out = run_fit(tmp_path, '--tir', path)
+    assert code == 0
+    t = mf.load_tir(path)
+    expect = 0.5 * (t.get('PDX2') / t.get('PDX1') + t.get('PDY2') / t.get('PDY1'))
+    ls = load_tyre(str(out)).load_sensitivity
+    assert ls < -0.05 and abs(ls - expect) < 0.015, (ls, expect)
+    assert 'load sensitivity of friction from the file' in out.read_text()
+
+
 def test_file_convention_with_positive_cornering_stiffness_is_undone(tmp_path):
     text = open(TIR52).read().replace('PDY1\t= -1.0512', 'PDY1\t= 1.0512').replace(
         'PKY1\t= -17.21', 'PKY1\t= 17.21')
