@@ -983,7 +983,7 @@ class LugreEstimator:
         if abs(vx) < 1.0:
             return
         smax = self.tu.max_least_slip
-        s, wr, vwx, _ = _least_slip(x, self._u, self.VP)
+        s, wr, vwx, iw = _least_slip(x, self._u, self.VP)
         # Divergence: every wheel slips (|s| > 0.15) while the body hardly accelerates
         # (< 0.1 g): forces the IMU would see are not there, so vx has left the wheels.
         if abs(s) > 0.15 and math.hypot(self._acc_f[0], self._acc_f[1]) < 0.1 * V.G:
@@ -997,6 +997,15 @@ class LugreEstimator:
         if abs(s) <= smax or abs(s) > 0.5:
             # Beyond 50 % the least-slipping wheel is locked or spinning freely: no ABS
             # or traction control acts, and the accelerometer is the only speed reference.
+            return
+        # A drift of vx is slow: the wheels roll with the body while every one seems to
+        # slip. A least-slipping wheel whose slip grows fast (its spin accelerates apart
+        # from the body by more than 0.3 g, away from rolling) is diving into an
+        # anti-lock cycle (after a friction drop all four lock to 20-50 % within 0.1 s):
+        # that slip is real, not vx's error. (Spinning back up towards rolling is not;
+        # nor is the end of a stop, below 5 m/s, where the pull ends a locked slide.)
+        apart = self._w[iw, 1] * self.vp.wheel_radius - (self._u[7] - x[BAX])
+        if apart * math.copysign(1.0, s) > 0.3 * V.G and abs(vx) > 5.0:
             return
         # Speed of the wheel centre (along its heading) at which |slip| = smax.
         target_vwx = wr / (1.0 - smax) if s < 0 else wr * (1.0 - smax)

@@ -135,12 +135,12 @@ def test_imu_pins_the_force_sums(name):
 
 
 @pytest.mark.parametrize('name, limit', [('brake_dry', 0.03), ('brake_wet', 0.04),
-                                         ('mu_drop_brake', 0.055)])
+                                         ('mu_drop_brake', 0.05)])
 def test_straight_braking_per_wheel_forces(name, limit):
     """Per-wheel Fx over the wheel's mean load while moving (v > 5 m/s): the brake
     balance (70/30, not the load split) is recovered from the wheels' slips. Dry braking
     meets issue 3's 3 % on every wheel (1.2-2.8 %); on the wet road and across the
-    friction drop the rears do not (3.2-3.4 % and 4.6-5.0 %; docs/estimator.md)."""
+    friction drop the rears do not (3.2-3.4 % and 4.0-4.7 %; docs/estimator.md)."""
     run, est, ests, t, tr, mu_t = scenario(name)
     mv = (t > 1.0) & (tr[:, C['vx']] > 5.0)
     fx = np.array([e.fx for e in ests])[mv]
@@ -363,6 +363,23 @@ def test_bounded_sigma_is_the_truncated_normal_sigma():
         assert ekf._bounded_sigma(mean, sigma, bound) == pytest.approx(expect, rel=1e-9)
     assert ekf._bounded_sigma(1.0, 0.4, -0.1) == 0.4
     assert ekf._bounded_sigma(1.0, 0.0, 0.6) == 0.0
+
+
+@pytest.mark.parametrize('d_mu', [-0.06, 0.0])
+def test_an_anti_lock_dive_does_not_drag_vx(d_mu):
+    """After the friction drop every wheel dives to 20-50 % slip for about 0.15 s. That
+    is not a drift of vx: neither the least-slip constraint nor the IMU's large
+    innovations may pull vx after the wheels (it went 0.42-0.44 m/s low before), on the
+    simulator's tyre and on one without load sensitivity."""
+    car = sim.CarTruth(tyre=dataclasses.replace(sim.CarTruth().tyre, d_mu=d_mu))
+    run = sim.simulate(sim.scenarios()['mu_drop_brake'], car=car)
+    est, ests, _ = run_estimator(run)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    t, tr = st * 1e-9, run.truth_at(st)
+    k = (t > 2.9) & (t < 3.6)
+    vx = np.array([e.vx for e in ests])[k]
+    assert np.abs(vx - tr[k][:, C['vx']]).max() <= 0.3
+    assert est.counters.divergence_resets == 0
 
 
 def test_accelerometer_bias_is_learned_while_cruising():
