@@ -148,6 +148,12 @@ lugre_estimator:
       torque_min_speed: 1.0
       # Wheel torques older than this, s, are not used.
       torque_max_age: 0.05
+      # Which wheels the engine drives: unknown, front, rear or all. With front or rear,
+      # while the car accelerates forward (above 0.05 g, no brake applied) the other axle's
+      # wheels roll free, T = 0, and J w' = -r Fx measures their Fx as a wheel torque would
+      # (torque_* noise): in a launch at the limit the force sum can then no longer be split
+      # onto them. Ignored while /vehicle/wheel_torques arrive.
+      driven_wheels: 'unknown'
       # [ADVANCED] Torque updates whose normalised innovation squared exceeds this are
       # rejected (4 dof).
       torque_gate_nis: 40.0

@@ -73,6 +73,9 @@ T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
+#: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
+#: filtered), the other axle's wheels are taken to roll free.
+FREE_ROLL_ACCEL = 0.05
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
@@ -692,20 +695,33 @@ class LugreEstimator:
         model's Fx_i = Fz_i k_x sigma_0x zbar_x,i, in one update of the four. Its noise: the
         torque's scale error and noise (torque_rel_std, torque_abs_std), w'_i's posterior
         sigma and a share of w'_i itself (torque_wdot_rel: the pre-filter lags the wheel's
-        acceleration in anti-lock cycles), all through 1/r. Gated by its NIS."""
-        if self._torque is None or self._t_ns is None or \
-                abs(self._t_ns - self._torque_t) * 1e-9 > self.tu.torque_max_age:
+        acceleration in anti-lock cycles), all through 1/r. Gated by its NIS. Without
+        torque messages, driven_wheels front or rear gives the other axle T = 0 while the
+        car accelerates forward (its wheels roll free)."""
+        if self._t_ns is None:
+            return
+        free_roll = False
+        if self._torque is not None and \
+                abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
+            torques, wheels = self._torque, range(4)
+        elif self.tu.driven_wheels in ('front', 'rear') and \
+                self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
+            # Accelerating with one driven axle: the other's wheels roll free (T = 0).
+            torques = np.zeros(4)
+            wheels = (2, 3) if self.tu.driven_wheels == 'front' else (0, 1)
+            free_roll = True
+        else:
             return
         x = self.kf.x
         r, J = self.vp.wheel_radius, self.vp.wheel_inertia
         # Only turning wheels: on a stopped or locked wheel the brake holds with whatever
         # torque it takes, not the one it was asked for, and J w' = T - r Fx says nothing.
-        on = [i for i in range(4) if abs(self._u[i]) * r > self.tu.torque_min_speed]
+        on = [i for i in wheels if abs(self._u[i]) * r > self.tu.torque_min_speed]
         if not on:
             return
         _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
         wdot, wdot_var = self._w[on, 1], self._wP[on, 1, 1]
-        torque = self._torque[on]
+        torque = torques[on]
         y = (torque - J * wdot) / r - self._fw[on, 0]
         H = np.zeros((len(on), N_STATE))
         s0 = self.TP[K.S0X]
@@ -717,7 +733,12 @@ class LugreEstimator:
                       + (self.tu.torque_wdot_rel * J * wdot) ** 2) / (r * r))
         S = H @ self.kf.P @ H.T + Rm
         nis = float(y @ np.linalg.solve(S, y))
-        if not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
+        if free_roll and math.isfinite(nis) and nis > self.tu.torque_gate_nis:
+            # T = 0 is no sensor that can fail: a large innovation is the tyre states'
+            # drift, to be pulled back, not rejected; only its weight is lowered (Huber).
+            Rm = Rm * (nis / self.tu.torque_gate_nis)
+            S = H @ self.kf.P @ H.T + Rm
+        elif not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
             self.counters.torque_rejected_gate += 1
             return
         # The split between the wheels: the update moves their longitudinal tyre states
@@ -727,7 +748,9 @@ class LugreEstimator:
         # than its shape supports: coverage on snow 51 %); theta keeps learning from the
         # IMU, which the right split helps (dry braking's mu error +0.08 -> +0.02).
         Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
-        for k in (VX, VY, R, TH, BAX, BAY, KY, BR) + ZY:
+        # A free-rolling wheel is the classic speed reference (its slip is nil, so the
+        # longitudinal state it settles to is set by vx): there vx may move too.
+        for k in (() if free_roll else (VX,)) + (VY, R, TH, BAX, BAY, KY, BR) + ZY:
             Kg[k, :] = 0.0
         self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1

@@ -46,6 +46,7 @@ def is_choice(f) -> bool:
 
 
 TYRE_MODELS = ('velenis2005', 'romano2023')
+DRIVEN_WHEELS = ('unknown', 'front', 'rear', 'all')
 
 
 @dataclass(frozen=True)
@@ -269,6 +270,13 @@ class FilterTuning:
                                  0.0)
     torque_max_age: float = _f(0.05, 'Wheel torques older than this, s, are not used.', 0.0,
                                lo_open=True)
+    driven_wheels: str = _c('unknown', 'Which wheels the engine drives: unknown, front, rear '
+                            'or all. With front or rear, while the car accelerates forward '
+                            '(above 0.05 g, no brake applied) the other axle\'s wheels roll '
+                            'free, T = 0, and J w\' = -r Fx measures their Fx as a wheel '
+                            'torque would (torque_* noise): in a launch at the limit the '
+                            'force sum can then no longer be split onto them. Ignored while '
+                            '/vehicle/wheel_torques arrive.', DRIVEN_WHEELS)
     torque_gate_nis: float = _f(40.0, '[ADVANCED] Torque updates whose normalised '
                                 'innovation squared exceeds this are rejected (4 dof).', 0.0,
                                 lo_open=True)

@@ -219,6 +219,24 @@ def test_load_sensitivity_of_friction_improves_the_split():
     assert e_ls.max() <= 0.03
 
 
+def test_known_driven_axle_keeps_the_launch_off_the_free_wheels():
+    """Without torques a front-wheel-drive launch at the limit cannot tell the front
+    wheels' force from a rear drive the slips hardly show: the rears were given 12-20 %
+    of their load. With driven_wheels: front the rears roll free while the car
+    accelerates (T = 0 in J w' = T - r Fx), and the force sum goes where it belongs."""
+    run, est, ests, t, tr, mu_t = scenario('traction_low_speed')
+    known, kn, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='front'))
+    keep = t > 1.0
+    truth, fz = tr[keep][:, C['fx']], tr[keep][:, C['fz']].mean(0)
+    e_unknown = np.sqrt(np.mean((np.array([e.fx for e in ests])[keep] - truth) ** 2, 0)) / fz
+    e_known = np.sqrt(np.mean((np.array([e.fx for e in kn])[keep] - truth) ** 2, 0)) / fz
+    assert e_unknown[2:].min() > 0.1
+    assert np.all(e_known[2:] <= 0.03) and np.all(e_known <= 0.05), e_known
+    vx = np.array([e.vx for e in kn])[keep]
+    assert np.sqrt(np.mean((vx - tr[keep][:, C['vx']]) ** 2)) <= 0.05
+    assert known.counters.torque_updates > 0 and known.counters.torque_rejected_gate == 0
+
+
 @functools.lru_cache(maxsize=None)
 def _with_torques(name):
     run = sim.simulate(sim.scenarios()[name], torques=True)
