@@ -26,7 +26,7 @@ import numpy as np
 
 from . import sim
 from .ekf import LugreEstimator
-from .params import FilterTuning, TyreParams, VehicleParams, load_tyre
+from .params import DRIVEN_WHEELS, FilterTuning, TyreParams, VehicleParams, load_tyre
 
 
 def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
@@ -161,6 +161,9 @@ def main(argv=None):
                     help='override the tyre block\'s model')
     ap.add_argument('--torques', action='store_true',
                     help='also give the estimator the optional /vehicle/wheel_torques')
+    ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='unknown',
+                    help='the estimator\'s estimator.driven_wheels (the simulated car '
+                         'drives its front wheels)')
     args = ap.parse_args(argv)
     everything = {**sim.scenarios(), **sim.extra_scenarios()}
     names = args.scenarios or list(sim.scenarios())
@@ -176,7 +179,8 @@ def main(argv=None):
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for name in names:
         run = sim.simulate(everything[name], VehicleParams(), car, torques=args.torques)
-        est, ests, wall = run_estimator(run, tyre=tp)
+        est, ests, wall = run_estimator(run, tyre=tp,
+                                        tuning=FilterTuning(driven_wheels=args.driven_wheels))
         s = score(run, ests, wall)
         if args.markdown:
             moving = f' / {_range(s["fx_moving"])}' if 'brake' in name else ''
