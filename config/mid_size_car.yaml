@@ -100,8 +100,12 @@ lugre_estimator:
       # [ADVANCED] Tyre-model mismatch per step: part of the force uncertainty proportional
       # to the load, -.
       force_model_abs: 0.005
-      # Initial road friction scale theta (1 = the tyre parameters' road).
-      theta_init: 1.0
+      # Initial road friction scale theta (1 = the tyre parameters' road, a dry one). 0.9:
+      # the prior leans below the driest road, because a road told to grip more than it does
+      # is the dangerous error; with 1.0, dry ABS braking's mu erred +0.04 to +0.07 (theta
+      # overshoots from above and stays) and sigma in turns at 50-70 % of the grip was
+      # 0.29-0.32 mu.
+      theta_init: 0.9
       # One-sigma uncertainty of the initial theta.
       theta_init_std: 0.4
       # Random walk of theta, 1/sqrt(s): how fast the road may change.

@@ -225,8 +225,13 @@ class FilterTuning:
     force_model_abs: float = _f(0.005, '[ADVANCED] Tyre-model mismatch per step: part of the '
                                 'force uncertainty proportional to the load, -.', 0.0,
                                 lo_open=True)
-    theta_init: float = _f(1.0, 'Initial road friction scale theta (1 = the tyre '
-                           'parameters\' road).', 0.0, lo_open=True)
+    theta_init: float = _f(0.9, 'Initial road friction scale theta (1 = the tyre '
+                           'parameters\' road, a dry one). 0.9: the prior leans below the '
+                           'driest road, because a road told to grip more than it does is '
+                           'the dangerous error; with 1.0, dry ABS braking\'s mu erred '
+                           '+0.04 to +0.07 (theta overshoots from above and stays) and '
+                           'sigma in turns at 50-70 % of the grip was 0.29-0.32 mu.', 0.0,
+                           lo_open=True)
     theta_init_std: float = _f(0.4, 'One-sigma uncertainty of the initial theta.', 0.0,
                                lo_open=True)
     theta_walk_std: float = _f(0.03, 'Random walk of theta, 1/sqrt(s): how fast the road may '

@@ -313,23 +313,16 @@ def test_mu_follows_a_friction_drop_while_braking(own, delay):
     assert mu_t[j] < 0.7 and abs(mu[j] - mu_t[j]) <= 0.1
 
 
-_HIGH_ON_DRY = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): in dry ABS braking from 25 m/s the own fitted '
-    'tyre, identified at 16.7 m/s, is told theta at 22-23 m/s, where its curve is not the '
-    'Magic Formula\'s; mu errs high by +0.06'))
-
-
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
 @pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake',
                                   'brake_in_turn', 'step_steer', 'sine_dwell',
                                   'traction_low_speed'])
-def test_mu_errs_low_when_working_hard(name, own, request):
+def test_mu_errs_low_when_working_hard(name, own):
     """While the tyres work hard (true utilisation > 0.5) the median signed error of mu
-    is at most +0.05: an ABS told the road grips more than it does is the danger. (Dry
-    braking with Table 2 erred +0.08 until the published peak was taken at the
-    information-weighted speed of theta's updates: theta is told at 22-23 m/s there.)"""
-    if name == 'brake_dry' and own:
-        request.applymarker(_HIGH_ON_DRY)
+    is at most +0.05: an ABS told the road grips more than it does is the danger. Dry
+    braking erred +0.08 (Table 2) and +0.11 (own tyre) until the published peak was taken
+    at the information-weighted speed of theta's updates (theta is told at 22-23 m/s
+    there), and +0.04 / +0.07 until theta's prior leaned below the driest road (0.9)."""
     run, est, ests, t, tr, mu_t = scenario(name, own)
     hard = _util_true(tr, mu_t) > 0.5
     mu = np.array([e.mu for e in ests])
@@ -352,18 +345,23 @@ def test_mu_is_honest(name, own):
 
 _COMBINED_BLANKET = pytest.mark.xfail(strict=True, reason=(
     'known limitation (docs/estimator.md): braking in a turn at 50-70 % of the grip leaves '
-    'theta at its prior; with the bound from what the car uses sigma is 0.301 mu'))
+    'theta near its prior; with the own tyre (whose prior is wider in absolute terms) '
+    'sigma is 0.31 mu'))
 
 
+@pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
 @pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake',
                                   'traction_low_speed', 'step_steer', 'sine_dwell',
-                                  pytest.param('brake_in_turn', marks=_COMBINED_BLANKET)])
-def test_sigma_is_no_blanket_when_working_hard(name):
+                                  'brake_in_turn'])
+def test_sigma_is_no_blanket_when_working_hard(name, own, request):
     """Where the tyres work hard (true utilisation > 0.5) the median sigma is <= 0.3 mu.
     In the turns at 50-70 % of the grip theta stays near its prior (a generic tyre shape
     does not make it observable there); what the car uses bounds mu below, and that
-    bound is what brings sigma from 0.34 mu to 0.27-0.30 mu."""
-    run, est, ests, t, tr, mu_t = scenario(name)
+    bound brought sigma from 0.34 mu to 0.27-0.30 mu (0.31-0.32 with the own tyre); with
+    theta's prior at 0.9 it is 0.26-0.30 mu, but 0.31 braking in a turn (own tyre)."""
+    if name == 'brake_in_turn' and own:
+        request.applymarker(_COMBINED_BLANKET)
+    run, est, ests, t, tr, mu_t = scenario(name, own)
     sg = np.array([e.mu_sigma for e in ests])
     hard = _util_true(tr, mu_t) > 0.5
     assert hard.any() and np.median(sg[hard] / mu_t[hard]) <= 0.3
