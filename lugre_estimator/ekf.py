@@ -51,6 +51,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from numba import njit
 
 from . import _kernels as K
+from . import noise as noise_mod
 from . import _spin_kernels as SK
 from . import tyre as tyre_mod
 from . import vehicle as V
@@ -641,6 +642,15 @@ class LugreEstimator:
         self._H = np.empty((3, N_STATE))
         self._R_imu = np.diag([self.tu.imu_accel_std ** 2, self.tu.imu_accel_std ** 2,
                                self.tu.imu_yaw_rate_std ** 2])
+        # Measured sensor noise (noise.py): the noise parameters are floors.
+        # Windows of 400 samples (IMU 2 s, wheels 1 s x 4, steering 3 s x 1 at 150): the
+        # median's own scatter is then 6-10 %.
+        self._nf = dict(accel=noise_mod.NoiseFloor(2, 200, 0.05),
+                        yaw_rate=noise_mod.NoiseFloor(1, 400, 0.05),
+                        wheel=noise_mod.NoiseFloor(4, 100, 0.1),
+                        steering=noise_mod.NoiseFloor(1, 150, 0.2))
+        self.noise_std = dict(accel=self.tu.imu_accel_std, yaw_rate=self.tu.imu_yaw_rate_std,
+                              wheel=self.tu.wheel_speed_std, steering=self.tu.steering_std)
         self.last_nis = math.nan
         self.elasticity = 0.0
         self._v_theta = self.tu.mu_reference_speed
@@ -659,17 +669,25 @@ class LugreEstimator:
         anti-lock cycles; its posterior sigma is what the process noise propagates.
         """
         omega = np.asarray(omega, dtype=float)
+        # The wheels' own noise, measured while the car neither brakes nor accelerates
+        # hard (in anti-lock and traction-control cycles the wheels' spin changes faster
+        # than any sensor noise).
+        if abs(self._acc_f[0]) < 0.1 * V.G:
+            self._nf['wheel'].add(t_ns * 1e-9, omega)
+            self._noise_update('wheel', self.tu.wheel_speed_std)
+        sw2 = self.noise_std['wheel'] ** 2
+        self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
         if not self._have_wheels or gap:
             self._have_wheels = True
             self._w = np.stack([omega, np.zeros(4)], axis=1)
-            self._wP = np.tile(np.diag([self.tu.wheel_speed_std ** 2, 100.0 ** 2]), (4, 1, 1))
+            self._wP = np.tile(np.diag([sw2, 100.0 ** 2]), (4, 1, 1))
             self._w_eps = np.ones(4)
             self._w_t = t_ns
         else:
             dt = max((t_ns - self._w_t) * 1e-9, 0.0)
             self._w_t = t_ns
-            _wheel_filter(self._w, self._wP, omega, dt, self.tu.wheel_speed_std ** 2,
+            _wheel_filter(self._w, self._wP, omega, dt, sw2,
                           self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
                           self._w_eps)
         self._u[0:4] = self._w[:, 0]
@@ -681,6 +699,13 @@ class LugreEstimator:
         """Hold the front road-wheel angle, rad."""
         self._u[4] = road_wheel_angle
         self._steer_t = t_ns
+        self._nf['steering'].add(t_ns * 1e-9, (road_wheel_angle,))
+        self._noise_update('steering', self.tu.steering_std)
+
+    def _noise_update(self, sensor: str, floor: float) -> None:
+        """The noise used for a sensor: the larger of its parameter and the measured."""
+        if self.tu.measure_sensor_noise:
+            self.noise_std[sensor] = max(floor, self._nf[sensor].sigma())
 
     def wheel_torques(self, t_ns: int, torques) -> None:
         """Hold the four net wheel torques (N m: drive minus brake, positive driving
@@ -812,7 +837,7 @@ class LugreEstimator:
         # A held steering angle grows uncertain with its age (a hand-wheel turns at up to
         # about 0.5 rad/s of road-wheel angle): the process noise says so.
         age = self._steering_age()
-        self.TU[T_SD] = math.hypot(self.tu.steering_std, 0.5 * max(age - 0.1, 0.0))
+        self.TU[T_SD] = math.hypot(self.noise_std['steering'], 0.5 * max(age - 0.1, 0.0))
         self.TU[T_KINY] = 1.0 if age > 0.1 else 0.0
         if age > 0.1:
             self._steer_stale = True
@@ -857,6 +882,13 @@ class LugreEstimator:
         by tyre.model romano2023 for the wheels' camber; otherwise ignored."""
         if roll is not None and math.isfinite(roll):
             self._roll = float(roll)
+        self._nf['accel'].add(t_ns * 1e-9, (ax, ay))
+        self._nf['yaw_rate'].add(t_ns * 1e-9, (yaw_rate,))
+        self._noise_update('accel', self.tu.imu_accel_std)
+        self._noise_update('yaw_rate', self.tu.imu_yaw_rate_std)
+        sa2 = self.noise_std['accel'] ** 2
+        self._R_imu[0, 0] = self._R_imu[1, 1] = self.TU[T_QA] = sa2
+        self._R_imu[2, 2] = self.noise_std['yaw_rate'] ** 2
         if not self._have_wheels:
             return None
         if not self._initialised:

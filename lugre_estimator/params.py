@@ -202,6 +202,13 @@ class FilterTuning:
                                   'accelerometer bias (grade, mounting) is learned instead of '
                                   'absorbed by vx, which would then drift by the bias in '
                                   'every braking.', 0.0, lo_open=True)
+    measure_sensor_noise: float = _f(1.0, '1: the noise parameters imu_accel_std, '
+                                     'imu_yaw_rate_std, wheel_speed_std and steering_std '
+                                     'are floors, and each sensor\'s white noise is also '
+                                     'measured from its second differences (median, 1-2 s '
+                                     'windows; wheels only while |a_x| < 0.1 g); the larger '
+                                     'is used and published on /diagnostics (noise_*). 0: '
+                                     'the parameters as given.', 0.0, 1.0)
     vx_from_imu: float = _f(1.0, '[ADVANCED] 1: vx integrates the measured acceleration '
                             '(bias removed) and takes the tyre model\'s pull only while the '
                             'tyres work in their linear range; 0: vx integrates the model\'s '

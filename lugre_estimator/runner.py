@@ -242,6 +242,8 @@ class EstimatorRunner:
                   'divergence_resets': c.divergence_resets, 'clock_jumps': self.clock_jumps,
                   'torque_updates': c.torque_updates,
                   'torque_rejected_gate': c.torque_rejected_gate}
+        # The sensor noise in use: the parameter, or the measured when that is larger.
+        values.update({f'noise_{k}': f'{v:.4g}' for k, v in self.est.noise_std.items()})
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
