@@ -239,6 +239,12 @@ lugre_estimator:
       # model's peak depends on speed (Stribeck), a road's grip hardly does. 16.67 m/s = 60
       # km/h, where Table 2 was identified and lugre-fit fits by default.
       mu_reference_speed: 16.67
+      # The published mu is this quantile of what the data say about it (theta's part of
+      # sigma, normal): 0.5 is the mean; the default 1/3 is the best estimate when erring
+      # high costs twice what erring low does (pinball loss), 0.43 sigma below the mean, and
+      # never below what the car uses. An ABS told the road grips more than it does is the
+      # dangerous failure. -.
+      mu_quantile: 0.3333333333333333
       # Largest published sigma of mu, -.
       mu_sigma_cap: 1.0
       # tyre.model romano2023 without an IMU orientation: body roll per lateral

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import dataclasses
+import statistics
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -654,6 +655,7 @@ class LugreEstimator:
         self.last_nis = math.nan
         self.elasticity = 0.0
         self._v_theta = self.tu.mu_reference_speed
+        self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._innov_f = np.zeros(2)
 
     # ---- inputs ----------------------------------------------------------------------
@@ -1239,8 +1241,12 @@ class LugreEstimator:
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
         u = min(util, 1.0)
         shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
-        mu_sigma = min(math.hypot(_bounded_sigma(mu, dmu * theta_sigma, self._mu_need()),
-                                  shape), self.tu.mu_sigma_cap)
+        need = self._mu_need()
+        s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
+        mu_sigma = min(math.hypot(s_theta, shape), self.tu.mu_sigma_cap)
+        # Published: a lower quantile of what the data say about mu (mu_quantile), not its
+        # mean: erring high is the dangerous direction. Never below what the car uses.
+        mu = max(mu + self._mu_z * s_theta, need, 0.0)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
                         mu, mu_sigma, min(util, 1.0), theta, theta_sigma, self.last_nis)

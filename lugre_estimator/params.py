@@ -368,6 +368,13 @@ class FilterTuning:
                                    'road\'s grip hardly does. 16.67 m/s = 60 km/h, where '
                                    'Table 2 was identified and lugre-fit fits by default.',
                                    0.0, lo_open=True)
+    mu_quantile: float = _f(1.0 / 3.0, 'The published mu is this quantile of what the data '
+                            'say about it (theta\'s part of sigma, normal): 0.5 is the mean; '
+                            'the default 1/3 is the best estimate when erring high costs '
+                            'twice what erring low does (pinball loss), 0.43 sigma below '
+                            'the mean, and never below what the car uses. An ABS told the '
+                            'road grips more than it does is the dangerous failure. -.',
+                            0.001, 0.999)
     mu_sigma_cap: float = _f(1.0, 'Largest published sigma of mu, -.', 0.0, lo_open=True)
     roll_gradient: float = _f(0.007, 'tyre.model romano2023 without an IMU orientation: body '
                               'roll per lateral acceleration, rad/(m/s^2) (0.007: 4 deg/g), '

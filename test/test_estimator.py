@@ -367,6 +367,28 @@ def test_sigma_is_no_blanket_when_working_hard(name, own, request):
     assert hard.any() and np.median(sg[hard] / mu_t[hard]) <= 0.3
 
 
+def test_published_mu_is_a_lower_quantile():
+    """A rear-drive launch at the limit (driven wheels unknown): vx drifts high, the free
+    fronts are given braking force and theta climbs, so the posterior mean errs high
+    (+0.08). The published mu is its 1/3 quantile (mu_quantile, pinball loss with erring
+    high twice as costly), which errs low enough: at most +0.05 while working hard; and
+    the quantile is mean - 0.43 sigma_theta, so with mu_quantile 0.5 it is the mean."""
+    car = dataclasses.replace(sim.CarTruth(), drive_front=False)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
+    errs = {}
+    for q in (0.5, 1.0 / 3.0):
+        est, ests, _ = run_estimator(run, tuning=FilterTuning(mu_quantile=q))
+        st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+        tr = run.truth_at(st)
+        idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)
+        mu_t = run.mu_peak[idx]
+        hard = _util_true(tr, mu_t) > 0.5
+        errs[q] = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
+    assert errs[0.5] > 0.06
+    assert errs[1.0 / 3.0] <= 0.05
+    assert errs[0.5] - errs[1.0 / 3.0] > 0.03
+
+
 def test_bounded_sigma_is_the_truncated_normal_sigma():
     """Sigma of mu told that mu >= what the car uses: the standard deviation of the
     normal truncated below at the bound (scipy's truncnorm, an independent computation);
