@@ -125,6 +125,25 @@ def _load_factor(fz, TU):
 
 
 @njit(cache=True)
+def _clamp_state(x, theta_min, theta_max, bias_max):
+    """Keep theta, the stiffness scales (0.4-2.5) and the biases in their ranges."""
+    x[TH] = min(max(x[TH], theta_min), theta_max)
+    x[KX] = min(max(x[KX], 0.4), 2.5)
+    x[KY] = min(max(x[KY], 0.4), 2.5)
+    x[BAX] = min(max(x[BAX], -bias_max), bias_max)
+    x[BAY] = min(max(x[BAY], -bias_max), bias_max)
+
+
+@njit(cache=True)
+def _largest_use(fx, fy, fz):
+    """max over wheels of |F| / Fz."""
+    out = 0.0
+    for i in range(fz.size):
+        out = max(out, math.hypot(fx[i], fy[i]) / fz[i])
+    return out
+
+
+@njit(cache=True)
 def _scaled(TP, kx, ky):
     """Tyre parameters with sigma_0x, sigma_0y scaled by the stiffness states."""
     out = TP.copy()
@@ -1158,13 +1177,7 @@ class LugreEstimator:
         self._clamp()
 
     def _clamp(self) -> None:
-        x = self.kf.x
-        x[TH] = min(max(x[TH], self.tu.theta_min), self.tu.theta_max)
-        x[KX] = min(max(x[KX], 0.4), 2.5)
-        x[KY] = min(max(x[KY], 0.4), 2.5)
-        b = self.tu.accel_bias_max
-        x[BAX] = min(max(x[BAX], -b), b)
-        x[BAY] = min(max(x[BAY], -b), b)
+        _clamp_state(self.kf.x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
 
     def _watch_innovation(self, y, S) -> None:
         """A persistent innovation while the tyres work near their limit means the road
@@ -1232,7 +1245,7 @@ class LugreEstimator:
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).
         mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta)
-        used = float(np.max(np.hypot(fx, fy) / fz))
+        used = _largest_use(fx, fy, fz)
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
         mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])))[0]
@@ -1248,5 +1261,7 @@ class LugreEstimator:
         # mean: erring high is the dangerous direction. Never below what the car uses.
         mu = max(mu + self._mu_z * s_theta, need, 0.0)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
+        # The published utilisation is against the published mu (INTERFACE.md).
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
-                        mu, mu_sigma, min(util, 1.0), theta, theta_sigma, self.last_nis)
+                        mu, mu_sigma, min(used / max(mu, 1e-3), 1.0), theta, theta_sigma,
+                        self.last_nis)

@@ -1,4 +1,4 @@
-"""Sensor noise measured from the signals themselves (core: numpy only).
+"""Sensor noise measured from the signals themselves (core: numpy and numba only).
 
 The estimator's noise parameters (``imu_accel_std``, ``wheel_speed_std`` ...) are floors:
 values for a typical installation. A sensor noisier than its parameter would make the
@@ -20,11 +20,41 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 #: median |x| / sigma of a zero-mean normal distribution
 _MAD = 0.6744897501960817
 #: sigma of the third difference of unit white noise: sqrt(1 + 9 + 9 + 1)
 _D3 = math.sqrt(20.0)
+# state slots
+_HN, _K, _N, _SIGMA = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _add(buf, hist, state, y, refresh):
+    """Append one sample: hist holds the last three (oldest first), state the counters."""
+    ch = y.size
+    for j in range(ch):
+        if not np.isfinite(y[j]):
+            return
+    hn = int(state[_HN])
+    if hn == 3:
+        k = int(state[_K])
+        for j in range(ch):
+            buf[k, j] = abs(y[j] - 3.0 * hist[2, j] + 3.0 * hist[1, j] - hist[0, j])
+        state[_K] = (k + 1) % buf.shape[0]
+        state[_N] += 1.0
+        n = int(state[_N])
+        if n >= buf.shape[0] and n % refresh == 0:
+            state[_SIGMA] = np.median(buf) / (0.6744897501960817 * math.sqrt(20.0))
+        for j in range(ch):
+            hist[0, j] = hist[1, j]
+            hist[1, j] = hist[2, j]
+            hist[2, j] = y[j]
+    else:
+        for j in range(ch):
+            hist[hn, j] = y[j]
+        state[_HN] = hn + 1
 
 
 class NoiseFloor:
@@ -36,32 +66,27 @@ class NoiseFloor:
 
     def __init__(self, channels: int, window: int, gap: float, refresh: int = 25):
         self.buf = np.zeros((window, channels))
-        self.n = 0
-        self.k = 0
+        self._hist = np.zeros((3, channels))
+        self._state = np.zeros(4)
+        self._y = np.zeros(channels)
         self.gap = gap
         self.refresh = refresh
-        self._hist = []               # the last three samples, newest last
         self._t = None
-        self._sigma = 0.0
 
     def add(self, t_s: float, values) -> None:
         """One sample of every channel at time ``t_s`` (s); non-finite samples skipped."""
-        y = np.asarray(values, dtype=float)
-        if not np.all(np.isfinite(y)):
-            return
         if self._t is None or not (0.0 < t_s - self._t <= self.gap):
-            self._hist = []           # (re)start the differences
+            self._state[_HN] = 0.0    # (re)start the differences
         self._t = t_s
-        h = self._hist
-        if len(h) == 3:
-            self.buf[self.k] = np.abs(y - 3.0 * h[2] + 3.0 * h[1] - h[0])
-            self.k = (self.k + 1) % self.buf.shape[0]
-            self.n += 1
-            if self.n >= self.buf.shape[0] and self.n % self.refresh == 0:
-                self._sigma = float(np.median(self.buf)) / (_MAD * _D3)
-            h.pop(0)
-        h.append(y)
+        y = self._y
+        y[:] = values
+        _add(self.buf, self._hist, self._state, y, self.refresh)
+
+    @property
+    def n(self) -> int:
+        """Differences seen so far."""
+        return int(self._state[_N])
 
     def sigma(self) -> float:
         """The measured sigma, 0 until a full window has been seen."""
-        return self._sigma
+        return float(self._state[_SIGMA])
