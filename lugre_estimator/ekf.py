@@ -663,8 +663,9 @@ class LugreEstimator:
         self._R_imu = np.diag([self.tu.imu_accel_std ** 2, self.tu.imu_accel_std ** 2,
                                self.tu.imu_yaw_rate_std ** 2])
         # Measured sensor noise (noise.py): the noise parameters are floors.
-        # Windows of 400 samples (IMU 2 s, wheels 1 s x 4, steering 3 s x 1 at 150): the
-        # median's own scatter is then 6-10 %.
+        # Windows: 400 differences pooled for the IMU (2 s of a_x and a_y; 2 s of yaw
+        # rate) and the wheels (1 s of four), 150 for the steering (3 s): the median's
+        # own scatter is then 6-10 %.
         self._nf = dict(accel=noise_mod.NoiseFloor(2, 200, 0.05),
                         yaw_rate=noise_mod.NoiseFloor(1, 400, 0.05),
                         wheel=noise_mod.NoiseFloor(4, 100, 0.1),
