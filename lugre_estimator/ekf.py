@@ -566,9 +566,10 @@ class Estimate:
     vy: float                 # m/s
     yaw_rate: float           # rad/s
     velocity_cov: np.ndarray  # (3, 3) of (vx, vy, yaw_rate)
-    mu: float                 # peak friction coefficient of the road, -
+    mu: float                 # peak friction coefficient of the road, -: the
+                              # mu_quantile (1/3) quantile, mean - 0.43 sigma_theta
     mu_sigma: float           # its one-sigma uncertainty, -
-    utilisation: float        # max over wheels of |F| / (mu Fz), 0..1
+    utilisation: float        # max over wheels of |F| / (mu Fz) with the published mu, 0..1
     theta: float
     theta_sigma: float
     nis: float                # NIS of the last IMU update (nan when none)
