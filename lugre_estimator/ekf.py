@@ -566,8 +566,9 @@ class Estimate:
     vy: float                 # m/s
     yaw_rate: float           # rad/s
     velocity_cov: np.ndarray  # (3, 3) of (vx, vy, yaw_rate)
-    mu: float                 # peak friction coefficient of the road, -: the
-                              # mu_quantile (1/3) quantile, mean - 0.43 sigma_theta
+    #: peak friction coefficient of the road, -, published as its mu_quantile (1/3)
+    #: quantile, the mean less 0.43 sigma_theta
+    mu: float
     mu_sigma: float           # its one-sigma uncertainty, -
     utilisation: float        # max over wheels of |F| / (mu Fz) with the published mu, 0..1
     theta: float
