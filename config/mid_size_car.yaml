@@ -83,6 +83,25 @@ lugre_estimator:
       # second differences (median, 1-2 s windows; wheels only while |a_x| < 0.1 g); the
       # larger is used and published on /diagnostics (noise_*). 0: the parameters as given.
       measure_sensor_noise: 1.0
+      # 1: the wheels' effective rolling radii are calibrated online while the car runs
+      # straight and calmly: each axle's left against right (their speed ratio against the
+      # kinematic one), front against rear by wheel_radius_axle_eps; their common mean stays
+      # vehicle.wheel_radius. The scales are published on /diagnostics (radius_scale_*). 0:
+      # one radius for all wheels.
+      calibrate_wheel_radii: 1.0
+      # [ADVANCED] The radius calibration averages all calm samples for this long, then
+      # forgets with this time constant, s.
+      wheel_radius_cal_time: 30.0
+      # [ADVANCED] Largest radius difference (left against right, front against rear) the
+      # calibration accepts, as a log ratio (0.03: 3 %), -.
+      wheel_radius_cal_max: 0.03
+      # [ADVANCED] Front against rear: in calm driving an axle whose estimated force opposes
+      # the total by more than this share of its load (rolling resistance and the estimate's
+      # noise) tells a radius difference between the axles, which is corrected to that
+      # bound. 0: the axles' radii are not calibrated against each other. -.
+      wheel_radius_axle_eps: 0.01
+      # [ADVANCED] The radius calibration takes samples above this speed only, m/s.
+      wheel_radius_cal_speed: 1.5
       # [ADVANCED] 1: vx integrates the measured acceleration (bias removed) and takes the
       # tyre model's pull only while the tyres work in their linear range; 0: vx integrates
       # the model's forces.

@@ -53,6 +53,7 @@ from numba import njit
 
 from . import _kernels as K
 from . import noise as noise_mod
+from . import radius as radius_mod
 from . import _spin_kernels as SK
 from . import tyre as tyre_mod
 from . import vehicle as V
@@ -650,6 +651,8 @@ class LugreEstimator:
         self._have_wheels = False
         self._initialised = False
         self._t_ns = None
+        self._t_init = None                      # stamp of the last (re)initialisation
+        self._radius_w_t = None                  # wheel stamp of the last radius sample
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
         self._lt = None                          # load-transfer lag state (value, rate) x 2
@@ -674,6 +677,12 @@ class LugreEstimator:
                         steering=noise_mod.NoiseFloor(1, 150, 0.2))
         self.noise_std = dict(accel=self.tu.imu_accel_std, yaw_rate=self.tu.imu_yaw_rate_std,
                               wheel=self.tu.wheel_speed_std, steering=self.tu.steering_std)
+        # The tyre's longitudinal slip stiffness at small slip, per newton of load.
+        ss = tyre_mod.steady_state_slip(np.array([-2e-3, 2e-3]), 0.0, 20.0, 1.0, self.tp)
+        self._slip_stiffness = float(ss.fx[1] - ss.fx[0]) / 4e-3
+        self.radii = radius_mod.RadiusCalibration(self.tu.wheel_radius_cal_time,
+                                                  self.tu.wheel_radius_cal_max,
+                                                  bool(self.tu.calibrate_wheel_radii))
         self.last_nis = math.nan
         self.elasticity = 0.0
         self._v_theta = self.tu.mu_reference_speed
@@ -699,6 +708,8 @@ class LugreEstimator:
         if abs(self._acc_f[0]) < 0.1 * V.G:
             self._nf['wheel'].add(t_ns * 1e-9, omega)
             self._noise_update('wheel', self.tu.wheel_speed_std)
+        # Each wheel's spin times its radius over the nominal one (see _calibrate_radii).
+        omega = omega * self.radii.scale
         sw2 = self.noise_std['wheel'] ** 2
         self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
@@ -829,6 +840,7 @@ class LugreEstimator:
         self.kf.x = x
         self.kf.P = np.diag(p ** 2)
         self._t_ns = t_ns
+        self._t_init = t_ns
         self._u_prev[:] = self._u
         self._lt = None
         self._initialised = True
@@ -989,7 +1001,10 @@ class LugreEstimator:
         if not (np.all(np.isfinite(self.kf.x)) and np.all(np.isfinite(P))) or \
                 P[VX, VX] > self.tu.divergence_vx_std ** 2:
             self._recover(t_ns, yaw_rate, 'covariance')
-        return self.estimate(t_ns)
+            return self.estimate(t_ns)
+        e = self.estimate(t_ns)
+        self._calibrate_radii(dt_imu)      # with the forces estimate() has just computed
+        return e
 
     def _recover(self, t_ns: int, yaw_rate: float, why: str) -> None:
         """Divergence: restart the fast states as after an IMU gap; the slow ones too if
@@ -1201,6 +1216,31 @@ class LugreEstimator:
         (the filtered, bias-corrected specific force, less mu_bound_margin for its noise),
         since no wheel's |F| / Fz exceeds it."""
         return math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
+
+    def _calibrate_radii(self, dt: float) -> None:
+        """The effective rolling radii (lugre_estimator.radius): while the car runs
+        straight, forwards and calmly (above wheel_radius_cal_speed, |a_x| < 0.1 g,
+        |a_y| < 0.05 g, road-wheel angle under 0.02 rad and fresh, the tyres below 0.3 of
+        their grip) the two wheels of an axle slip alike, so their measured speed ratio
+        over the one the body's motion gives is their radius ratio; and no axle drags
+        the other (front against rear, wheel_radius_axle_eps). The forces are those
+        estimate() has just computed. The wheels' pre-filters are rescaled with the spin
+        scales, so that a change of scale is no change of slip."""
+        if self._w_t == self._radius_w_t or self._t_init is None:
+            return                        # one sample per wheel-speed message
+        dt = (self._w_t - self._radius_w_t) * 1e-9 if self._radius_w_t is not None else dt
+        self._radius_w_t = self._w_t
+        if (self._t_ns - self._t_init) * 1e-9 < 0.5:
+            return                        # the wheels' pre-filters and vy, r still settle
+        x = self.kf.x
+        # Forwards only: reversing turns the sign of every slip.
+        if not self.radii.enabled or x[VX] < self.tu.wheel_radius_cal_speed or \
+                abs(self._acc_f[0]) > 0.1 * V.G or abs(self._acc_f[1]) > 0.05 * V.G or \
+                abs(self._u[4]) > 0.02 or self._steering_age() > 0.1 or self._util > 0.3:
+            return
+        self.radii.calm_step(dt, x, self._u, self._u_prev, self._w, self.VP, self._fw,
+                             self._fz, self.tu.wheel_radius_axle_eps,
+                             x[KX] * self._slip_stiffness)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at

@@ -209,6 +209,30 @@ class FilterTuning:
                                      'windows; wheels only while |a_x| < 0.1 g); the larger '
                                      'is used and published on /diagnostics (noise_*). 0: '
                                      'the parameters as given.', 0.0, 1.0)
+    calibrate_wheel_radii: float = _f(1.0, '1: the wheels\' effective rolling radii are '
+                                      'calibrated online while the car runs straight and '
+                                      'calmly: each axle\'s left against right (their speed '
+                                      'ratio against the kinematic one), front against '
+                                      'rear by wheel_radius_axle_eps; their common mean '
+                                      'stays vehicle.wheel_radius. The scales are '
+                                      'published on /diagnostics (radius_scale_*). 0: one '
+                                      'radius for all wheels.', 0.0, 1.0)
+    wheel_radius_cal_time: float = _f(30.0, '[ADVANCED] The radius calibration averages all '
+                                      'calm samples for this long, then forgets with this '
+                                      'time constant, s.', 0.0, lo_open=True)
+    wheel_radius_cal_max: float = _f(0.03, '[ADVANCED] Largest radius difference (left '
+                                     'against right, front against rear) the calibration '
+                                     'accepts, as a log ratio (0.03: 3 %), -.', 0.0,
+                                     lo_open=True)
+    wheel_radius_axle_eps: float = _f(0.01, '[ADVANCED] Front against rear: in calm '
+                                      'driving an axle whose estimated force opposes the '
+                                      'total by more than this share of its load (rolling '
+                                      'resistance and the estimate\'s noise) tells a radius '
+                                      'difference between the axles, which is corrected '
+                                      'to that bound. 0: the axles\' radii are not '
+                                      'calibrated against each other. -.', 0.0)
+    wheel_radius_cal_speed: float = _f(1.5, '[ADVANCED] The radius calibration takes '
+                                       'samples above this speed only, m/s.', 0.0)
     vx_from_imu: float = _f(1.0, '[ADVANCED] 1: vx integrates the measured acceleration '
                             '(bias removed) and takes the tyre model\'s pull only while the '
                             'tyres work in their linear range; 0: vx integrates the model\'s '

@@ -244,6 +244,9 @@ class EstimatorRunner:
                   'torque_rejected_gate': c.torque_rejected_gate}
         # The sensor noise in use: the parameter, or the measured when that is larger.
         values.update({f'noise_{k}': f'{v:.4g}' for k, v in self.est.noise_std.items()})
+        # The calibrated effective rolling radii, each over vehicle.wheel_radius.
+        values.update({f'radius_scale_{w}': f'{v:.5f}'
+                       for w, v in zip(('fl', 'fr', 'rl', 'rr'), self.est.radii.scale)})
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})

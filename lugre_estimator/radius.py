@@ -1,0 +1,192 @@
+"""Effective rolling radii calibrated online, left against right (core: numpy only).
+
+A wheel speed sensor measures spin; the estimator needs the speed of the wheel's centre,
+spin times the effective rolling radius. One radius for all four wheels
+(``vehicle.wheel_radius``) is an idealisation: tyre pressure, wear and load make real
+radii differ by a few tenths of a percent, and a tyre's force lives in its slip. With the
+Table 1 car, radii 0.3 % apart on each axle (fl/fr 0.997/1.003, rl/rr 1.004/0.996) put a
+gentle cruise's per-wheel Fx error at 10-14 % of the load instead of 1 %.
+
+What the data tell without assumptions is the ratio of the two wheels of one axle: while
+the car runs straight and calmly, both carry the same load and (open differential, no
+brake) the same force, so they slip alike, and their speed ratio must equal the ratio of
+their centres' speeds from the body's motion (yaw rate times track, the steering's
+geometry). The log of the measured ratio over the kinematic one is the log of the
+radius ratio; its running mean sets the two wheels' spin scales (their geometric mean kept,
+so that the axle's mean radius, and the body speed, are not moved). Production stability
+controls do the same ("tyre tolerance compensation").
+
+The front axle against the rear one is not told apart this way: a radius difference
+between axles looks exactly like one axle driving the other, which is the force split
+the estimator is there to find. It is left to ``vehicle.wheel_radius`` (documented in
+docs/estimator.md).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import vehicle as V
+
+#: (left, right) wheel indices of the front and the rear axle
+AXLES = ((0, 1), (2, 3))
+#: speed from which a calm sample takes its full weight, m/s
+V_FULL = 10.0
+#: time constant of the front/rear correction, s
+FR_TIME = 0.5
+# state slots: ln(r_left / r_right) front and rear, their sample weights, ln(r_f / r_r),
+# seconds of calm samples
+_LR, _N, _FR, _CALM = 0, 2, 4, 5
+
+
+@njit(cache=True)
+def _set_scales(st, scale):
+    """Spin scales r_i / r nominal: each axle's left/right ratio split geometrically
+    about the axle's radius, the axles' ratio split about vehicle.wheel_radius."""
+    for a in range(2):
+        axle = 0.5 * st[_FR] if a == 0 else -0.5 * st[_FR]
+        scale[2 * a] = math.exp(axle + 0.5 * st[_LR + a])
+        scale[2 * a + 1] = math.exp(axle - 0.5 * st[_LR + a])
+
+
+@njit(cache=True)
+def _lr_update(st, scale, dt, omega, v, tau, limit):
+    """Left against right (see RadiusCalibration.update)."""
+    if not dt > 0.0:
+        return False
+    changed = False
+    for a in range(2):
+        li, ri = 2 * a, 2 * a + 1
+        wl, wr, vl, vr = omega[li], omega[ri], v[li], v[ri]
+        if min(wl, wr) <= 0.0 or min(vl, vr) <= 0.0:
+            continue
+        d = math.log(wl / wr) - math.log(vl / vr)   # = ln(r_right / r_left)
+        if not math.isfinite(d) or abs(d) > 2.0 * limit:
+            continue          # not calm after all (a wheel slipping), or a bad sample
+        q = min((0.5 * (vl + vr) / V_FULL) ** 2, 1.0)
+        st[_N + a] += q
+        w = min(max(q / st[_N + a], q * dt / tau), 1.0)
+        lr = st[_LR + a] + w * (-d - st[_LR + a])
+        st[_LR + a] = min(max(lr, -limit), limit)
+        changed = True
+    if changed:
+        st[_CALM] += dt
+        _set_scales(st, scale)
+    return changed
+
+
+@njit(cache=True)
+def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit):
+    """Front against rear (see RadiusCalibration.axle_update)."""
+    if not dt > 0.0 or fx0 * fx1 >= 0.0 or min(c0, c1) <= 0.0:
+        return False
+    total = fx0 + fx1
+    bad_front = (fx0 > 0.0) != (total > 0.0)
+    excess = (abs(fx0) - eps * fz0) if bad_front else (abs(fx1) - eps * fz1)
+    if excess <= 0.0:
+        return False
+    ds = excess * (1.0 / c0 + 1.0 / c1)
+    # The front wheels' slip relative to the rear grows with ln(r_f / r_r).
+    step = -math.copysign(ds, fx0) if bad_front else math.copysign(ds, fx1)
+    fr = st[_FR] + min(dt / FR_TIME, 1.0) * step
+    st[_FR] = min(max(fr, -limit), limit)
+    _set_scales(st, scale)
+    return True
+
+
+@njit(cache=True)
+def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stiffness):
+    """One calm IMU cycle of the estimator: the wheel centres' speeds from the body state
+    x (vx, vy, r) and the road-wheel angle u[4], both updates, and the wheels'
+    pre-filter states w and held spins u, u_prev rescaled with the new scales."""
+    v = np.empty(4)
+    omega = np.empty(4)
+    old = scale.copy()
+    for i in range(4):
+        v[i] = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
+        omega[i] = w[i, 0] / old[i]
+    changed = _lr_update(st, scale, dt, omega, v, tau, limit)
+    if eps > 0.0:
+        c0 = stiffness * (fz[0] + fz[1])
+        c1 = stiffness * (fz[2] + fz[3])
+        changed |= _fr_update(st, scale, dt, fw[0, 0] + fw[1, 0], fw[2, 0] + fw[3, 0],
+                              fz[0] + fz[1], fz[2] + fz[3], c0, c1, eps, limit)
+    if changed:
+        for i in range(4):
+            k = scale[i] / old[i]
+            w[i, 0] *= k
+            w[i, 1] *= k
+            u[i] *= k
+            u_prev[i] *= k
+    return changed
+
+
+class RadiusCalibration:
+    """Running mean of each axle's left/right log radius ratio over calm samples, and
+    the front/rear ratio from the calm-driving bound on opposing axle forces.
+
+    The left/right mean is cumulative for the first ``tau`` seconds of calm samples (fast
+    at the start) and fades with time constant ``tau`` after that (radii drift with
+    temperature and wear, slowly). ``scale[i]`` multiplies wheel i's measured spin."""
+
+    def __init__(self, tau: float, limit: float, enabled: bool = True):
+        self.tau = float(tau)
+        self.limit = float(limit)
+        self.enabled = bool(enabled)
+        self.state = np.zeros(6)
+        self.scale = np.ones(4)
+
+    @property
+    def log_ratio(self) -> np.ndarray:
+        """ln(r_left / r_right) of the front and the rear axle."""
+        return self.state[_LR:_LR + 2].copy()
+
+    @property
+    def front_rear(self) -> float:
+        """ln(r_front / r_rear), each axle's mean radius."""
+        return float(self.state[_FR])
+
+    @property
+    def calm_time(self) -> float:
+        """Seconds of calm samples taken."""
+        return float(self.state[_CALM])
+
+    def update(self, dt: float, omega, v_centre) -> bool:
+        """One calm sample: ``omega`` the four measured spin rates (rad/s, not yet
+        scaled), ``v_centre`` the four wheel centres' speeds along their headings from
+        the body's motion (m/s). Returns True if the scales changed.
+
+        Each sample weighs (v / V_FULL)^2, at most 1: the ratio's errors (sensor noise,
+        and the yaw rate's error times the track) shrink as 1 / v, so a slow sample
+        counts for less once faster ones are there; alone, slow samples still make the
+        mean. A sample whose ratio is off by more than twice ``limit`` is skipped."""
+        if not self.enabled:
+            return False
+        return _lr_update(self.state, self.scale, float(dt),
+                          np.asarray(omega, dtype=float), np.asarray(v_centre, dtype=float),
+                          self.tau, self.limit)
+
+    def axle_update(self, dt: float, fx, fz, stiffness, eps: float) -> bool:
+        """Front against rear: in calm driving no axle works against the other beyond
+        rolling resistance (``eps`` times its load): a propelled car brakes on no axle,
+        a braking one drives on none. ``fx``, ``fz``: the (front, rear) axles' estimated
+        longitudinal forces and loads, N; ``stiffness`` their slip stiffnesses, N per
+        unit slip. An axle whose force opposes the total by more than eps is a radius
+        difference between the axles (the same speeds would need one axle to drag the
+        other): the front/rear log radius ratio moves, with time constant FR_TIME, by
+        the slip difference that would bring that axle to the bound (the total, pinned
+        by the IMU, stays). Returns True if the scales changed."""
+        if not self.enabled:
+            return False
+        return _fr_update(self.state, self.scale, float(dt), float(fx[0]), float(fx[1]),
+                          float(fz[0]), float(fz[1]), float(stiffness[0]),
+                          float(stiffness[1]), float(eps), self.limit)
+
+    def calm_step(self, dt, x, u, u_prev, w, VP, fw, fz, eps, stiffness) -> bool:
+        """The estimator's calm IMU cycle, compiled (see _calm_step)."""
+        if not self.enabled:
+            return False
+        return _calm_step(self.state, self.scale, float(dt), x, u, u_prev, w, VP, fw, fz,
+                          self.tau, self.limit, float(eps), float(stiffness))

@@ -1,0 +1,156 @@
+"""Effective rolling radii calibrated online (lugre_estimator.radius) and what they buy.
+
+The truth is the simulator's own per-wheel radius (``CarTruth.rolling_radius_scale``):
+its wheel speeds are the wheel centres' speeds over that radius, while the estimator is
+told one ``vehicle.wheel_radius`` for all four."""
+import dataclasses
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from lugre_estimator import sim
+from lugre_estimator.evaluate import run_estimator, score
+from lugre_estimator.params import FilterTuning
+from lugre_estimator.radius import RadiusCalibration
+
+
+def test_left_right_ratio_is_the_radius_ratio():
+    """Wheels slipping alike (0.2 %), radii 0.997 / 1.003 (front) and 1.004 / 0.996
+    (rear), a gentle curve (the outer wheels' centres faster), sensor noise: the learned
+    ln(r_left / r_right) is the radii's within 0.005 % after 2 s at 100 Hz, and the
+    spin scales keep each axle's geometric mean radius."""
+    radii = np.array([0.997, 1.003, 1.004, 0.996])
+    rng = np.random.default_rng(1)
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    for k in range(200):
+        v = np.array([20.1, 19.9, 20.08, 19.92]) + 0.3 * math.sin(0.05 * k)
+        omega = v * 1.002 / (0.3 * radii) + rng.normal(0.0, 0.01, 4)
+        cal.update(0.01, omega, v)
+    truth = [math.log(radii[0] / radii[1]), math.log(radii[2] / radii[3])]
+    assert cal.log_ratio == pytest.approx(truth, abs=5e-5)
+    assert cal.scale[0] * cal.scale[1] == pytest.approx(1.0, abs=1e-12)
+    assert cal.scale[2] * cal.scale[3] == pytest.approx(1.0, abs=1e-12)
+    # The scaled spins are those of equal radii (up to each axle's mean).
+    scaled = omega * cal.scale
+    assert scaled[0] / scaled[1] == pytest.approx(
+        omega[0] * radii[0] / (omega[1] * radii[1]), rel=1e-4)
+
+
+def test_slipping_stopped_or_reversing_samples_are_not_taken():
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    v = np.full(4, 10.0)
+    assert not cal.update(0.01, v / 0.3 * np.array([1.2, 1.0, 1.0, 1.0]) * [1, 1, 0, 1], v)
+    assert not cal.update(0.01, np.zeros(4), v)
+    assert not cal.update(0.01, -v / 0.3, -v)
+    assert np.all(cal.scale == 1.0)
+    assert not RadiusCalibration(30.0, 0.03, enabled=False).update(0.01, v / 0.3 * 1.01, v)
+
+
+def _axle_plant(offset, total, c=(2.9e5, 2.2e5)):
+    """Two axles that share ``total`` N (the IMU pins it), their true radii ``offset``
+    apart (ln r_f / r_r) and told one radius: the front's spin, scaled by exp(fr / 2)
+    against the rear's exp(-fr / 2), shows it slipping fr - offset more than the rear
+    (the true slips being equal). The forces follow C_a s_a."""
+    def forces(fr):
+        d = fr - offset
+        s_r = (total - c[0] * d) / (c[0] + c[1])
+        return c[0] * (s_r + d), c[1] * s_r
+    return forces, c
+
+
+@pytest.mark.parametrize('offset, total', [(0.005, 200.0), (-0.005, 200.0),
+                                           (0.005, -300.0), (-0.006, -300.0)])
+def test_axles_opposing_each_other_are_brought_to_the_bound(offset, total):
+    """A 0.5-0.6 % front/rear radius error makes one axle drag the other by 500-900 N
+    in a calm cruise (axle slip stiffnesses of Table 2's tyre at 8 and 6 kN). The
+    correction brings the opposing axle to eps times its load, the total stays, and fr
+    never moves beyond the error itself."""
+    forces, c = _axle_plant(offset, total)
+    fz = (8000.0, 6000.0)
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    f0 = forces(0.0)
+    assert f0[0] * f0[1] < 0 and min(abs(f0[0]), abs(f0[1])) > 400.0
+    for _ in range(2000):
+        cal.axle_update(0.01, forces(cal.front_rear), fz, c, 0.01)
+    f = forces(cal.front_rear)
+    bad = 0 if (f[0] > 0) != (total > 0) else 1
+    assert f[0] + f[1] == pytest.approx(total)
+    assert abs(f[bad]) == pytest.approx(0.01 * fz[bad], rel=0.02)
+    assert 0.0 < cal.front_rear / offset < 1.0
+
+
+def test_axles_pulling_together_are_left_alone():
+    forces, c = _axle_plant(0.001, 400.0)
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    assert forces(0.0)[0] > 0 and forces(0.0)[1] > 0
+    for _ in range(100):
+        cal.axle_update(0.01, forces(cal.front_rear), (8000.0, 6000.0), c, 0.01)
+    assert cal.front_rear == 0.0
+
+
+@functools.lru_cache(maxsize=None)
+def _run(name, radii, calibrate=True):
+    car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=radii)
+    run = sim.simulate(sim.scenarios()[name], car=car)
+    tu = FilterTuning(calibrate_wheel_radii=1.0 if calibrate else 0.0)
+    est, ests, _ = run_estimator(run, tuning=tu)
+    return est, score(run, ests)
+
+
+LEFT_RIGHT = (0.997, 1.003, 1.004, 0.996)
+FRONT_SMALL = (0.995, 0.995, 1.0, 1.0)
+
+
+@pytest.mark.parametrize('name', ['cruise', 'step_steer'])
+def test_unequal_radii_left_and_right_are_learned(name):
+    """Radii 0.3-0.4 % apart on each axle: learned within 0.02 % in the second before the
+    manoeuvre; per-wheel Fx within 3 % of Fz, where one radius for all gave 6-14 %."""
+    est, s = _run(name, LEFT_RIGHT)
+    truth = [math.log(LEFT_RIGHT[0] / LEFT_RIGHT[1]), math.log(LEFT_RIGHT[2] / LEFT_RIGHT[3])]
+    assert est.radii.log_ratio == pytest.approx(truth, abs=2e-4)
+    assert np.all(s['fx_err'] < 0.03), s['fx_err']
+    _, s0 = _run(name, LEFT_RIGHT, calibrate=False)
+    assert np.max(s0['fx_err']) > 2.0 * np.max(s['fx_err'])
+
+
+def test_front_wheels_smaller_than_the_rear_are_corrected():
+    """Front radii 0.5 % below the rear: in the calm cruise, an axle's force opposing
+    the other's tells it; per-wheel Fx within 3 % of Fz (8-10 % uncorrected), and the
+    front/rear ratio learned to within 0.1 % of the truth."""
+    est, s = _run('cruise', FRONT_SMALL)
+    assert est.radii.front_rear == pytest.approx(math.log(0.995), abs=1e-3)
+    assert np.all(s['fx_err'] < 0.03), s['fx_err']
+    _, s0 = _run('cruise', FRONT_SMALL, calibrate=False)
+    assert np.max(s0['fx_err']) > 2.0 * np.max(s['fx_err'])
+
+
+@pytest.mark.parametrize('name', ['cruise', 'brake_dry', 'sine_dwell'])
+def test_equal_radii_stay_equal(name):
+    """The simulator's radii all equal: nothing is invented (the left/right ratios
+    within 0.02 %, front/rear within 0.05 %: under 1 % of Fz in force), and the forces
+    are those of the uncalibrated estimator within 0.2 % of Fz."""
+    est, s = _run(name, (1.0, 1.0, 1.0, 1.0))
+    assert np.all(np.abs(est.radii.log_ratio) < 2e-4)
+    assert abs(est.radii.front_rear) < 5e-4
+    _, s0 = _run(name, (1.0, 1.0, 1.0, 1.0), calibrate=False)
+    assert np.max(np.abs(s['fx_err'] - s0['fx_err'])) < 0.002
+
+
+def test_the_calibrated_radii_are_on_diagnostics():
+    """The runner (the node's core) publishes each wheel's radius over the nominal one;
+    with LEFT_RIGHT those are the true radii over each axle's mean."""
+    from lugre_estimator.runner import EstimatorRunner
+    from test_faults import _messages
+    car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=LEFT_RIGHT)
+    run = sim.simulate(sim.scenarios()['cruise'], car=car)
+    r = EstimatorRunner()
+    for _, kind, m in _messages(run):
+        r.on_message(kind, m)
+    values = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}
+    filt = values['lugre_estimator: filter']
+    got = [float(filt[f'radius_scale_{w}']) for w in ('fl', 'fr', 'rl', 'rr')]
+    mean = [math.sqrt(LEFT_RIGHT[0] * LEFT_RIGHT[1])] * 2 + \
+        [math.sqrt(LEFT_RIGHT[2] * LEFT_RIGHT[3])] * 2
+    assert got == pytest.approx(np.array(LEFT_RIGHT) / mean, abs=2e-4)
