@@ -75,6 +75,15 @@ class CarTruth:
     pitch_freq: float = 1.8         # Hz
     pitch_damping: float = 0.6
     rolling_radius_scale: tuple = (1.0, 1.0, 1.0, 1.0)
+    # Body roll and pitch angles follow the lagged load transfer: roll_gradient rad per
+    # m/s^2 of the (lagged) lateral acceleration, positive = left side up (the body leans
+    # out of a left turn); pitch_gradient likewise, positive = nose down in braking.
+    roll_gradient: float = 0.008     # rad/(m/s^2): 4.5 deg/g
+    pitch_gradient: float = 0.0025   # rad/(m/s^2): 1.4 deg/g
+    # IMU on the sprung mass: its specific force is in the rolled and pitched body axes
+    # (gravity leaks into x and y, z drops) and its gyro reports the roll and pitch
+    # rates. False: an IMU held level in the road-aligned axes.
+    imu_tilt: bool = False
 
 
 @dataclass
@@ -141,7 +150,7 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T):
 @njit(cache=True)
 def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out,
               wheel_mu):
-    """Integrate the car; write the truth at every step into ``out`` (n, 40)."""
+    """Integrate the car; write the truth at every step into ``out`` (n, N_COLS)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
     L = a + b
     xw = np.array([a, a, -b, -b])
@@ -268,6 +277,11 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
         out[k, 33] = ays
         out[k, 34] = delta
         out[k, 35] = lam[k]
+        # Body attitude from the load-transfer states (lat = m ay h, lon = m ax h / L).
+        out[k, 40] = CP[15] * lat / (m * h)
+        out[k, 41] = -CP[16] * lon * L / (m * h)
+        out[k, 42] = CP[15] * lat_d / (m * h)
+        out[k, 43] = -CP[16] * lon_d * L / (m * h)
         # Body, semi-implicit Euler (forces already at this step).
         vx += dt * (axs + r * vy)
         vy += dt * (ays - r * vx)
@@ -285,7 +299,34 @@ SIM_DT = 2.5e-4      # s, integration step
 
 COLS = dict(t=0, vx=1, vy=2, r=3, fx=slice(4, 8), fy=slice(8, 12), fz=slice(12, 16),
             omega=slice(16, 20), mz=slice(20, 24), kappa=slice(24, 28), alpha=slice(28, 32),
-            ax=32, ay=33, steer=34, mu_scale=35, torque=slice(36, 40))
+            ax=32, ay=33, steer=34, mu_scale=35, torque=slice(36, 40), roll=40, pitch=41,
+            roll_rate=42, pitch_rate=43)
+N_COLS = 44
+
+
+def imu_specific_force(row, tilt: bool) -> np.ndarray:
+    """The accelerometer's specific force (x, y, z) for a truth row. The planar model's
+    (ax, ay) and +g are in the road-aligned axes; with ``tilt`` they are seen in the body
+    axes rolled by phi (left side up) and pitched by theta (nose down) instead:
+    f_body = R^T f_road with R = Ry(theta) Rx(phi)."""
+    f = np.array([row[COLS['ax']], row[COLS['ay']], G])
+    if not tilt:
+        return f
+    phi, th = row[COLS['roll']], row[COLS['pitch']]
+    cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]])
+    ry = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
+    return (ry @ rx).T @ f
+
+
+def body_rates(row):
+    """The body-axis angular rates (p, q, r) of a rolled (phi) and pitched (theta) body
+    yawing at the planar model's r: the Euler rates (roll, pitch, yaw) mapped into the
+    body axes (ZYX angles)."""
+    phi, th = row[COLS['roll']], row[COLS['pitch']]
+    dphi, dth, dpsi = row[COLS['roll_rate']], row[COLS['pitch_rate']], row[COLS['r']]
+    sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(th), math.cos(th)
+    return (dphi - dpsi * st, dth * cp + dpsi * sp * ct, -dth * sp + dpsi * cp * ct)
 
 
 def _pack_vehicle(vp: VehicleParams):
@@ -298,7 +339,7 @@ def _pack_car(car: CarTruth):
     return np.array([car.brake_front_share, 1.0 if car.drive_front else 0.0, car.drag_coef,
                      0.0, car.roll_freq, car.roll_damping, car.pitch_freq, car.pitch_damping,
                      car.roll_front_share, *car.rolling_radius_scale, car.tyre.relax_x,
-                     car.tyre.relax_y])
+                     car.tyre.relax_y, car.roll_gradient, car.pitch_gradient])
 
 
 def _pack_tyre(t: MFTyre):
@@ -321,7 +362,7 @@ class Run:
     scenario: Scenario
     vehicle: VehicleParams
     car: CarTruth
-    truth: np.ndarray               # (n, 40), columns in COLS
+    truth: np.ndarray               # (n, N_COLS), columns in COLS
     wheel_msgs: list                # (stamp_ns, names, velocities)
     steer_msgs: list                # (stamp_ns, angle)
     imu_msgs: list                  # (stamp_ns, ax, ay, az, gx, gy, gz)
@@ -358,7 +399,7 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     vtarget = np.array([scn.speed_target(x) for x in t])
     tdrive = np.array([scn.drive_torque(x) for x in t])
     lam = np.array([scn.mu_scale(x) for x in t])
-    out = np.zeros((n, 40))
+    out = np.zeros((n, N_COLS))
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
               _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out,
               np.asarray(scn.wheel_mu, dtype=float))
@@ -385,13 +426,17 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     bx, by, bg = imu_bias
     for ts in sample_times(200.0, 0.1):
         row = run.truth_at([int(ts * 1e9)])[0]
+        f = imu_specific_force(row, car.imu_tilt)
+        # The roll and pitch rates are the sprung mass's: an IMU on it (imu_tilt) sees
+        # them; one held level in the road axes does not.
+        rates = body_rates(row) if car.imu_tilt else (0.0, 0.0, row[COLS['r']])
         run.imu_msgs.append((t0_ns + int(ts * 1e9),
-                             float(row[COLS['ax']] + bx + rng.normal(0, noise['acc'])),
-                             float(row[COLS['ay']] + by + rng.normal(0, noise['acc'])),
-                             float(G + rng.normal(0, noise['acc'])),
-                             float(rng.normal(0, noise['gyro'])),
-                             float(rng.normal(0, noise['gyro'])),
-                             float(row[COLS['r']] + bg + rng.normal(0, noise['gyro']))))
+                             float(f[0] + bx + rng.normal(0, noise['acc'])),
+                             float(f[1] + by + rng.normal(0, noise['acc'])),
+                             float(f[2] + rng.normal(0, noise['acc'])),
+                             float(rates[0] + rng.normal(0, noise['gyro'])),
+                             float(rates[1] + rng.normal(0, noise['gyro'])),
+                             float(rates[2] + bg + rng.normal(0, noise['gyro']))))
     if torques:
         scale = 1.0 + rng.normal(0, 0.05, 4)
         for ts in sample_times(100.0, 0.7):
