@@ -83,6 +83,13 @@ lugre_estimator:
       # second differences (median, 1-2 s windows; wheels only while |a_x| < 0.1 g); the
       # larger is used and published on /diagnostics (noise_*). 0: the parameters as given.
       measure_sensor_noise: 1.0
+      # 1: the IMU is on the body, which rolls and pitches over the road: its roll and pitch
+      # are estimated from its gyro rates and its z channel, and a_x, a_y are taken in the
+      # road's axes (without this, gravity's share along the tilted axes reads as tyre
+      # force: 7 % at 0.6 g of cornering). An IMU that does not tilt leaves them unchanged;
+      # one whose gyro and accelerometer disagree is not corrected. /diagnostics:
+      # attitude_*. 0: off.
+      imu_tilt_compensation: 1.0
       # 1: the wheels' effective rolling radii are calibrated online while the car runs
       # straight and calmly: each axle's left against right (their speed ratio against the
       # kinematic one), front against rear by wheel_radius_axle_eps; their common mean stays

@@ -85,14 +85,20 @@ def steering(msg, steering_ratio: float = 1.0, max_angle: float = 1.0) -> float:
 
 
 def imu(msg, max_accel: float = 80.0, max_rate: float = 10.0):
-    """(a_x, a_y, yaw rate) of a REP-145 Imu mounted at the CG, body axes."""
+    """(a_x, a_y, a_z, roll rate, pitch rate, yaw rate) of a REP-145 Imu mounted at the
+    CG, body axes. A non-finite roll or pitch rate (a driver that gives only the yaw
+    rate) comes back as None; the rest must be finite and in range."""
     a = msg.linear_acceleration
     w = msg.angular_velocity
-    ax, ay, gz = float(a.x), float(a.y), float(w.z)
-    _finite(ax, ay, gz, float(a.z))
-    if abs(ax) > max_accel or abs(ay) > max_accel or abs(gz) > max_rate:
+    ax, ay, az, gz = float(a.x), float(a.y), float(a.z), float(w.z)
+    _finite(ax, ay, gz, az)
+    if abs(ax) > max_accel or abs(ay) > max_accel or abs(az) > max_accel or \
+            abs(gz) > max_rate:
         raise Rejected('out_of_range', 'imu')
-    return ax, ay, gz
+    gx, gy = float(w.x), float(w.y)
+    gx = gx if math.isfinite(gx) and abs(gx) <= max_rate else None
+    gy = gy if math.isfinite(gy) and abs(gy) <= max_rate else None
+    return ax, ay, az, gx, gy, gz
 
 
 def imu_roll(msg):

@@ -52,6 +52,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from numba import njit
 
 from . import _kernels as K
+from . import attitude as attitude_mod
 from . import noise as noise_mod
 from . import radius as radius_mod
 from . import _spin_kernels as SK
@@ -133,6 +134,19 @@ def _clamp_state(x, theta_min, theta_max, bias_max):
     x[KY] = min(max(x[KY], 0.4), 2.5)
     x[BAX] = min(max(x[BAX], -bias_max), bias_max)
     x[BAY] = min(max(x[BAY], -bias_max), bias_max)
+
+
+@njit(cache=True)
+def _all_finite(x, P):
+    """Whether the state and its covariance are all finite (compiled: every cycle)."""
+    for v in x:
+        if not math.isfinite(v):
+            return False
+    for i in range(P.shape[0]):
+        for j in range(P.shape[1]):
+            if not math.isfinite(P[i, j]):
+                return False
+    return True
 
 
 @njit(cache=True)
@@ -677,6 +691,8 @@ class LugreEstimator:
                         steering=noise_mod.NoiseFloor(1, 150, 0.2))
         self.noise_std = dict(accel=self.tu.imu_accel_std, yaw_rate=self.tu.imu_yaw_rate_std,
                               wheel=self.tu.wheel_speed_std, steering=self.tu.steering_std)
+        self.attitude = attitude_mod.Attitude(self.tu.imu_yaw_rate_std, self.tu.imu_accel_std,
+                                              enabled=bool(self.tu.imu_tilt_compensation))
         # The tyre's longitudinal slip stiffness at small slip, per newton of load.
         ss = tyre_mod.steady_state_slip(np.array([-2e-3, 2e-3]), 0.0, 20.0, 1.0, self.tp)
         self._slip_stiffness = float(ss.fx[1] - ss.fx[0]) / 4e-3
@@ -861,6 +877,7 @@ class LugreEstimator:
         kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
+        self.attitude.reset()
         self.counters.resets += int(count)
 
     # ---- filter ----------------------------------------------------------------------
@@ -911,13 +928,21 @@ class LugreEstimator:
             self._PG[i] = k * math.sin(lean)
 
     def imu(self, t_ns: int, ax: float, ay: float, yaw_rate: float,
-            roll: float | None = None) -> Estimate | None:
+            roll: float | None = None, az: float | None = None,
+            roll_rate: float | None = None, pitch_rate: float | None = None
+            ) -> Estimate | None:
         """Predict to the IMU stamp and update with (a_x, a_y, yaw rate).
 
         ``roll`` (rad, about +x), from the IMU's orientation when it carries one, is used
-        by tyre.model romano2023 for the wheels' camber; otherwise ignored."""
+        by tyre.model romano2023 for the wheels' camber; otherwise ignored. ``az`` and the
+        roll and pitch rates (rad/s), when given, tell the body's roll and pitch over the
+        road (lugre_estimator.attitude), and (a_x, a_y) are taken in the road's axes
+        (``imu_tilt_compensation``)."""
         if roll is not None and math.isfinite(roll):
             self._roll = float(roll)
+        if az is not None:
+            ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
+                                           (roll_rate, pitch_rate, yaw_rate))
         self._nf['accel'].add(t_ns * 1e-9, (ax, ay))
         self._nf['yaw_rate'].add(t_ns * 1e-9, (yaw_rate,))
         self._noise_update('accel', self.tu.imu_accel_std)
@@ -998,7 +1023,7 @@ class LugreEstimator:
         self._standstill_update()
         self._track_theta_speed(p_theta)
         P = self.kf.P
-        if not (np.all(np.isfinite(self.kf.x)) and np.all(np.isfinite(P))) or \
+        if not _all_finite(self.kf.x, P) or \
                 P[VX, VX] > self.tu.divergence_vx_std ** 2:
             self._recover(t_ns, yaw_rate, 'covariance')
             return self.estimate(t_ns)

@@ -73,7 +73,7 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
         elif kind == 3:
             est.wheel_torques(t, by_wheel(*m))
         else:
-            e = est.imu(t, m[0], m[1], m[5])
+            e = est.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3], pitch_rate=m[4])
             if e is not None:
                 out.append(e)
     wall = time.perf_counter() - t0

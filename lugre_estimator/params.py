@@ -209,6 +209,15 @@ class FilterTuning:
                                      'windows; wheels only while |a_x| < 0.1 g); the larger '
                                      'is used and published on /diagnostics (noise_*). 0: '
                                      'the parameters as given.', 0.0, 1.0)
+    imu_tilt_compensation: float = _f(1.0, '1: the IMU is on the body, which rolls and '
+                                      'pitches over the road: its roll and pitch are '
+                                      'estimated from its gyro rates and its z channel, '
+                                      'and a_x, a_y are taken in the road\'s axes (without '
+                                      'this, gravity\'s share along the tilted axes reads '
+                                      'as tyre force: 7 % at 0.6 g of cornering). An IMU '
+                                      'that does not tilt leaves them unchanged; one whose '
+                                      'gyro and accelerometer disagree is not corrected. '
+                                      '/diagnostics: attitude_*. 0: off.', 0.0, 1.0)
     calibrate_wheel_radii: float = _f(1.0, '1: the wheels\' effective rolling radii are '
                                       'calibrated online while the car runs straight and '
                                       'calmly: each axle\'s left against right (their speed '

@@ -169,10 +169,11 @@ class EstimatorRunner:
                 self.est.wheel_torques(ns, torques)
                 return []
             if kind == 'imu':
-                ax, ay, gz = convert.imu(msg)
+                ax, ay, az, gx, gy, gz = convert.imu(msg)
                 self._note_names_and_frame(kind, msg, ())
                 self._seen(kind, ns)
-                est = self.est.imu(ns, ax, ay, gz, convert.imu_roll(msg))
+                est = self.est.imu(ns, ax, ay, gz, convert.imu_roll(msg), az=az,
+                                   roll_rate=gx, pitch_rate=gy)
                 if est is None:
                     self._reject(kind, 'waiting_for_wheel_speeds')
                     return []
@@ -244,6 +245,10 @@ class EstimatorRunner:
                   'torque_rejected_gate': c.torque_rejected_gate}
         # The sensor noise in use: the parameter, or the measured when that is larger.
         values.update({f'noise_{k}': f'{v:.4g}' for k, v in self.est.noise_std.items()})
+        # The body's attitude over the road the accelerations were corrected for.
+        att = self.est.attitude
+        values.update({'attitude_roll': f'{att.roll:.4f}', 'attitude_pitch': f'{att.pitch:.4f}',
+                       'attitude_in_use': int(att.enabled and att.tilting)})
         # The calibrated effective rolling radii, each over vehicle.wheel_radius.
         values.update({f'radius_scale_{w}': f'{v:.5f}'
                        for w, v in zip(('fl', 'fr', 'rl', 'rr'), self.est.radii.scale)})

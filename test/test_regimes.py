@@ -114,14 +114,14 @@ def test_divergence_is_detected_and_recovered(corrupt):
     orig = ekf.LugreEstimator.imu
     state = {'done': False}
 
-    def imu(self, t, *a):
+    def imu(self, t, *a, **kw):
         if not state['done'] and t >= hit and self._initialised:
             state['done'] = True
             if corrupt == 'velocity':
                 self.kf.x[ekf.VX] += 8.0
             else:
                 self.kf.P[ekf.VX, ekf.VX] = float('nan')
-        return orig(self, t, *a)
+        return orig(self, t, *a, **kw)
 
     ekf.LugreEstimator.imu = imu
     try:
