@@ -1263,9 +1263,10 @@ class LugreEstimator:
                 abs(self._acc_f[0]) > 0.1 * V.G or abs(self._acc_f[1]) > 0.05 * V.G or \
                 abs(self._u[4]) > 0.02 or self._steering_age() > 0.1 or self._util > 0.3:
             return
+        free = {'front': 1, 'rear': 0}.get(self.tu.driven_wheels, -1)
         self.radii.calm_step(dt, x, self._u, self._u_prev, self._w, self.VP, self._fw,
                              self._fz, self.tu.wheel_radius_axle_eps,
-                             x[KX] * self._slip_stiffness)
+                             x[KX] * self._slip_stiffness, free)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at

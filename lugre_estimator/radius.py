@@ -78,12 +78,18 @@ def _lr_update(st, scale, dt, omega, v, tau, limit):
 
 
 @njit(cache=True)
-def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit):
+def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit, free_axle):
     """Front against rear (see RadiusCalibration.axle_update)."""
-    if not dt > 0.0 or fx0 * fx1 >= 0.0 or min(c0, c1) <= 0.0:
+    if not dt > 0.0 or min(c0, c1) <= 0.0:
         return False
     total = fx0 + fx1
-    bad_front = (fx0 > 0.0) != (total > 0.0)
+    if free_axle >= 0 and total > 0.0:
+        # Propelled, so not braking: the axle that is not driven rolls free.
+        bad_front = free_axle == 0
+    elif fx0 * fx1 >= 0.0:
+        return False
+    else:
+        bad_front = (fx0 > 0.0) != (total > 0.0)
     excess = (abs(fx0) - eps * fz0) if bad_front else (abs(fx1) - eps * fz1)
     if excess <= 0.0:
         return False
@@ -97,7 +103,8 @@ def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit):
 
 
 @njit(cache=True)
-def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stiffness):
+def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stiffness,
+               free_axle):
     """One calm IMU cycle of the estimator: the wheel centres' speeds from the body state
     x (vx, vy, r) and the road-wheel angle u[4], both updates, and the wheels'
     pre-filter states w and held spins u, u_prev rescaled with the new scales."""
@@ -112,7 +119,7 @@ def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stif
         c0 = stiffness * (fz[0] + fz[1])
         c1 = stiffness * (fz[2] + fz[3])
         changed |= _fr_update(st, scale, dt, fw[0, 0] + fw[1, 0], fw[2, 0] + fw[3, 0],
-                              fz[0] + fz[1], fz[2] + fz[3], c0, c1, eps, limit)
+                              fz[0] + fz[1], fz[2] + fz[3], c0, c1, eps, limit, free_axle)
     if changed:
         for i in range(4):
             k = scale[i] / old[i]
@@ -168,7 +175,8 @@ class RadiusCalibration:
                           np.asarray(omega, dtype=float), np.asarray(v_centre, dtype=float),
                           self.tau, self.limit)
 
-    def axle_update(self, dt: float, fx, fz, stiffness, eps: float) -> bool:
+    def axle_update(self, dt: float, fx, fz, stiffness, eps: float,
+                    free_axle: int = -1) -> bool:
         """Front against rear: in calm driving no axle works against the other beyond
         rolling resistance (``eps`` times its load): a propelled car brakes on no axle,
         a braking one drives on none. ``fx``, ``fz``: the (front, rear) axles' estimated
@@ -177,16 +185,20 @@ class RadiusCalibration:
         difference between the axles (the same speeds would need one axle to drag the
         other): the front/rear log radius ratio moves, with time constant FR_TIME, by
         the slip difference that would bring that axle to the bound (the total, pinned
-        by the IMU, stays). Returns True if the scales changed."""
+        by the IMU, stays). With the driven axle known (``free_axle`` 0 or 1: the other
+        one, estimator.driven_wheels), the free axle of a propelled car is held within
+        eps of nil whatever its sign. Returns True if the scales changed."""
         if not self.enabled:
             return False
         return _fr_update(self.state, self.scale, float(dt), float(fx[0]), float(fx[1]),
                           float(fz[0]), float(fz[1]), float(stiffness[0]),
-                          float(stiffness[1]), float(eps), self.limit)
+                          float(stiffness[1]), float(eps), self.limit, int(free_axle))
 
-    def calm_step(self, dt, x, u, u_prev, w, VP, fw, fz, eps, stiffness) -> bool:
+    def calm_step(self, dt, x, u, u_prev, w, VP, fw, fz, eps, stiffness,
+                  free_axle: int = -1) -> bool:
         """The estimator's calm IMU cycle, compiled (see _calm_step)."""
         if not self.enabled:
             return False
         return _calm_step(self.state, self.scale, float(dt), x, u, u_prev, w, VP, fw, fz,
-                          self.tau, self.limit, float(eps), float(stiffness))
+                          self.tau, self.limit, float(eps), float(stiffness),
+                          int(free_axle))

@@ -90,11 +90,34 @@ def test_axles_pulling_together_are_left_alone():
     assert cal.front_rear == 0.0
 
 
+def test_a_known_free_axle_is_held_near_nil_when_propelled():
+    """Front drive known: a rear axle that seems to drive (fronts 0.1 % larger: both axles
+    push, the rear 300 N of 400) breaks no bound of an unknown drivetrain, but it is not
+    free either; it is brought to eps of its load, and only while the car is propelled
+    (a braked free axle brakes)."""
+    forces, c = _axle_plant(0.001, 400.0)
+    fz = (8000.0, 6000.0)
+    assert forces(0.0)[0] > 0 and forces(0.0)[1] > 0.01 * fz[1]
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    for _ in range(2000):
+        cal.axle_update(0.01, forces(cal.front_rear), fz, c, 0.01)
+    assert cal.front_rear == 0.0                       # drivetrain unknown: no rule broken
+    for _ in range(2000):
+        cal.axle_update(0.01, forces(cal.front_rear), fz, c, 0.01, free_axle=1)
+    assert abs(forces(cal.front_rear)[1]) == pytest.approx(0.01 * fz[1], rel=0.02)
+    braking, _ = _axle_plant(0.001, -1500.0)
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    f = braking(0.0)
+    assert f[0] < 0 and f[1] < -0.05 * fz[1]
+    cal.axle_update(0.01, f, fz, c, 0.01, free_axle=1)
+    assert cal.front_rear == 0.0
+
+
 @functools.lru_cache(maxsize=None)
-def _run(name, radii, calibrate=True):
+def _run(name, radii, calibrate=True, driven='unknown'):
     car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=radii)
     run = sim.simulate(sim.scenarios()[name], car=car)
-    tu = FilterTuning(calibrate_wheel_radii=1.0 if calibrate else 0.0)
+    tu = FilterTuning(calibrate_wheel_radii=1.0 if calibrate else 0.0, driven_wheels=driven)
     est, ests, _ = run_estimator(run, tuning=tu)
     return est, score(run, ests)
 
@@ -124,6 +147,18 @@ def test_front_wheels_smaller_than_the_rear_are_corrected():
     assert np.all(s['fx_err'] < 0.03), s['fx_err']
     _, s0 = _run('cruise', FRONT_SMALL, calibrate=False)
     assert np.max(s0['fx_err']) > 2.0 * np.max(s['fx_err'])
+
+
+def test_fronts_larger_are_corrected_once_the_drive_is_known():
+    """Front radii 0.5 % above the rear on the front-drive car: the rear seems to drive,
+    which the opposing-axle bound cannot tell from a rear drive (cruise 5.8 % of Fz on its
+    worst wheel); told driven_wheels front, the free rear is held near nil: within 3 %."""
+    big = (1.005, 1.005, 1.0, 1.0)
+    _, s_unknown = _run('cruise', big)
+    est, s = _run('cruise', big, driven='front')
+    assert np.all(s['fx_err'] < 0.03), s['fx_err']
+    assert np.max(s_unknown['fx_err']) > 1.5 * np.max(s['fx_err'])
+    assert est.radii.front_rear == pytest.approx(math.log(1.005), abs=1.5e-3)
 
 
 @pytest.mark.parametrize('name', ['cruise', 'brake_dry', 'sine_dwell'])
