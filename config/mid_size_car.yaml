@@ -51,6 +51,7 @@ lugre_estimator:
       camber_reduction: 0.5    # -, romano2023 only
       static_camber: 0.0       # rad, romano2023 only
       load_sensitivity: -0.08  # -, friction per relative load (generic; lugre-fit --tir: the file's)
+      radius_load_slope: 0.0   # m/N, effective rolling radius against load (lugre-fit --tir: the file's)
 
     # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.
     # [ADVANCED] marks knobs that rarely need changing.

@@ -675,7 +675,8 @@ class LugreEstimator:
         self._F = np.empty((N_STATE, N_STATE))
         self._Q = np.empty((N_STATE, N_STATE))
         self._x1 = np.empty(N_STATE)
-        self._fz = np.empty(4)
+        self._fz_static = V.normal_loads(self.vp, 0.0, 0.0, self.tu.roll_front_share)
+        self._fz = self._fz_static.copy()        # the loads of the latest IMU cycle
         self._fw = np.empty((4, 2))
         self._hx = np.empty(3)
         self._H = np.empty((3, N_STATE))
@@ -724,8 +725,12 @@ class LugreEstimator:
         if abs(self._acc_f[0]) < 0.1 * V.G:
             self._nf['wheel'].add(t_ns * 1e-9, omega)
             self._noise_update('wheel', self.tu.wheel_speed_std)
-        # Each wheel's spin times its radius over the nominal one (see _calibrate_radii).
+        # Each wheel's spin times its radius over the nominal one (see _calibrate_radii),
+        # and the radius's change with the wheel's current load (tyre.radius_load_slope).
         omega = omega * self.radii.scale
+        if self.tp.radius_load_slope != 0.0:
+            omega = omega * (1.0 + self.tp.radius_load_slope / self.vp.wheel_radius
+                             * (self._fz - self._fz_static))
         sw2 = self.noise_std['wheel'] ** 2
         self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap

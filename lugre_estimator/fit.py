@@ -560,6 +560,20 @@ def tir_load_sensitivity(src: TirTyre, fz: float) -> float:
     return float(np.mean(out))
 
 
+def tir_radius_load_slope(src: TirTyre, fz: float) -> float | None:
+    """The file's effective rolling radius against load about ``fz``, m/N, from Magic
+    Formula 6.1's R_e = R_omega - (Fz0 / Cz) (DREFF atan(BREFF rho) + FREFF rho) with
+    rho = Fz / Fz0: dR_e/dFz = -(DREFF BREFF / (1 + (BREFF rho)^2) + FREFF) / Cz. None
+    when the file lacks VERTICAL_STIFFNESS, BREFF, DREFF or FREFF."""
+    v = src.values
+    need = ('VERTICAL_STIFFNESS', 'BREFF', 'DREFF', 'FREFF')
+    if not all(isinstance(v.get(k), float) for k in need) or not v['VERTICAL_STIFFNESS'] > 0:
+        return None
+    cz, b, d, f = (float(v[k]) for k in need)
+    rho = fz / (src.fnomin * src.get('LFZO', 1.0))
+    return -(d * b / (1.0 + (b * rho) ** 2) + f) / cz
+
+
 def run(args) -> FitResult:
     base = load_tyre(args.base) if args.base else TyreParams()
     ignored = None
@@ -624,6 +638,13 @@ def run(args) -> FitResult:
         result.params = dataclasses.replace(result.params, load_sensitivity=round(ls, 4))
         extra.append(f'load sensitivity of friction from the file: {ls:+.4f} '
                      '(relative peak per relative load, mean of Fx and Fy)')
+        slope = tir_radius_load_slope(src, fz)
+        if slope is not None:
+            slope = min(max(slope, -1e-5), 1e-5)
+            result.params = dataclasses.replace(result.params,
+                                                radius_load_slope=float(f'{slope:.4g}'))
+            extra.append(f'effective rolling radius against load from the file: {slope:.3e} '
+                         'm/N')
     result.notes[:0] = extra
     result.source = source
     result.ignored = ignored

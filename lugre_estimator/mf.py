@@ -117,7 +117,9 @@ USED_MZ = ('QBZ1', 'QBZ2', 'QBZ3', 'QBZ9', 'QBZ10', 'QCZ1', 'QDZ1', 'QDZ2', 'QDZ
            'QEZ1', 'QEZ2', 'QEZ3', 'QEZ4', 'QHZ1', 'QHZ2', 'PPZ1', 'LTR', 'LRES')
 USED_COMMON = ('FNOMIN', 'LONGVL', 'UNLOADED_RADIUS', 'INFLPRES', 'NOMPRES', 'LFZO', 'LFZ0',
                'FITTYP',
-               'LAMU', 'FILE_VERSION')
+               'LAMU', 'FILE_VERSION',
+               # the effective rolling radius against load (fit.tir_radius_load_slope)
+               'BREFF', 'DREFF', 'FREFF', 'VERTICAL_STIFFNESS')
 
 #: Why the rest is not used, by name pattern (first match wins).
 IGNORED_REASONS = (

@@ -120,6 +120,14 @@ class TyreParams:
                                  'files in test/data have PDX2/PDX1 = -0.06 to -0.065 and '
                                  'PDY2/PDY1 = -0.12 to -0.14); lugre-fit --tir sets the '
                                  'file\'s own. 0: none (Velenis et al. 2005). -.', -0.5, 0.5)
+    radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
+                                  'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '
+                                  'its static load). A Magic Formula 6.1 tyre shrinks by '
+                                  'about 6e-7 m/N (0.25 % of its radius per 40 % of load), '
+                                  'which in a step steer at 0.6 g makes 8 % of Fz of Fx '
+                                  'error if ignored; lugre-fit --tir sets the file\'s own '
+                                  '(BREFF, DREFF, FREFF, VERTICAL_STIFFNESS). 0: a fixed '
+                                  'radius.', -1e-5, 1e-5)
 
     def __post_init__(self):
         validate(self, 'tyre')

@@ -84,6 +84,10 @@ class CarTruth:
     # (gravity leaks into x and y, z drops) and its gyro reports the roll and pitch
     # rates. False: an IMU held level in the road-aligned axes.
     imu_tilt: bool = False
+    # Effective rolling radius against load, m/N (the Magic Formula 6.1's R_e shrinks as
+    # the tyre is pressed: about -5.7e-7 m/N for test/data/mf61_205_55R16.tir at 3.6 kN),
+    # about the static load of each wheel. 0: the radius does not change.
+    radius_load_slope: float = 0.0
 
 
 @dataclass
@@ -160,6 +164,8 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
     omega = np.empty(4)
     for i in range(4):
         omega[i] = v0 / (R * rscale[i])
+    fz_static = np.array([m * G * b / (2 * L), m * G * b / (2 * L), m * G * a / (2 * L),
+                          m * G * a / (2 * L)])
     fx = np.zeros(4)
     fy = np.zeros(4)
     gain = np.ones(4)          # ABS torque gain per wheel
@@ -216,7 +222,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
             vyi = vy + r * xw[i]
             vwx = vxi * cd + vyi * sd
             vwy = -vxi * sd + vyi * cd
-            re = R * rscale[i]
+            re = R * rscale[i] + CP[17] * (fz[i] - fz_static[i])
             wr = omega[i] * re
             denom = max(abs(vwx), 0.5)
             kappa = (wr - vwx) / denom
@@ -339,7 +345,8 @@ def _pack_car(car: CarTruth):
     return np.array([car.brake_front_share, 1.0 if car.drive_front else 0.0, car.drag_coef,
                      0.0, car.roll_freq, car.roll_damping, car.pitch_freq, car.pitch_damping,
                      car.roll_front_share, *car.rolling_radius_scale, car.tyre.relax_x,
-                     car.tyre.relax_y, car.roll_gradient, car.pitch_gradient])
+                     car.tyre.relax_y, car.roll_gradient, car.pitch_gradient,
+                     car.radius_load_slope])
 
 
 def _pack_tyre(t: MFTyre):

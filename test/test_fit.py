@@ -169,6 +169,37 @@ def test_tir_fit_writes_the_files_load_sensitivity(tmp_path, path):
     assert 'load sensitivity of friction from the file' in out.read_text()
 
 
+@pytest.mark.parametrize('path, fz', [(TIR61, 3600.0), (TIR61, None), (TIR52, None)])
+def test_tir_fit_writes_the_files_rolling_radius_against_load(tmp_path, path, fz):
+    """MF 6.1's effective rolling radius R_e = R_omega - (Fz0 / Cz) (DREFF atan(BREFF
+    rho) + FREFF rho), rho = Fz / Fz0: the written slope is its derivative at the fit
+    load, here by a central difference of that expression."""
+    args = ('--tir', path) + (('--fz', str(fz)) if fz else ())
+    code, out = run_fit(tmp_path, *args)
+    assert code == 0
+    t = mf.load_tir(path)
+    cz, b, d, f = (t.get(k) for k in ('VERTICAL_STIFFNESS', 'BREFF', 'DREFF', 'FREFF'))
+    fz0 = t.fnomin
+    fz = fz or fz0
+
+    def r_e(load):
+        rho = load / fz0
+        return -(fz0 / cz) * (d * np.arctan(b * rho) + f * rho)
+
+    expect = (r_e(fz + 1.0) - r_e(fz - 1.0)) / 2.0
+    got = load_tyre(str(out)).radius_load_slope
+    assert got < 0 and got == pytest.approx(expect, rel=1e-3)
+    assert 'effective rolling radius against load from the file' in out.read_text()
+
+
+def test_a_file_without_the_radius_data_leaves_the_radius_fixed(tmp_path):
+    text = ''.join(line for line in open(TIR61) if not line.strip().startswith('BREFF'))
+    cut = tmp_path / 'no_breff.tir'
+    cut.write_text(text)
+    code, out = run_fit(tmp_path, '--tir', str(cut))
+    assert code == 0 and load_tyre(str(out)).radius_load_slope == 0.0
+
+
 def test_file_convention_with_positive_cornering_stiffness_is_undone(tmp_path):
     text = open(TIR52).read().replace('PDY1\t= -1.0512', 'PDY1\t= 1.0512').replace(
         'PKY1\t= -17.21', 'PKY1\t= 17.21')

@@ -189,3 +189,20 @@ def test_the_calibrated_radii_are_on_diagnostics():
     mean = [math.sqrt(LEFT_RIGHT[0] * LEFT_RIGHT[1])] * 2 + \
         [math.sqrt(LEFT_RIGHT[2] * LEFT_RIGHT[3])] * 2
     assert got == pytest.approx(np.array(LEFT_RIGHT) / mean, abs=2e-4)
+
+
+@pytest.mark.parametrize('name', ['step_steer', 'sine_dwell'])
+def test_a_radius_that_shrinks_with_load_is_followed(name):
+    """A Magic Formula 6.1 tyre's effective radius shrinks with its load
+    (test/data/mf61_205_55R16.tir at 3.6 kN: -5.7e-7 m/N, which lugre-fit --tir writes).
+    In the turns the outer wheels then seem to spin slower: per-wheel Fx 5-8 % of Fz
+    with a fixed radius, within 2 % with tyre.radius_load_slope set."""
+    from lugre_estimator.params import TyreParams
+    slope = -5.683e-07
+    car = dataclasses.replace(sim.CarTruth(), radius_load_slope=slope)
+    run = sim.simulate(sim.scenarios()[name], car=car)
+    fixed = score(run, run_estimator(run)[1])
+    tp = dataclasses.replace(TyreParams(), radius_load_slope=slope)
+    told = score(run, run_estimator(run, tyre=tp)[1])
+    assert np.all(told['fx_err'] < 0.02), told['fx_err']
+    assert np.max(fixed['fx_err']) > 2.0 * np.max(told['fx_err'])
