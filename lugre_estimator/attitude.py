@@ -57,7 +57,7 @@ BLOCK = 0.05
 EVIDENCE_ACCEL = 1.0
 #: the accumulated log-likelihood ratio (tilting over level) that turns the correction
 #: on, the one that turns it off again, and its bounds
-EVIDENCE_ON, EVIDENCE_OFF, EVIDENCE_MAX = 2.0, 0.0, 20.0
+EVIDENCE_ON, EVIDENCE_OFF, EVIDENCE_MAX = 1.0, 0.0, 20.0
 PHI, THETA, BGX, BGY, BAZ, KR, KP = range(7)
 N = 7
 

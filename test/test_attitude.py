@@ -89,8 +89,8 @@ def _run(name, tilt, compensate=True, gyro_only=False):
 def test_a_tilting_imu_is_levelled(name, axis, limit):
     """With the IMU on the rolling body, uncorrected: step steer's worst Fy 6.1 % of Fz,
     sine with dwell 4.9 %, wet braking's worst Fx 10 %. Corrected: within 3.5-4 %, and
-    under 0.85 times the uncorrected (the sine with dwell, 3.9 %, is 0.80: the first
-    half-second of its first turn passes before the data show that the IMU tilts)."""
+    under 0.85 times the uncorrected (the sine with dwell, 3.8 %, is 0.78: the first
+    0.3 s of its first turn pass before the data show that the IMU tilts)."""
     est, _, s = _run(name, True)
     _, _, s0 = _run(name, True, compensate=False)
     assert est.attitude.tilting
