@@ -112,15 +112,10 @@ def test_a_level_imu_is_left_alone(name, gyro_only):
 
 
 def test_the_attitude_is_on_diagnostics():
-    from lugre_estimator.runner import EstimatorRunner
-    from test_faults import _messages
+    from test_faults import filter_diagnostics
     car = dataclasses.replace(sim.CarTruth(), imu_tilt=True)
     run = sim.simulate(sim.scenarios()['step_steer'], car=car)
-    r = EstimatorRunner()
-    for _, kind, m in _messages(run):
-        r.on_message(kind, m)
-    filt = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}[
-        'lugre_estimator: filter']
+    filt = filter_diagnostics(run)
     assert filt['attitude_in_use'] == 1
     roll_truth = run.truth[-1, C['roll']]
     assert float(filt['attitude_roll']) == pytest.approx(roll_truth, abs=3e-3)

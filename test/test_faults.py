@@ -158,6 +158,16 @@ def _messages(run, shift_ns=0):
     return out
 
 
+def filter_diagnostics(run, runner=None):
+    """Feed a simulated run through the node's core; its filter status's values."""
+    from lugre_estimator.runner import EstimatorRunner
+    r = runner or EstimatorRunner()
+    for _, kind, m in _messages(run):
+        r.on_message(kind, m)
+    return {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}[
+        'lugre_estimator: filter']
+
+
 def _feed(r, msgs):
     return [r.on_message(kind, m) for _, kind, m in msgs]
 

@@ -65,14 +65,8 @@ def test_a_noisier_imu_than_configured_keeps_mu_honest():
 def test_the_noise_in_use_is_on_diagnostics():
     """A wheel-speed sensor at 0.15 rad/s (the parameter says 0.06): /diagnostics shows the
     measured value in use, and the quiet IMU its parameter."""
-    from lugre_estimator.runner import EstimatorRunner
-    from test_faults import _messages
+    from test_faults import filter_diagnostics
     noise = dict(wheel=0.15, steer=0.0008, acc=0.06, gyro=0.0015, jitter=0.8e-3)
-    run = sim.simulate(sim.scenarios()['cruise'], noise=noise)
-    r = EstimatorRunner()
-    for _, kind, m in _messages(run):
-        r.on_message(kind, m)
-    values = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}
-    filt = values['lugre_estimator: filter']
+    filt = filter_diagnostics(sim.simulate(sim.scenarios()['cruise'], noise=noise))
     assert float(filt['noise_wheel']) == pytest.approx(0.15, rel=0.12)
     assert float(filt['noise_accel']) == FilterTuning().imu_accel_std

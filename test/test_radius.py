@@ -176,15 +176,9 @@ def test_equal_radii_stay_equal(name):
 def test_the_calibrated_radii_are_on_diagnostics():
     """The runner (the node's core) publishes each wheel's radius over the nominal one;
     with LEFT_RIGHT those are the true radii over each axle's mean."""
-    from lugre_estimator.runner import EstimatorRunner
-    from test_faults import _messages
+    from test_faults import filter_diagnostics
     car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=LEFT_RIGHT)
-    run = sim.simulate(sim.scenarios()['cruise'], car=car)
-    r = EstimatorRunner()
-    for _, kind, m in _messages(run):
-        r.on_message(kind, m)
-    values = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}
-    filt = values['lugre_estimator: filter']
+    filt = filter_diagnostics(sim.simulate(sim.scenarios()['cruise'], car=car))
     got = [float(filt[f'radius_scale_{w}']) for w in ('fl', 'fr', 'rl', 'rr')]
     mean = [math.sqrt(LEFT_RIGHT[0] * LEFT_RIGHT[1])] * 2 + \
         [math.sqrt(LEFT_RIGHT[2] * LEFT_RIGHT[3])] * 2
