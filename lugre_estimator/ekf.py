@@ -83,6 +83,8 @@ FREE_ROLL_ACCEL = 0.05
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
+#: the front/rear radius calibration takes samples above this speed, m/s
+AXLE_CAL_SPEED = 5.0
 
 
 def _pack_tuning(t: FilterTuning):
@@ -1269,9 +1271,11 @@ class LugreEstimator:
                 abs(self._u[4]) > 0.02 or self._steering_age() > 0.1 or self._util > 0.3:
             return
         free = {'front': 1, 'rear': 0}.get(self.tu.driven_wheels, -1)
+        # Front against rear only where the slips are the sensors' to better than the
+        # bound (at 2 m/s, 0.01 rad/s of wheel noise is 0.15 % of slip).
+        eps = self.tu.wheel_radius_axle_eps if x[VX] > AXLE_CAL_SPEED else 0.0
         self.radii.calm_step(dt, x, self._u, self._u_prev, self._w, self.VP, self._fw,
-                             self._fz, self.tu.wheel_radius_axle_eps,
-                             x[KX] * self._slip_stiffness, free)
+                             self._fz, eps, x[KX] * self._slip_stiffness, free)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at
