@@ -229,10 +229,15 @@ def read_csv_curves(path, fz=None, speed=None):
 # The fit
 # --------------------------------------------------------------------------------------
 
-# name, lower, upper (the fitted variable), how it maps to TyreParams
+# name, lower, upper (the fitted variable), how it maps to TyreParams. mu_s / mu_k up to 3:
+# the steady-state LuGre curve falls past its peak with the slip velocity, and a Magic
+# Formula's fall in slip at the fit speed can need more than the 2 once allowed (the
+# sport tyre of the simulator ended at 2; at 3 the estimator's own-tyre braking went
+# 3.3 -> 2.9 % (wet) and 3.5 -> 2.8 % (snow) on the Table 1 car, 6.1 -> 5.3 and 4.9 -> 3.9 %
+# on the sport car, whose friction-drop coverage went 0.78 -> 0.95).
 _SPECS = {
-    'sigma0_x': (20.0, 20000.0), 'mu_k_x': (0.02, 3.0), 'ratio_x': (1.0, 2.0),
-    'sigma0_y': (20.0, 20000.0), 'mu_k_y': (0.02, 3.0), 'ratio_y': (1.0, 2.0),
+    'sigma0_x': (20.0, 20000.0), 'mu_k_x': (0.02, 3.0), 'ratio_x': (1.0, 3.0),
+    'sigma0_y': (20.0, 20000.0), 'mu_k_y': (0.02, 3.0), 'ratio_y': (1.0, 3.0),
     'stribeck_velocity': (0.05, 200.0), 'stribeck_exponent': (0.2, 3.0),
     'zeta_l_over_l': (0.001, 0.45), 'zeta_r_over_l': (0.5, 0.99), 'patch_length': (0.03, 0.5),
 }
