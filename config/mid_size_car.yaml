@@ -51,7 +51,7 @@ lugre_estimator:
       camber_reduction: 0.5    # -, romano2023 only
       static_camber: 0.0       # rad, romano2023 only
       load_sensitivity: -0.08  # -, friction per relative load (generic; lugre-fit --tir: the file's)
-      radius_load_slope: 0.0   # m/N, effective rolling radius against load (lugre-fit --tir: the file's)
+      radius_load_slope: 0.0   # m/N, rolling radius against load (0: learned; lugre-fit --tir: the file's)
 
     # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.
     # [ADVANCED] marks knobs that rarely need changing.
@@ -91,6 +91,11 @@ lugre_estimator:
       # one whose gyro and accelerometer disagree is not corrected. /diagnostics:
       # attitude_*. 0: off.
       imu_tilt_compensation: 1.0
+      # 1: while tyre.radius_load_slope is 0, the effective rolling radius against load is
+      # learned in steady turns (0.2-0.7 g, the loads settled, from an axle that carries
+      # almost no longitudinal force) and used once it rests on 0.5 s of them; /diagnostics:
+      # radius_load_slope. 0: only the parameter.
+      learn_radius_load_slope: 1.0
       # 1: the wheels' effective rolling radii are calibrated online while the car runs
       # straight and calmly: each axle's left against right (their speed ratio against the
       # kinematic one), front against rear by wheel_radius_axle_eps; their common mean stays

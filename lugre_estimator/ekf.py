@@ -85,6 +85,8 @@ FREE_ROLL_ACCEL = 0.05
 VX_NIS = 9.0
 #: the front/rear radius calibration takes samples above this speed, m/s
 AXLE_CAL_SPEED = 5.0
+#: a steady turn gives radius-against-load samples after this long, s
+TURN_SETTLE = 0.3
 
 
 def _pack_tuning(t: FilterTuning):
@@ -669,6 +671,8 @@ class LugreEstimator:
         self._t_ns = None
         self._t_init = None                      # stamp of the last (re)initialisation
         self._radius_w_t = None                  # wheel stamp of the last radius sample
+        self._w_factor = np.ones(4)              # the last wheel message's spin scales
+        self._turn_since = None                  # stamp a steady turn began
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
         self._lt = None                          # load-transfer lag state (value, rate) x 2
@@ -729,10 +733,12 @@ class LugreEstimator:
             self._noise_update('wheel', self.tu.wheel_speed_std)
         # Each wheel's spin times its radius over the nominal one (see _calibrate_radii),
         # and the radius's change with the wheel's current load (tyre.radius_load_slope).
-        omega = omega * self.radii.scale
-        if self.tp.radius_load_slope != 0.0:
-            omega = omega * (1.0 + self.tp.radius_load_slope / self.vp.wheel_radius
-                             * (self._fz - self._fz_static))
+        factor = self.radii.scale
+        slope = self.tp.radius_load_slope or self.radii.load_slope
+        if slope != 0.0:
+            factor = factor * (1.0 + slope / self.vp.wheel_radius * (self._fz - self._fz_static))
+        self._w_factor = factor
+        omega = omega * factor
         sw2 = self.noise_std['wheel'] ** 2
         self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
@@ -1267,8 +1273,27 @@ class LugreEstimator:
         x = self.kf.x
         # Forwards only: reversing turns the sign of every slip.
         if not self.radii.enabled or x[VX] < self.tu.wheel_radius_cal_speed or \
-                abs(self._acc_f[0]) > 0.1 * V.G or abs(self._acc_f[1]) > 0.05 * V.G or \
-                abs(self._u[4]) > 0.02 or self._steering_age() > 0.1 or self._util > 0.3:
+                abs(self._acc_f[0]) > 0.1 * V.G or self._steering_age() > 0.1:
+            return
+        ay = abs(self._acc_f[1])
+        if self.tp.radius_load_slope == 0.0 and self.tu.learn_radius_load_slope and \
+                x[VX] > 8.0 and 0.2 * V.G < ay < 0.8 * V.G and self._util < 0.8 and \
+                abs(self._acc_f[0]) < 0.05 * V.G and self._lt is not None and \
+                abs(self._lt[1, 0] - self._acc_f[1]) < 0.03 * V.G:
+            # A steady turn (the loads settled, and the wheels' slips for TURN_SETTLE):
+            # the radius against load.
+            if self._turn_since is None:
+                self._turn_since = self._t_ns
+            if (self._t_ns - self._turn_since) * 1e-9 < TURN_SETTLE:
+                return
+            v = np.array([V.k_wheel_velocity(x[VX], x[VY], x[R], self._u[4] if i < 2 else 0.0,
+                                             i, self.VP)[0] for i in range(4)])
+            self.radii.slope_update(self._w[:, 0] / self._w_factor, v, self._fz,
+                                    (self._fw[0, 0] + self._fw[1, 0],
+                                     self._fw[2, 0] + self._fw[3, 0]), self.vp.wheel_radius)
+            return
+        self._turn_since = None
+        if ay > 0.05 * V.G or abs(self._u[4]) > 0.02 or self._util > 0.3:
             return
         free = {'front': 1, 'rear': 0}.get(self.tu.driven_wheels, -1)
         # Front against rear only where the slips are the sensors' to better than the

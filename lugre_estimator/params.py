@@ -126,8 +126,9 @@ class TyreParams:
                                   'about 6e-7 m/N (0.25 % of its radius per 40 % of load), '
                                   'which in a step steer at 0.6 g makes 8 % of Fz of Fx '
                                   'error if ignored; lugre-fit --tir sets the file\'s own '
-                                  '(BREFF, DREFF, FREFF, VERTICAL_STIFFNESS). 0: a fixed '
-                                  'radius.', -1e-5, 1e-5)
+                                  '(BREFF, DREFF, FREFF, VERTICAL_STIFFNESS). 0: learned in '
+                                  'steady turns (estimator.learn_radius_load_slope).',
+                                  -1e-5, 1e-5)
 
     def __post_init__(self):
         validate(self, 'tyre')
@@ -226,6 +227,13 @@ class FilterTuning:
                                       'that does not tilt leaves them unchanged; one whose '
                                       'gyro and accelerometer disagree is not corrected. '
                                       '/diagnostics: attitude_*. 0: off.', 0.0, 1.0)
+    learn_radius_load_slope: float = _f(1.0, '1: while tyre.radius_load_slope is 0, the '
+                                        'effective rolling radius against load is learned '
+                                        'in steady turns (0.2-0.7 g, the loads settled, '
+                                        'from an axle that carries almost no longitudinal '
+                                        'force) and used once it rests on 0.5 s of them; '
+                                        '/diagnostics: radius_load_slope. 0: only the '
+                                        'parameter.', 0.0, 1.0)
     calibrate_wheel_radii: float = _f(1.0, '1: the wheels\' effective rolling radii are '
                                       'calibrated online while the car runs straight and '
                                       'calmly: each axle\'s left against right (their speed '

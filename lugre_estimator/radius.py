@@ -39,6 +39,17 @@ FR_TIME = 0.5
 # state slots: ln(r_left / r_right) front and rear, their sample weights, ln(r_f / r_r),
 # seconds of calm samples
 _LR, _N, _FR, _CALM = 0, 2, 4, 5
+# and the radius-against-load regression: sum of x^2, sum of x y (x = load difference over
+# the radius, y = the log radius ratio it leaves), samples taken
+_SXX, _SXY, _NS = 6, 7, 8
+N_STATE = 9
+#: prior one-sigma of the radius-against-load slope, m/N (a MF 6.1 car tyre: 1.6e-7 to
+#: 6e-7), and the noise of one regression sample's log ratio (samples at 100 Hz are not
+#: independent: this is their noise over about 20 ms)
+SLOPE_PRIOR_STD = 1e-6
+SLOPE_SAMPLE_STD = 5e-4
+#: a learned slope is used once it rests on this many turning samples (0.2 s at 100 Hz)
+SLOPE_MIN_SAMPLES = 20
 
 
 @njit(cache=True)
@@ -103,6 +114,29 @@ def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit, free_axle)
 
 
 @njit(cache=True)
+def _slope_update(st, omega, v, fz, fx0, fx1, radius):
+    """Radius against load (see RadiusCalibration.slope_update)."""
+    took = False
+    for a in range(2):
+        li, ri = 2 * a, 2 * a + 1
+        fxa = fx0 if a == 0 else fx1
+        if abs(fxa) > 0.02 * (fz[li] + fz[ri]):
+            continue
+        if min(omega[li], omega[ri]) <= 0.0 or min(v[li], v[ri]) <= 0.0:
+            continue
+        d = math.log(omega[li] / omega[ri]) - math.log(v[li] / v[ri])
+        y = -d - st[_LR + a]
+        x = (fz[li] - fz[ri]) / radius
+        if not (math.isfinite(y) and math.isfinite(x)) or abs(y) > 0.03:
+            continue
+        st[_SXX] += x * x
+        st[_SXY] += x * y
+        st[_NS] += 1.0
+        took = True
+    return took
+
+
+@njit(cache=True)
 def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stiffness,
                free_axle):
     """One calm IMU cycle of the estimator: the wheel centres' speeds from the body state
@@ -142,13 +176,37 @@ class RadiusCalibration:
         self.tau = float(tau)
         self.limit = float(limit)
         self.enabled = bool(enabled)
-        self.state = np.zeros(6)
+        self.state = np.zeros(N_STATE)
         self.scale = np.ones(4)
 
     @property
     def log_ratio(self) -> np.ndarray:
         """ln(r_left / r_right) of the front and the rear axle."""
         return self.state[_LR:_LR + 2].copy()
+
+    @property
+    def load_slope(self) -> float:
+        """The learned effective rolling radius against load, m/N (0 until
+        SLOPE_MIN_SAMPLES turning samples): the posterior mean of the regression with
+        its prior N(0, SLOPE_PRIOR_STD^2)."""
+        if self.state[_NS] < SLOPE_MIN_SAMPLES:
+            return 0.0
+        ridge = (SLOPE_SAMPLE_STD / SLOPE_PRIOR_STD) ** 2
+        return float(self.state[_SXY] / (self.state[_SXX] + ridge))
+
+    def slope_update(self, omega, v_centre, fz, fx_axle, radius: float) -> bool:
+        """One turning sample for the radius against load: ``omega`` the measured spins
+        (before any scale), ``v_centre`` the wheel centres' speeds along their headings,
+        ``fz`` the four loads, ``fx_axle`` the two axles' estimated longitudinal forces
+        (N). Only an axle that carries almost no longitudinal force (under 2 % of its
+        load: it slips alike left and right whatever their loads) is taken; its log ratio
+        left over right, less the straight-line calibration's, is the slope times the
+        load difference over the radius."""
+        if not self.enabled:
+            return False
+        return _slope_update(self.state, np.asarray(omega, dtype=float),
+                             np.asarray(v_centre, dtype=float), np.asarray(fz, dtype=float),
+                             float(fx_axle[0]), float(fx_axle[1]), float(radius))
 
     @property
     def front_rear(self) -> float:

@@ -200,3 +200,24 @@ def test_a_radius_that_shrinks_with_load_is_followed(name):
     told = score(run, run_estimator(run, tyre=tp)[1])
     assert np.all(told['fx_err'] < 0.02), told['fx_err']
     assert np.max(fixed['fx_err']) > 2.0 * np.max(told['fx_err'])
+
+
+@pytest.mark.parametrize('slope', [-5.683e-07, 0.0], ids=['mf61', 'none'])
+def test_the_radius_against_load_is_learned_in_a_steady_turn(slope):
+    """Not told tyre.radius_load_slope, the estimator learns it in the step steer's
+    steady turn, from the rear axle (it carries almost no longitudinal force), 0.5 s into
+    the turn: within 10 % of the simulator's; worst Fx 8.0 -> under 4 % of Fz. A car whose
+    radius does not change learns (within 5e-8 m/N) nothing, and its forces stay those of
+    the estimator that does not learn (within 0.2 % of Fz)."""
+    car = dataclasses.replace(sim.CarTruth(), radius_load_slope=slope)
+    run = sim.simulate(sim.scenarios()['step_steer'], car=car)
+    est, ests, _ = run_estimator(run)
+    learned = score(run, ests)
+    fixed = score(run, run_estimator(run, tuning=FilterTuning(learn_radius_load_slope=0.0))[1])
+    if slope:
+        assert est.radii.load_slope == pytest.approx(slope, rel=0.1)
+        assert np.max(learned['fx_err']) < 0.04
+        assert np.max(fixed['fx_err']) > 2.0 * np.max(learned['fx_err'])
+    else:
+        assert abs(est.radii.load_slope) < 5e-8
+        assert np.max(np.abs(learned['fx_err'] - fixed['fx_err'])) < 0.002
