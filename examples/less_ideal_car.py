@@ -9,8 +9,9 @@ that shrinks with load (-5.7e-7 m/N, the slope of test/data/mf61_205_55R16.tir a
 given to the estimator as ``tyre.radius_load_slope``, as ``lugre-fit --tir`` writes it).
 Prints a markdown table of the worst wheel's Fx error, % of its mean load, whole runs
 after the first second, without and with the radius calibration and the attitude filter
-(``calibrate_wheel_radii``, ``imu_tilt_compensation``), and mu's coverage and median
-error while the tyres work hard.
+(``calibrate_wheel_radii``, ``imu_tilt_compensation``), and with them but not told the
+slope (learned in steady turns, ``learn_radius_load_slope``), and mu's coverage and
+median error while the tyres work hard (without / with).
 """
 import dataclasses
 from concurrent.futures import ProcessPoolExecutor
@@ -28,26 +29,30 @@ CAR = dataclasses.replace(sim.CarTruth(), imu_tilt=True,
 
 
 def one(job):
-    name, new = job
+    name, mode = job
     run = sim.simulate(sim.scenarios()[name], car=CAR)
-    tp = dataclasses.replace(TyreParams(), radius_load_slope=SLOPE)
-    tu = FilterTuning() if new else FilterTuning(calibrate_wheel_radii=0.0,
-                                                 imu_tilt_compensation=0.0)
+    tp = dataclasses.replace(TyreParams(), radius_load_slope=0.0 if mode == 'learned' else SLOPE)
+    tu = FilterTuning(calibrate_wheel_radii=0.0, imu_tilt_compensation=0.0) \
+        if mode == 'without' else FilterTuning()
     s = score(run, run_estimator(run, tyre=tp, tuning=tu)[1])
     return np.max(s['fx_err']) * 100, s['mu_cover'], s['mu_err_hard']
 
 
+MODES = ('without', 'with', 'learned')
+
+
 def main():
     names = list(sim.scenarios())
-    jobs = [(n, new) for n in names for new in (False, True)]
+    jobs = [(n, mode) for n in names for mode in MODES]
     with ProcessPoolExecutor() as ex:
         res = list(ex.map(one, jobs))
-    print('| scenario | Fx, without | Fx, with | mu within 2 sigma, without / with | '
-          'median mu error working hard, without / with |')
-    print('| --- | --- | --- | --- | --- |')
+    print('| scenario | Fx, without | Fx, with | Fx, with, slope learned | mu within 2 sigma, '
+          'without / with | median mu error working hard, without / with |')
+    print('| --- | --- | --- | --- | --- | --- |')
     for i, n in enumerate(names):
-        (a, ca, ea), (b, cb, eb) = res[2 * i], res[2 * i + 1]
-        print(f'| {n} | {a:.1f} | {b:.1f} | {ca:.2f} / {cb:.2f} | {ea:+.3f} / {eb:+.3f} |')
+        (a, ca, ea), (b, cb, eb), (c, _, _) = res[3 * i:3 * i + 3]
+        print(f'| {n} | {a:.1f} | {b:.1f} | {c:.1f} | {ca:.2f} / {cb:.2f} | '
+              f'{ea:+.3f} / {eb:+.3f} |')
 
 
 if __name__ == '__main__':
