@@ -954,6 +954,9 @@ class LugreEstimator:
         if roll is not None and math.isfinite(roll):
             self._roll = float(roll)
         if az is not None:
+            # The sensor noise in use (measured when larger than the parameters).
+            self.attitude.accel_std = self.noise_std['accel']
+            self.attitude.gyro_std = self.noise_std['yaw_rate']
             ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
                                            (roll_rate, pitch_rate, yaw_rate))
         self._nf['accel'].add(t_ns * 1e-9, (ax, ay))

@@ -120,3 +120,16 @@ def test_the_attitude_is_on_diagnostics():
     roll_truth = run.truth[-1, C['roll']]
     assert float(filt['attitude_roll']) == pytest.approx(roll_truth, abs=3e-3)
     assert math.isfinite(float(filt['attitude_pitch']))
+
+
+@pytest.mark.parametrize('tilt, name', [(False, 'brake_wet'), (False, 'cruise'),
+                                        (True, 'step_steer')])
+def test_a_noisy_imu_is_judged_on_its_measured_noise(tilt, name):
+    """An accelerometer ten times noisier than the simulator's (0.6 m/s^2, e.g. a rough
+    road): with the parameter's 0.12 the level-or-tilting test was overconfident and
+    called a level IMU tilting in the wet braking and the cruise; on the measured noise it
+    does not, and still finds the tilting one in the step steer."""
+    car = dataclasses.replace(sim.CarTruth(), imu_tilt=tilt)
+    run = sim.simulate(sim.scenarios()[name], car=car, noise=dict(acc=0.6))
+    est, _, _ = run_estimator(run)
+    assert est.attitude.tilting == tilt, est.attitude.evidence
