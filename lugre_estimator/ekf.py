@@ -734,7 +734,7 @@ class LugreEstimator:
         # Each wheel's spin times its radius over the nominal one (see _calibrate_radii),
         # and the radius's change with the wheel's current load (tyre.radius_load_slope).
         factor = self.radii.scale
-        slope = self.tp.radius_load_slope or self.radii.load_slope
+        slope = self.radius_load_slope
         if slope != 0.0:
             factor = factor * (1.0 + slope / self.vp.wheel_radius * (self._fz - self._fz_static))
         self._w_factor = factor
@@ -1258,15 +1258,23 @@ class LugreEstimator:
         since no wheel's |F| / Fz exceeds it."""
         return math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
 
+    @property
+    def radius_load_slope(self) -> float:
+        """The effective rolling radius against load in use, m/N: tyre.radius_load_slope,
+        or while that is 0 the one learned in steady turns."""
+        return self.tp.radius_load_slope or self.radii.load_slope
+
     def _calibrate_radii(self, dt: float) -> None:
         """The effective rolling radii (lugre_estimator.radius): while the car runs
         straight, forwards and calmly (above wheel_radius_cal_speed, |a_x| < 0.1 g,
         |a_y| < 0.05 g, road-wheel angle under 0.02 rad and fresh, the tyres below 0.3 of
         their grip) the two wheels of an axle slip alike, so their measured speed ratio
         over the one the body's motion gives is their radius ratio; and no axle drags
-        the other (front against rear, wheel_radius_axle_eps). The forces are those
-        estimate() has just computed. The wheels' pre-filters are rescaled with the spin
-        scales, so that a change of scale is no change of slip."""
+        the other (front against rear, wheel_radius_axle_eps). In a steady turn
+        (learn_radius_load_slope) the axle without longitudinal force tells the radius
+        against load instead. The forces are those estimate() has just computed. The
+        wheels' pre-filters are rescaled with the spin scales, so that a change of scale
+        is no change of slip."""
         if self._w_t == self._radius_w_t or self._t_init is None:
             return                        # one sample per wheel-speed message
         dt = (self._w_t - self._radius_w_t) * 1e-9 if self._radius_w_t is not None else dt
@@ -1289,8 +1297,7 @@ class LugreEstimator:
                 self._turn_since = self._t_ns
             if (self._t_ns - self._turn_since) * 1e-9 < TURN_SETTLE:
                 return
-            v = np.array([V.k_wheel_velocity(x[VX], x[VY], x[R], self._u[4] if i < 2 else 0.0,
-                                             i, self.VP)[0] for i in range(4)])
+            v = radius_mod.centre_speeds(x, self._u, self.VP)
             self.radii.slope_update(self._w[:, 0] / self._w_factor, v, self._fz,
                                     (self._fw[0, 0] + self._fw[1, 0],
                                      self._fw[2, 0] + self._fw[3, 0]), self.vp.wheel_radius)

@@ -114,6 +114,16 @@ def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit, free_axle)
 
 
 @njit(cache=True)
+def centre_speeds(x, u, VP):
+    """The four wheel centres' speeds along their headings, m/s, from the body state x
+    (vx, vy, r) and the road-wheel angle u[4] (front wheels)."""
+    v = np.empty(4)
+    for i in range(4):
+        v[i] = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
+    return v
+
+
+@njit(cache=True)
 def _slope_update(st, omega, v, fz, fx0, fx1, radius):
     """Radius against load (see RadiusCalibration.slope_update)."""
     took = False
@@ -142,11 +152,10 @@ def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stif
     """One calm IMU cycle of the estimator: the wheel centres' speeds from the body state
     x (vx, vy, r) and the road-wheel angle u[4], both updates, and the wheels'
     pre-filter states w and held spins u, u_prev rescaled with the new scales."""
-    v = np.empty(4)
+    v = centre_speeds(x, u, VP)
     omega = np.empty(4)
     old = scale.copy()
     for i in range(4):
-        v[i] = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
         omega[i] = w[i, 0] / old[i]
     changed = _lr_update(st, scale, dt, omega, v, tau, limit)
     if eps > 0.0:

@@ -253,8 +253,7 @@ class EstimatorRunner:
         values.update({f'radius_scale_{w}': f'{v:.5f}'
                        for w, v in zip(('fl', 'fr', 'rl', 'rr'), self.est.radii.scale)})
         # ... and their slope against load in use (m/N): the parameter, else the learned.
-        slope = self.est.tp.radius_load_slope or self.est.radii.load_slope
-        values['radius_load_slope'] = f'{slope:.3e}'
+        values['radius_load_slope'] = f'{self.est.radius_load_slope:.3e}'
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
