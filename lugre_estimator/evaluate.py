@@ -3,6 +3,7 @@
     python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
                                        [--params FILE | --own] [--markdown]
                                        [--model velenis2005|romano2023] [--torques]
+                                       [--velocity] [--radius-scale S]
 
 ``--own`` gives the estimator the car's own tyre the way a user (and the hidden
 evaluation) gets it: ``lugre-fit`` with default options on the simulated car's Magic
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import math
 import os
@@ -61,7 +63,8 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
     est = LugreEstimator(vehicle or run.vehicle, tyre or TyreParams(), tuning or FilterTuning())
     events = ([(t, 0, m) for t, *m in run.wheel_msgs] + [(t, 1, m) for t, *m in run.steer_msgs]
               + [(t, 2, m) for t, *m in run.imu_msgs]
-              + [(t, 3, m) for t, *m in getattr(run, 'torque_msgs', [])])
+              + [(t, 3, m) for t, *m in getattr(run, 'torque_msgs', [])]
+              + [(t, 4, m) for t, *m in getattr(run, 'velocity_msgs', [])])
     events.sort(key=lambda e: (e[0], e[1]))
     out = []
     t0 = time.perf_counter()
@@ -72,6 +75,8 @@ def run_estimator(run, tyre=None, tuning=None, vehicle=None):
             est.steering(t, m[0])
         elif kind == 3:
             est.wheel_torques(t, by_wheel(*m))
+        elif kind == 4:
+            est.velocity(t, m[0], m[1])
         else:
             e = est.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3], pitch_rate=m[4])
             if e is not None:
@@ -161,16 +166,22 @@ def main(argv=None):
                     help='override the tyre block\'s model')
     ap.add_argument('--torques', action='store_true',
                     help='also give the estimator the optional /vehicle/wheel_torques')
+    ap.add_argument('--velocity', action='store_true',
+                    help='also give the estimator the optional /vehicle/velocity (10 Hz)')
+    ap.add_argument('--radius-scale', type=float, default=1.0,
+                    help='the simulated car\'s effective rolling radius over '
+                         'vehicle.wheel_radius, all four wheels (default 1)')
     ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='unknown',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
                          'drives its front wheels)')
     args = ap.parse_args(argv)
     everything = {**sim.scenarios(), **sim.extra_scenarios()}
     names = args.scenarios or list(sim.scenarios())
-    car = sim.CarTruth() if args.tyre == 'table1' else sim.CarTruth(tyre=sim.SPORT_TYRE)
+    car = sim.CarTruth(rolling_radius_scale=(args.radius_scale,) * 4)
+    if args.tyre == 'sport':
+        car = dataclasses.replace(car, tyre=sim.SPORT_TYRE)
     tp = load_tyre(args.params) if args.params else fitted_tyre(car.tyre) if args.own else None
     if args.model:
-        import dataclasses
         tp = dataclasses.replace(tp or TyreParams(), model=args.model)
     if args.markdown:
         print('| scenario | Fx error per wheel, % Fz (whole / v > 5) | Fy error, % Fz | '
@@ -178,7 +189,8 @@ def main(argv=None):
               'median σ/μ, working hard | μ at the end (truth) | vx RMS, m/s | mean NIS |')
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     for name in names:
-        run = sim.simulate(everything[name], VehicleParams(), car, torques=args.torques)
+        run = sim.simulate(everything[name], VehicleParams(), car, torques=args.torques,
+                           velocity=args.velocity)
         est, ests, wall = run_estimator(run, tyre=tp,
                                         tuning=FilterTuning(driven_wheels=args.driven_wheels))
         s = score(run, ests, wall)

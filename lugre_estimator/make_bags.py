@@ -36,10 +36,19 @@ def _imu(ns, ax, ay, az, gx, gy, gz):
             'linear_acceleration_covariance': cov_a}
 
 
+def _twist(ns, vx, vy):
+    return {'header': {'stamp': stamp_dict(ns), 'frame_id': 'base_link'},
+            'twist': {'linear': {'x': vx, 'y': vy, 'z': 0.0},
+                      'angular': {'x': 0.0, 'y': 0.0, 'z': 0.0}}}
+
+
 def write_run(run, path: str):
-    """Write a simulated run's messages as an MCAP bag, in stamp order."""
+    """Write a simulated run's messages as an MCAP bag, in stamp order; the optional
+    /vehicle/velocity and /vehicle/wheel_torques when the run has them."""
     events = ([(t, 'w', m) for t, *m in run.wheel_msgs] + [(t, 's', m) for t, *m in run.steer_msgs]
-              + [(t, 'i', m) for t, *m in run.imu_msgs])
+              + [(t, 'i', m) for t, *m in run.imu_msgs]
+              + [(t, 'v', m) for t, *m in run.velocity_msgs]
+              + [(t, 'T', m) for t, *m in run.torque_msgs])
     events.sort(key=lambda e: e[0])
     with BagWriter(path) as w:
         for t, kind, m in events:
@@ -49,6 +58,13 @@ def write_run(run, path: str):
             elif kind == 's':
                 w.write('/vehicle/steering', 'sensor_msgs/msg/JointState',
                         _joint_state(t, ['steering'], position=[m[0]]), t, QOS_SENSOR)
+            elif kind == 'v':
+                w.write('/vehicle/velocity', 'geometry_msgs/msg/TwistStamped',
+                        _twist(t, *m), t, QOS_SENSOR)
+            elif kind == 'T':
+                w.write('/vehicle/wheel_torques', 'sensor_msgs/msg/JointState',
+                        {**_joint_state(t, m[0]), 'effort': [float(v) for v in m[1]]}, t,
+                        QOS_SENSOR)
             else:
                 w.write('/imu/data', 'sensor_msgs/msg/Imu', _imu(t, *m), t, QOS_SENSOR)
 

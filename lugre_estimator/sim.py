@@ -376,6 +376,7 @@ class Run:
     mu_peak: np.ndarray             # truth peak friction per truth row
     t0_ns: int = 0                  # stamp of the run's start, ns
     torque_msgs: list = field(default_factory=list)   # (stamp_ns, names, efforts)
+    velocity_msgs: list = field(default_factory=list)  # (stamp_ns, vx, vy)
 
     def truth_at(self, stamps_ns):
         """Truth rows at the given stamps (nearest earlier integration step)."""
@@ -387,13 +388,16 @@ class Run:
 
 def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth | None = None,
              seed: int = 0, imu_bias=(0.12, -0.08, 0.0015), noise: dict | None = None,
-             t0_ns: int = 1_700_000_000_000_000_000, torques: bool = False) -> Run:
+             t0_ns: int = 1_700_000_000_000_000_000, torques: bool = False,
+             velocity: bool = False) -> Run:
     """Run a scenario; return the truth and the sensor messages (stamps in ns).
 
     ``torques``: also the optional /vehicle/wheel_torques messages (100 Hz), the net drive
     minus brake torque per wheel with a 5 % scale error per wheel (a brake-pressure
-    estimate is no better) and 5 N m of noise. Drawn after every other message, so the
-    other messages do not change."""
+    estimate is no better) and 5 N m of noise. ``velocity``: also the optional
+    /vehicle/velocity (GNSS-like: 10 Hz, the body velocity at the CG with 0.05 m/s of
+    noise). Both are drawn after every other message, so the other messages do not
+    change."""
     vehicle = vehicle or VehicleParams()
     car = car or CarTruth()
     noise = dict(dict(wheel=0.04, steer=0.0008, acc=0.06, gyro=0.0015, jitter=0.8e-3),
@@ -450,6 +454,12 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
             row = run.truth_at([int(ts * 1e9)])[0]
             eff = row[COLS['torque']] * scale + rng.normal(0, 5.0, 4)
             run.torque_msgs.append((t0_ns + int(ts * 1e9), list(names), [float(v) for v in eff]))
+    if velocity:
+        for ts in sample_times(10.0, 0.5):
+            row = run.truth_at([int(ts * 1e9)])[0]
+            run.velocity_msgs.append((t0_ns + int(ts * 1e9),
+                                      float(row[COLS['vx']] + rng.normal(0, 0.05)),
+                                      float(row[COLS['vy']] + rng.normal(0, 0.05))))
     return run
 
 

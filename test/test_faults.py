@@ -154,6 +154,9 @@ def _messages(run, shift_ns=0):
         m = _Msg(t + shift_ns, linear_acceleration=_vec(ax, ay, az),
                  angular_velocity=_vec(gx, gy, gz))
         out.append((t + shift_ns, 'imu', m))
+    for t, vx, vy in run.velocity_msgs:
+        out.append((t + shift_ns, 'velocity', _Msg(t + shift_ns, twist=_Msg(
+            t + shift_ns, linear=_vec(vx, vy, 0.0)))))
     out.sort(key=lambda e: (e[0], e[1]))
     return out
 
