@@ -75,6 +75,11 @@ lugre_estimator:
       steering_std: 0.001
       # One-sigma noise of the optional /vehicle/velocity, m/s.
       velocity_std: 0.05
+      # 1: the optional /vehicle/velocity's lateral component updates vy too. 0 (default):
+      # only vx; the ground speed pins the slip angles, and a tyre whose combined-slip shape
+      # is not the model's then drags theta in the turns (sport car, own tyre, braking in a
+      # turn: truth within 2 sigma 43 % of the time).
+      velocity_use_lateral: 0.0
       # [ADVANCED] Unmodelled body acceleration (wind, grade changes), m/s^2 per sqrt(s).
       # Small, so that a constant accelerometer bias (grade, mounting) is learned instead of
       # absorbed by vx, which would then drift by the bias in every braking.
@@ -99,8 +104,9 @@ lugre_estimator:
       # 1: the wheels' effective rolling radii are calibrated online while the car runs
       # straight and calmly: each axle's left against right (their speed ratio against the
       # kinematic one), front against rear by wheel_radius_axle_eps; their common mean stays
-      # vehicle.wheel_radius. The scales are published on /diagnostics (radius_scale_*). 0:
-      # one radius for all wheels.
+      # vehicle.wheel_radius, unless the optional /vehicle/velocity is there: then it is
+      # calibrated too, in calm driving above 5 m/s. The scales are published on
+      # /diagnostics (radius_scale_*). 0: one radius for all wheels.
       calibrate_wheel_radii: 1.0
       # [ADVANCED] The radius calibration averages all calm samples for this long, then
       # forgets with this time constant, s.

@@ -602,6 +602,8 @@ class Counters:
     imu_updates: int = 0
     imu_rejected_gate: int = 0
     velocity_updates: int = 0
+    velocity_rejected_gate: int = 0
+    velocity_radius_samples: int = 0
     theta_reopened: int = 0
     resets: int = 0
     slip_constraint: int = 0
@@ -1325,15 +1327,66 @@ class LugreEstimator:
             self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
 
     def velocity(self, t_ns: int, vx: float, vy: float) -> None:
-        """Update with a ground-velocity measurement (body frame), m/s."""
+        """Take a ground-velocity measurement (body frame at the CG), m/s.
+
+        In calm straight driving the wheels tell vx better than a ground speed does
+        (their slips are the small force's, known to a few hundredths of a percent):
+        there the ground speed calibrates the four wheels' common rolling radius
+        (lugre_estimator.radius), the one thing only it tells. Otherwise (braking,
+        cornering, wheel spin, below AXLE_CAL_SPEED) it updates vx, its noise widened by
+        the common radius's uncertainty, and vy only with velocity_use_lateral (with the
+        slip angles pinned, a tyre shape unlike the model's drags theta in the turns).
+        An update whose normalised innovation exceeds gate_nis is rejected and counted
+        (velocity_rejected_gate)."""
         if not self._initialised:
             return
         self._predict_to(t_ns)
-        H = np.zeros((2, N_STATE))
-        H[0, VX] = H[1, VY] = 1.0
-        Rm = np.eye(2) * self.tu.velocity_std ** 2
-        self.kf.update(np.array([vx, vy]), lambda _x: H, lambda x: x[[VX, VY]], Rm)
+        if self._common_radius(t_ns, vx, vy):
+            self.counters.velocity_radius_samples += 1
+            return
+        # The common radius's own uncertainty is the ground speed's against the wheels'.
+        sc = self.radii.common_std if self.radii.enabled else 0.0
+        idx = [VX, VY] if self.tu.velocity_use_lateral else [VX]
+        z = np.array([vx, vy])[:len(idx)]
+        H = np.zeros((len(idx), N_STATE))
+        H[range(len(idx)), idx] = 1.0
+        Rm = np.diag(self.tu.velocity_std ** 2 + (sc * z) ** 2)
+        y = z - self.kf.x[idx]
+        S = self.kf.P[np.ix_(idx, idx)] + Rm
+        nis = float(y @ np.linalg.solve(S, y))
+        if not nis <= self.tu.gate_nis:
+            self.counters.velocity_rejected_gate += 1
+            return
+        self.kf.update(z, lambda _x: H, lambda x: x[idx], Rm)
         self.counters.velocity_updates += 1
+
+    def _common_radius(self, t_ns: int, vx: float, vy: float) -> bool:
+        """One ground-speed sample for the wheels' common rolling radius, taken in calm
+        driving (|a_x| < 0.1 g, |a_y| < 0.2 g: the mean of the four wheels' centre
+        speeds needs no straight line; the tyres below 0.3 of their grip) above
+        AXLE_CAL_SPEED, with fresh wheel speeds and steering. Returns True if taken."""
+        if not self.radii.enabled or self._t_init is None or \
+                (t_ns - self._t_init) * 1e-9 < 0.5:
+            return False
+        w_dt = (t_ns - self._w_t) * 1e-9
+        if vx < AXLE_CAL_SPEED or abs(self._acc_f[0]) > 0.1 * V.G or \
+                abs(self._acc_f[1]) > 0.2 * V.G or self._steering_age() > 0.1 or \
+                self._util > 0.3 or not 0.0 <= w_dt < 0.05:
+            return False
+        x = self.kf.x
+        v = radius_mod.centre_speeds(np.array([vx, vy, x[R]]), self._u, self.VP)
+        slip = self._fw[:, 0] / (max(x[KX], 0.1) * self._slip_stiffness *
+                                 np.maximum(self._fz, 1.0))
+        before = self.radii.common
+        if not self.radii.common_update(self._w, w_dt, v, slip, self.vp.wheel_radius,
+                                        self.tu.velocity_std, self._u, self._u_prev):
+            return False
+        # The body's speed in the wheels' units moves with their scale: a change of the
+        # common radius changes no slip (and no force).
+        k = math.exp(self.radii.common - before)
+        x[VX] *= k
+        x[VY] *= k
+        return True
 
     # ---- outputs ---------------------------------------------------------------------
 

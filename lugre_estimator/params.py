@@ -206,6 +206,13 @@ class FilterTuning:
                              'the process noise.', 0.0, lo_open=True)
     velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
                              0.0, lo_open=True)
+    velocity_use_lateral: float = _f(0.0, '1: the optional /vehicle/velocity\'s lateral '
+                                     'component updates vy too. 0 (default): only vx; the '
+                                     'ground speed pins the slip angles, and a tyre whose '
+                                     'combined-slip shape is not the model\'s then drags '
+                                     'theta in the turns (sport car, own tyre, braking in '
+                                     'a turn: truth within 2 sigma 43 % of the time).',
+                                     0.0, 1.0)
     accel_process_std: float = _f(0.1, '[ADVANCED] Unmodelled body acceleration (wind, grade '
                                   'changes), m/s^2 per sqrt(s). Small, so that a constant '
                                   'accelerometer bias (grade, mounting) is learned instead of '
@@ -239,7 +246,9 @@ class FilterTuning:
                                       'calmly: each axle\'s left against right (their speed '
                                       'ratio against the kinematic one), front against '
                                       'rear by wheel_radius_axle_eps; their common mean '
-                                      'stays vehicle.wheel_radius. The scales are '
+                                      'stays vehicle.wheel_radius, unless the optional '
+                                      '/vehicle/velocity is there: then it is calibrated '
+                                      'too, in calm driving above 5 m/s. The scales are '
                                       'published on /diagnostics (radius_scale_*). 0: one '
                                       'radius for all wheels.', 0.0, 1.0)
     wheel_radius_cal_time: float = _f(30.0, '[ADVANCED] The radius calibration averages all '

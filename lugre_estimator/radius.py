@@ -18,8 +18,18 @@ controls do the same ("tyre tolerance compensation").
 
 The front axle against the rear one is not told apart this way: a radius difference
 between axles looks exactly like one axle driving the other, which is the force split
-the estimator is there to find. It is left to ``vehicle.wheel_radius`` (documented in
-docs/estimator.md).
+the estimator is there to find. It is bounded instead: in calm driving no axle drags the
+other beyond ``wheel_radius_axle_eps`` of its load.
+
+The four wheels' common radius is not in the wheel speeds at all: all of them too large
+by 1 % is the car 1 % faster. Without a ground speed it stays ``vehicle.wheel_radius``
+(the split hardly feels it; vx errs by it). With the optional /vehicle/velocity it is
+measured: in calm driving each wheel's centre speed from the measured body velocity,
+against its spin times its radius, is one plus its slip, and the slip is what its small
+force needs; the running mean of what is left is the log of the common radius over the
+one in use (``common_update``). Without it, a car whose effective rolling radius is 1 %
+below the parameter file's would see every wheel drive at 1 % slip, in conflict with the
+ground speed: the Table 1 car's dry braking then published μ 0.3 too high.
 """
 from __future__ import annotations
 
@@ -40,9 +50,10 @@ FR_TIME = 0.5
 # seconds of calm samples
 _LR, _N, _FR, _CALM = 0, 2, 4, 5
 # and the radius-against-load regression: sum of x^2, sum of x y (x = load difference over
-# the radius, y = the log radius ratio it leaves), samples taken
-_SXX, _SXY, _NS = 6, 7, 8
-N_STATE = 9
+# the radius, y = the log radius ratio it leaves), samples taken; the common log radius
+# over vehicle.wheel_radius (from a ground speed) and its sample weights
+_SXX, _SXY, _NS, _CS, _NC = 6, 7, 8, 9, 10
+N_STATE = 11
 #: prior one-sigma of the radius-against-load slope, m/N (a MF 6.1 car tyre: 1.6e-7 to
 #: 6e-7), and the noise of one regression sample's log ratio (samples at 100 Hz are not
 #: independent: this is their noise over about 20 ms)
@@ -50,14 +61,22 @@ SLOPE_PRIOR_STD = 1e-6
 SLOPE_SAMPLE_STD = 5e-4
 #: a learned slope is used once it rests on this many turning samples (0.2 s at 100 Hz)
 SLOPE_MIN_SAMPLES = 20
+#: the common radius from a ground speed: prior one-sigma of its log (a tyre's effective
+#: rolling radius against its nominal one: about 1 %), the uncertainty of a calm wheel's
+#: slip from its estimated force, and the floor of its one-sigma (radii drift with
+#: temperature, pressure and wear, so that the calibration keeps following)
+COMMON_PRIOR_STD = 0.01
+COMMON_SLIP_STD = 0.002
+COMMON_FLOOR_STD = 0.0005
 
 
 @njit(cache=True)
 def _set_scales(st, scale):
     """Spin scales r_i / r nominal: each axle's left/right ratio split geometrically
-    about the axle's radius, the axles' ratio split about vehicle.wheel_radius."""
+    about the axle's radius, the axles' ratio split about the common radius (from a
+    ground speed; else vehicle.wheel_radius)."""
     for a in range(2):
-        axle = 0.5 * st[_FR] if a == 0 else -0.5 * st[_FR]
+        axle = st[_CS] + (0.5 * st[_FR] if a == 0 else -0.5 * st[_FR])
         scale[2 * a] = math.exp(axle + 0.5 * st[_LR + a])
         scale[2 * a + 1] = math.exp(axle - 0.5 * st[_LR + a])
 
@@ -124,6 +143,35 @@ def centre_speeds(x, u, VP):
 
 
 @njit(cache=True)
+def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_prev):
+    """The common radius from a ground speed (see RadiusCalibration.common_update)."""
+    d = 0.0
+    vm = 0.0
+    for i in range(4):
+        om = w[i, 0] + w[i, 1] * w_dt        # the spin at the ground speed's stamp
+        if om <= 0.0 or v[i] <= 0.0:
+            return False
+        d += 0.25 * (math.log(om * radius / v[i]) - slip[i])
+        vm += 0.25 * v[i]
+    # The sample's noise: the ground speed's over the speed, and the slips' own.
+    var = (sample_std / vm) ** 2 + COMMON_SLIP_STD ** 2
+    if not math.isfinite(d) or d * d > 9.0 * (var + 1.0 / st[_NC]):
+        return False          # not calm after all, or a bad sample
+    info = min(st[_NC] + 1.0 / var, 1.0 / COMMON_FLOOR_STD ** 2)
+    cs = min(max(st[_CS] - d / (var * info), -limit), limit)
+    st[_NC] = info
+    k = math.exp(cs - st[_CS])
+    st[_CS] = cs
+    _set_scales(st, scale)
+    for i in range(4):
+        w[i, 0] *= k
+        w[i, 1] *= k
+        u[i] *= k
+        u_prev[i] *= k
+    return True
+
+
+@njit(cache=True)
 def _slope_update(st, omega, v, fz, fx0, fx1, radius):
     """Radius against load (see RadiusCalibration.slope_update)."""
     took = False
@@ -186,6 +234,7 @@ class RadiusCalibration:
         self.limit = float(limit)
         self.enabled = bool(enabled)
         self.state = np.zeros(N_STATE)
+        self.state[_NC] = 1.0 / COMMON_PRIOR_STD ** 2
         self.scale = np.ones(4)
 
     @property
@@ -221,6 +270,39 @@ class RadiusCalibration:
     def front_rear(self) -> float:
         """ln(r_front / r_rear), each axle's mean radius."""
         return float(self.state[_FR])
+
+    @property
+    def common(self) -> float:
+        """ln(common radius / vehicle.wheel_radius), from a ground speed (0 without)."""
+        return float(self.state[_CS])
+
+    def common_update(self, w, w_dt: float, v_centre, slip, radius: float, sample_std: float,
+                      u, u_prev) -> bool:
+        """One calm ground-speed sample for the four wheels' common radius.
+
+        ``w``: the wheels' pre-filter states (spin rate already scaled, rad/s, and its
+        rate), ``w_dt`` the time from their stamp to the ground speed's, s; ``v_centre``
+        the wheel centres' speeds along their headings from the measured body velocity,
+        m/s; ``slip`` each wheel's slip its estimated force needs (force over slip
+        stiffness); ``radius`` vehicle.wheel_radius, m; ``sample_std`` the ground speed's
+        one-sigma, m/s. The mean log of spin times radius over centre speed, less the
+        slips, is the log of the radius in use over the true one, with a variance of
+        (sample_std / v)^2 + COMMON_SLIP_STD^2: a Bayesian mean from the prior
+        N(0, COMMON_PRIOR_STD^2), its one-sigma never below COMMON_FLOOR_STD. A sample
+        beyond 3 sigma is skipped. The pre-filter states and held spins ``u``,
+        ``u_prev`` are rescaled with the scale, so that a change of scale is no change
+        of slip. Returns True if taken."""
+        if not self.enabled:
+            return False
+        return _common_update(self.state, self.scale, w, float(w_dt),
+                              np.asarray(v_centre, dtype=float),
+                              np.asarray(slip, dtype=float), float(radius),
+                              float(sample_std), self.limit, u, u_prev)
+
+    @property
+    def common_std(self) -> float:
+        """One-sigma of :attr:`common`."""
+        return float(self.state[_NC] ** -0.5)
 
     @property
     def calm_time(self) -> float:

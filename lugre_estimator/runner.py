@@ -236,6 +236,8 @@ class EstimatorRunner:
         e = self.last_estimate
         values = {'imu_updates': c.imu_updates, 'imu_rejected_gate': c.imu_rejected_gate,
                   'velocity_updates': c.velocity_updates,
+                  'velocity_rejected_gate': c.velocity_rejected_gate,
+                  'velocity_radius_samples': c.velocity_radius_samples,
                   'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint,

@@ -1,0 +1,173 @@
+"""The optional ground speed (/vehicle/velocity) and the four wheels' common rolling radius.
+
+A wheel speed sensor measures spin. If every tyre's effective rolling radius is 1 %
+below ``vehicle.wheel_radius`` (a loaded tyre rolls on less than its nominal radius),
+the wheels alone cannot tell: the car just seems 1 % faster. A ground speed can, and
+must, or else it fights the wheels: every wheel then seems to drive at 1 % slip. Before
+the calibration (and with vy updated too) the Table 1 car's dry braking published mu
+0.3 above the truth.
+
+The truth is the simulator's (``CarTruth.rolling_radius_scale``; its ground speed is
+the body velocity at the CG with 0.05 m/s of noise at 10 Hz)."""
+import dataclasses
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from lugre_estimator import sim
+from lugre_estimator.evaluate import run_estimator, score
+from lugre_estimator.params import FilterTuning
+from lugre_estimator.radius import COMMON_FLOOR_STD, COMMON_PRIOR_STD, RadiusCalibration
+
+
+def test_common_radius_converges_within_its_sigma():
+    """Four wheels rolling on 0.99 of the nominal radius, slipping 0.1 % (their force
+    says so), a ground speed with 0.05 m/s of noise: the learned log radius is within
+    3 of its published sigmas of ln 0.99 after every sample, the sigma shrinks from the
+    prior (1 %) to its floor, and the pre-filter states are rescaled with the scale (a
+    change of scale is no change of slip)."""
+    rng = np.random.default_rng(3)
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    assert cal.common_std == pytest.approx(COMMON_PRIOR_STD)
+    radius, true = 0.3, 0.99
+    sigmas = []
+    for k in range(300):
+        v = 20.0 + math.sin(0.05 * k)
+        centre = np.array([v + 0.1, v - 0.1, v + 0.1, v - 0.1])
+        spin = centre * 1.001 / (true * radius)
+        w = np.stack([spin * cal.scale, np.zeros(4)], axis=1)
+        before = w[:, 0].copy()
+        u, u_prev = np.zeros(9), np.zeros(9)
+        u[0:4] = u_prev[0:4] = before
+        measured = centre + rng.normal(0.0, 0.05)          # one ground speed for all
+        s0 = cal.scale.copy()
+        assert cal.common_update(w, 0.0, measured, np.full(4, 0.001), radius, 0.05, u, u_prev)
+        assert w[:, 0] == pytest.approx(before * cal.scale / s0, rel=1e-12)
+        assert u[0:4] == pytest.approx(w[:, 0], rel=1e-12)
+        assert abs(cal.common - math.log(true)) < 3.0 * cal.common_std
+        sigmas.append(cal.common_std)
+    assert sigmas[-1] == pytest.approx(COMMON_FLOOR_STD)
+    assert np.all(np.diff(sigmas) <= 1e-15)
+    assert cal.scale == pytest.approx(np.full(4, true), rel=1.5e-3)
+
+
+def test_a_sample_far_beyond_its_noise_is_skipped():
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    w = np.stack([np.full(4, 20.0 / 0.3), np.zeros(4)], axis=1)
+    u = np.zeros(9)
+    # 20 % off: a wheel spinning, or a bad ground speed
+    assert not cal.common_update(w, 0.0, np.full(4, 16.0), np.zeros(4), 0.3, 0.05, u, u)
+    assert cal.common == 0.0 and np.all(cal.scale == 1.0)
+    assert not RadiusCalibration(30.0, 0.03, enabled=False).common_update(
+        w, 0.0, np.full(4, 19.8), np.zeros(4), 0.3, 0.05, u, u)
+
+
+@functools.lru_cache(maxsize=None)
+def _run(name, scale, velocity=True, calibrate=True):
+    car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=(scale,) * 4)
+    run = sim.simulate(sim.scenarios()[name], car=car, velocity=velocity)
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(
+        calibrate_wheel_radii=1.0 if calibrate else 0.0))
+    return est, score(run, ests)
+
+
+@pytest.mark.parametrize('scale', [0.99, 1.01])
+def test_a_common_radius_error_is_learned_from_the_ground_speed(scale):
+    """Radii all 1 % off: the common radius is learned in the cruise within 0.15 % (3
+    floors), and no wheel then errs by more than 2 % of its load (one radius for all
+    with the ground speed: 3-4 %)."""
+    est, s = _run('cruise', scale)
+    assert est.radii.common == pytest.approx(math.log(scale), abs=1.5e-3)
+    assert est.counters.velocity_radius_samples > 50
+    assert np.all(s['fx_err'] < 0.02), s['fx_err']
+    _, s0 = _run('cruise', scale, calibrate=False)
+    assert np.max(s0['fx_err']) > 1.5 * np.max(s['fx_err'])
+
+
+def test_dry_braking_with_a_ground_speed_and_small_radii():
+    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load
+    (5.2 % with the calibration off), and mu errs low, not high, while the tyres work
+    hard (median at most +0.05)."""
+    _, s = _run('brake_dry', 0.99)
+    assert s['mu_err_hard'] <= 0.05
+    assert s['mu_cover'] >= 0.9
+    assert np.all(s['fx_err'] < 0.03), s['fx_err']
+    _, s0 = _run('brake_dry', 0.99, calibrate=False)
+    assert np.max(s0['fx_err']) > 1.5 * np.max(s['fx_err'])
+
+
+@pytest.mark.parametrize('name', ['cruise', 'brake_dry'])
+def test_equal_radii_with_a_ground_speed_stay_equal(name):
+    """The simulator's radii nominal: the common radius learned is nil within 0.15 %,
+    and no wheel's force moves by more than 0.3 % of its load against the estimator
+    without the ground speed."""
+    est, s = _run(name, 1.0)
+    assert abs(est.radii.common) < 1.5e-3
+    _, s0 = _run(name, 1.0, velocity=False)
+    assert np.max(np.abs(s['fx_err'] - s0['fx_err'])) < 0.003
+
+
+def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
+    """In ABS braking the wheels do not tell vx (it integrates the accelerometer): the
+    ground speed halves its error at least (0.08 m/s RMS without it)."""
+    _, s = _run('brake_dry', 1.0)
+    _, s0 = _run('brake_dry', 1.0, velocity=False)
+    assert s['vx_err'] < 0.5 * s0['vx_err']
+
+
+def _started(tuning=None):
+    run = sim.simulate(sim.scenarios()['cruise'])
+    est = run_estimator(dataclasses.replace(run, imu_msgs=run.imu_msgs[:400]),
+                        tuning=tuning)[0]
+    return est, est._t_ns
+
+
+def test_a_ground_speed_far_off_is_rejected_and_counted():
+    """A ground speed 5 m/s off (a GNSS multipath jump) is gated by its normalised
+    innovation: counted, and vx does not move."""
+    est, t = _started()
+    vx = float(est.kf.x[0])
+    est.velocity(t + 1_000_000, vx + 5.0, 0.0)
+    assert est.counters.velocity_rejected_gate == 1
+    assert est.counters.velocity_updates == 0
+    assert float(est.kf.x[0]) == pytest.approx(vx, abs=0.01)
+
+
+@pytest.mark.parametrize('lateral', [0.0, 1.0])
+def test_the_lateral_ground_speed_is_used_only_when_asked(lateral):
+    """By default only vx is updated (velocity_use_lateral 0): a ground speed's vy pins
+    the slip angles, and a tyre shape unlike the model's then drags theta in the turns.
+    Asked, a vy 0.2 m/s off moves vy towards it."""
+    est, t = _started(FilterTuning(velocity_use_lateral=lateral))
+    est._acc_f[0] = 2.0                 # not calm: an update, not a radius sample
+    x = est.kf.x.copy()
+    est.velocity(t + 1_000_000, float(x[0]), float(x[1]) + 0.2)
+    assert est.counters.velocity_updates == 1
+    moved = float(est.kf.x[1]) - float(x[1])
+    if lateral:
+        assert moved > 0.01
+    else:
+        assert abs(moved) < 1e-3
+
+
+def test_a_bag_with_a_ground_speed_replays_it(tmp_path):
+    """End to end through the bag tools: a cruise bag with /vehicle/velocity from a car
+    whose radii are all 1 % small; the replay's last /diagnostics shows the ground speed
+    taken (as radius samples) and the radii calibrated to 0.99 within 0.15 %."""
+    from lugre_estimator import bags, make_bags
+    from lugre_estimator.replay import main as replay_main
+    car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=(0.99,) * 4)
+    run = sim.simulate(sim.scenarios()['cruise'], car=car, velocity=True)
+    inp, out = str(tmp_path / 'in.mcap'), str(tmp_path / 'out.mcap')
+    make_bags.write_run(run, inp)
+    topics = {t for t, *_ in bags.read_messages(inp)}
+    assert '/vehicle/velocity' in topics
+    assert replay_main([inp, '--output', out, '--quiet']) == 0
+    last = [m for t, _, _, m in bags.read_messages(out) if t == '/diagnostics'][-1]
+    values = {kv.key: kv.value for s in last.status if s.name.endswith('filter')
+              for kv in s.values}
+    assert int(values['velocity_radius_samples']) > 50
+    for w in ('fl', 'fr', 'rl', 'rr'):
+        assert float(values[f'radius_scale_{w}']) == pytest.approx(0.99, abs=1.5e-3)
