@@ -195,12 +195,20 @@ lugre_estimator:
       torque_min_speed: 1.0
       # Wheel torques older than this, s, are not used.
       torque_max_age: 0.05
-      # Which wheels the engine drives: unknown, front, rear or all. With front or rear,
-      # while the car accelerates forward (above 0.05 g, no brake applied) the other axle's
-      # wheels roll free, T = 0, and J w' = -r Fx measures their Fx as a wheel torque would
-      # (torque_* noise): in a launch at the limit the force sum can then no longer be split
-      # onto them. Ignored while /vehicle/wheel_torques arrive.
-      driven_wheels: 'unknown'
+      # Which wheels the engine drives: auto, unknown, front, rear or all. auto: unknown
+      # until one axle's wheels spin 5 % faster than the other's in a straight forward
+      # acceleration (0.1 s; a traction-limited launch), then that axle (a four-wheel drive
+      # with an open centre differential would be taken for it: set all). With front or
+      # rear, while the car accelerates forward (above 0.05 g, no brake applied) the other
+      # axle's wheels roll free, T = 0, and J w' = -r Fx measures their Fx as a wheel torque
+      # would (torque_* noise): in a launch at the limit the force sum can then no longer be
+      # split onto them. Ignored while /vehicle/wheel_torques arrive.
+      driven_wheels: 'auto'
+      # [ADVANCED] The published Fx are reconciled with the IMU's longitudinal sum: its
+      # residual after the update (low-passed, 0.05 s) is shared among the wheels as if
+      # their modelled forces erred by this share of themselves (at least 5 % of the load; a
+      # wheel known to roll free takes none). 0: the model's forces as they are. -.
+      force_reconcile_rel: 0.15
       # [ADVANCED] Torque updates whose normalised innovation squared exceeds this are
       # rejected (4 dof).
       torque_gate_nis: 40.0

@@ -77,6 +77,12 @@ T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
+#: driven_wheels auto: an axle spinning this much (log ratio) faster than the other in a
+#: forward acceleration, for this long, s, is the driven one
+DRIVE_SPIN = 0.05
+DRIVE_SPIN_TIME = 0.1
+#: time constant of the low-passed IMU residual the published Fx are reconciled with, s
+RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
 #: filtered), the other axle's wheels are taken to roll free.
 FREE_ROLL_ACCEL = 0.05
@@ -151,6 +157,23 @@ def _all_finite(x, P):
             if not math.isfinite(P[i, j]):
                 return False
     return True
+
+
+@njit(cache=True)
+def _reconcile(fx, fz, residual, rel, free_axle, noise2):
+    """fx += the force residual (N) shared as a Kalman update shares it among forces
+    whose errors are rel of themselves (at least 5 % of the load), the wheels of the
+    free axle (0 front, 1 rear, -1 none) 1 % of their load, against noise2 (N^2)."""
+    s2 = np.empty(4)
+    tot = noise2
+    for i in range(4):
+        if i // 2 == free_axle:
+            s2[i] = (0.01 * fz[i]) ** 2
+        else:
+            s2[i] = (rel * max(abs(fx[i]), 0.05 * fz[i])) ** 2
+        tot += s2[i]
+    for i in range(4):
+        fx[i] += residual * s2[i] / tot
 
 
 @njit(cache=True)
@@ -675,6 +698,11 @@ class LugreEstimator:
         self._radius_w_t = None                  # wheel stamp of the last radius sample
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
+        self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
+        self._drive_spin = [0.0, 0.0]            # seconds of front, rear spin seen
+        self._rec_t = None                       # reconciliation: last stamp, residual,
+        self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
+        self._rec_ax = None
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
         self._lt = None                          # load-transfer lag state (value, rate) x 2
@@ -795,11 +823,11 @@ class LugreEstimator:
         if self._torque is not None and \
                 abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
             torques, wheels = self._torque, range(4)
-        elif self.tu.driven_wheels in ('front', 'rear') and \
+        elif self.driven_wheels in ('front', 'rear') and \
                 self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
             # Accelerating with one driven axle: the other's wheels roll free (T = 0).
             torques = np.zeros(4)
-            wheels = (2, 3) if self.tu.driven_wheels == 'front' else (0, 1)
+            wheels = (2, 3) if self.driven_wheels == 'front' else (0, 1)
             free_roll = True
         else:
             return
@@ -845,6 +873,45 @@ class LugreEstimator:
             Kg[k, :] = 0.0
         self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1
+
+    @property
+    def driven_wheels(self) -> str:
+        """The driven axle in use: estimator.driven_wheels, or with 'auto' the one
+        detected (_detect_drive), 'unknown' until then."""
+        if self.tu.driven_wheels == 'auto':
+            return self._drive_detected
+        return self.tu.driven_wheels
+
+    def _detect_drive(self, dt: float) -> None:
+        """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
+        0.1 g, above 1 m/s) an axle whose wheels spin DRIVE_SPIN (5 %) faster than the
+        other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.1 s, the other axle never
+        having done so) is the driven one, from then on. Production traction controls
+        watch the same spin. A four-wheel drive whose axles spin alike is left unknown;
+        one with an open centre differential, whose lower-grip axle spins first while
+        the other still drives, would be taken for a single driven axle (set
+        driven_wheels all there)."""
+        if self.tu.driven_wheels != 'auto' or self._drive_detected != 'unknown' or \
+                not dt > 0.0:
+            return
+        x = self.kf.x
+        if self._acc_f[0] < 0.1 * V.G or abs(self._acc_f[1]) > 0.1 * V.G or \
+                abs(self._u[4]) > 0.05 or x[VX] < 1.0 or self._steering_age() > 0.1:
+            return
+        v = radius_mod.centre_speeds(x, self._u, self.VP)
+        w = self._w[:, 0]
+        if min(w.min(), v.min()) <= 0.0:
+            return
+        d = math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+        if d > DRIVE_SPIN:
+            self._drive_spin[0] += dt
+        elif d < -DRIVE_SPIN:
+            self._drive_spin[1] += dt
+        front, rear = self._drive_spin
+        if front >= DRIVE_SPIN_TIME and rear == 0.0:
+            self._drive_detected = 'front'
+        elif rear >= DRIVE_SPIN_TIME and front == 0.0:
+            self._drive_detected = 'rear'
 
     def _steering_age(self) -> float:
         """Seconds since the last steering message (0 before the first)."""
@@ -892,6 +959,7 @@ class LugreEstimator:
         kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
+        self._rec_t, self._rec_f, self._rec_ax = None, 0.0, None
         self.attitude.reset()
         self.counters.resets += int(count)
 
@@ -1005,6 +1073,12 @@ class LugreEstimator:
         y = z - hx
         nis = float(y @ SI @ y)
         self.last_nis = nis
+        # The newest a_x residual for the reconciliation of the published forces (gated
+        # updates too, clipped at the gate: a persistent run of them is the model's
+        # error, a spike moves nothing much).
+        lim = math.sqrt(self.tu.gate_nis * S[0, 0])
+        if math.isfinite(y[0]) and math.isfinite(hx[0]):
+            self._rec_ax = float(hx[0]) + min(max(float(y[0]), -lim), lim)
         self.counters.nis_sum += nis
         self.counters.nis_count += 1
         # Gated innovations count too: a persistent run of them is a changed road, not a
@@ -1047,6 +1121,7 @@ class LugreEstimator:
             return self.estimate(t_ns)
         e = self.estimate(t_ns)
         self._calibrate_radii(dt_imu)      # with the forces estimate() has just computed
+        self._detect_drive(dt_imu)
         return e
 
     def _recover(self, t_ns: int, yaw_rate: float, why: str) -> None:
@@ -1307,7 +1382,7 @@ class LugreEstimator:
         self._turn_since = None
         if ay > 0.05 * V.G or abs(self._u[4]) > 0.02 or self._util > 0.3:
             return
-        free = {'front': 1, 'rear': 0}.get(self.tu.driven_wheels, -1)
+        free = {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
         # Front against rear only where the slips are the sensors' to better than the
         # bound (at 2 m/s, 0.01 rad/s of wheel noise is 0.15 % of slip).
         eps = self.tu.wheel_radius_axle_eps if x[VX] > AXLE_CAL_SPEED else 0.0
@@ -1390,6 +1465,33 @@ class LugreEstimator:
 
     # ---- outputs ---------------------------------------------------------------------
 
+    def _reconciled(self, t_ns: int, fx, fz):
+        """The published Fx reconciled with the IMU's longitudinal sum. Where the tyre
+        curve's shape is not the model's (a traction-controlled launch whose real tyre
+        holds its force at a slip where the model's falls), the states cannot follow and
+        the update leaves a persistent residual a_x - h_x. Its low-passed value
+        (RECONCILE_TIME) times the mass is shared among the wheels as a Kalman update
+        would share it if their modelled forces erred by force_reconcile_rel of
+        themselves (at least 5 % of their load): the wheels that work most take most, a
+        wheel known to roll free (driven_wheels) takes none, and the accelerometer
+        noise, low-passed, is the measurement's. A gated IMU update's a_x counts too,
+        its innovation clipped at the gate. Where the model fits, the residual is
+        noise and nothing moves (the braking grid within 0.3 % of Fz)."""
+        rel = self.tu.force_reconcile_rel
+        dt = (t_ns - self._rec_t) * 1e-9 if self._rec_t is not None else 0.0
+        self._rec_t = t_ns
+        if not rel > 0.0 or self._rec_ax is None:
+            return fx
+        a = min(max(dt, 0.0) / RECONCILE_TIME, 1.0)
+        self._rec_f += a * (self._rec_ax - self._hx[0] - self._rec_f)
+        free = -1
+        if self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
+            free = {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
+        m = self.vp.mass
+        noise2 = (m * self.noise_std['accel']) ** 2 * max(dt, 1e-3) / (2.0 * RECONCILE_TIME)
+        _reconcile(fx, fz, m * self._rec_f, rel, free, noise2)
+        return fx
+
     def estimate(self, t_ns: int) -> Estimate:
         kf = self.kf
         x = kf.x
@@ -1397,6 +1499,7 @@ class LugreEstimator:
         fz = self._fz.copy()
         fx = self._fw[:, 0].copy()
         fy = self._fw[:, 1].copy()
+        fx = self._reconciled(t_ns, fx, fz)
         # Below split_speed the wheels' slips are mostly sensor noise (0.01 rad/s is 1 %
         # slip at 0.3 m/s): the split between the wheels falls back towards the load split
         # of the IMU-anchored sums, fully at half that speed.
@@ -1411,6 +1514,9 @@ class LugreEstimator:
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).
         mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta)
+        # From the reconciled forces: a utilisation from the model's alone (in a launch
+        # whose tyre holds more force than the model's) trusted vx longer and made mu
+        # err low beyond its sigma (sport car launch: truth within 2 sigma 67 %, 100 %).
         used = _largest_use(fx, fy, fz)
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.

@@ -171,7 +171,7 @@ def main(argv=None):
     ap.add_argument('--radius-scale', type=float, default=1.0,
                     help='the simulated car\'s effective rolling radius over '
                          'vehicle.wheel_radius, all four wheels (default 1)')
-    ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='unknown',
+    ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='auto',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
                          'drives its front wheels)')
     args = ap.parse_args(argv)

@@ -46,7 +46,7 @@ def is_choice(f) -> bool:
 
 
 TYRE_MODELS = ('velenis2005', 'romano2023')
-DRIVEN_WHEELS = ('unknown', 'front', 'rear', 'all')
+DRIVEN_WHEELS = ('auto', 'unknown', 'front', 'rear', 'all')
 
 
 @dataclass(frozen=True)
@@ -340,13 +340,25 @@ class FilterTuning:
                                  0.0)
     torque_max_age: float = _f(0.05, 'Wheel torques older than this, s, are not used.', 0.0,
                                lo_open=True)
-    driven_wheels: str = _c('unknown', 'Which wheels the engine drives: unknown, front, rear '
-                            'or all. With front or rear, while the car accelerates forward '
+    driven_wheels: str = _c('auto', 'Which wheels the engine drives: auto, unknown, front, '
+                            'rear or all. auto: unknown until one axle\'s wheels spin 5 % '
+                            'faster than the other\'s in a straight forward acceleration '
+                            '(0.1 s; a traction-limited launch), then that axle (a '
+                            'four-wheel drive with an open centre differential would be '
+                            'taken for it: set all). With front or rear, while the car '
+                            'accelerates forward '
                             '(above 0.05 g, no brake applied) the other axle\'s wheels roll '
                             'free, T = 0, and J w\' = -r Fx measures their Fx as a wheel '
                             'torque would (torque_* noise): in a launch at the limit the '
                             'force sum can then no longer be split onto them. Ignored while '
                             '/vehicle/wheel_torques arrive.', DRIVEN_WHEELS)
+    force_reconcile_rel: float = _f(0.15, '[ADVANCED] The published Fx are reconciled with '
+                                    'the IMU\'s longitudinal sum: its residual after the '
+                                    'update (low-passed, 0.05 s) is shared among the wheels '
+                                    'as if their modelled forces erred by this share of '
+                                    'themselves (at least 5 % of the load; a wheel known to '
+                                    'roll free takes none). 0: the model\'s forces as they '
+                                    'are. -.', 0.0)
     torque_gate_nis: float = _f(40.0, '[ADVANCED] Torque updates whose normalised '
                                 'innovation squared exceeds this are rejected (4 dof).', 0.0,
                                 lo_open=True)

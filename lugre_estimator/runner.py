@@ -256,6 +256,8 @@ class EstimatorRunner:
                        for w, v in zip(('fl', 'fr', 'rl', 'rr'), self.est.radii.scale)})
         # ... and their slope against load in use (m/N): the parameter, else the learned.
         values['radius_load_slope'] = f'{self.est.radius_load_slope:.3e}'
+        # The driven axle in use (driven_wheels auto: the one detected, or unknown).
+        values['driven_wheels'] = self.est.driven_wheels
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})

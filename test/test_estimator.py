@@ -237,7 +237,8 @@ def test_known_driven_axle_keeps_the_launch_off_the_free_wheels():
     wheels' force from a rear drive the slips hardly show: the rears were given 12-20 %
     of their load. With driven_wheels: front the rears roll free while the car
     accelerates (T = 0 in J w' = T - r Fx), and the force sum goes where it belongs."""
-    run, est, ests, t, tr, mu_t = scenario('traction_low_speed')
+    run, _, _, t, tr, mu_t = scenario('traction_low_speed')
+    _, ests, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
     known, kn, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='front'))
     keep = t > 1.0
     truth, fz = tr[keep][:, C['fx']], tr[keep][:, C['fz']].mean(0)
@@ -390,7 +391,8 @@ def test_published_mu_is_a_lower_quantile():
     run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
     errs = {}
     for q in (0.5, 1.0 / 3.0):
-        est, ests, _ = run_estimator(run, tuning=FilterTuning(mu_quantile=q))
+        est, ests, _ = run_estimator(run, tuning=FilterTuning(mu_quantile=q,
+                                                              driven_wheels='unknown'))
         st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
         tr = run.truth_at(st)
         idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)

@@ -1,0 +1,100 @@
+"""The driven axle found from the wheels (driven_wheels auto) and the published forces
+reconciled with the IMU's longitudinal sum (force_reconcile_rel).
+
+Without torques, a launch at the limit leaves the split between the axles to 0.04 m/s of
+vx (the free axle's slip is 0.4 %): with the drivetrain unknown the Table 1 car's launch
+from 2 m/s erred by 14-15 % of Fz on every wheel. A traction-limited launch shows the
+driven axle plainly: its wheels spin, the other's roll. The truth is the simulator's
+(``CarTruth.drive_front``); its tyres are Magic Formula, not the estimator's LuGre."""
+import dataclasses
+import functools
+
+import numpy as np
+import pytest
+
+from lugre_estimator import sim
+from lugre_estimator.evaluate import run_estimator, score
+from lugre_estimator.params import FilterTuning
+
+G = 9.81
+
+
+@functools.lru_cache(maxsize=None)
+def _run(name, front=True, sport=False, **tuning):
+    car = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    if sport:
+        car = dataclasses.replace(car, tyre=sim.SPORT_TYRE)
+    run = sim.simulate(sim.scenarios()[name], car=car)
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(**tuning))
+    s = score(run, ests)
+    # The published longitudinal force sum against the truth's, over the weight.
+    stamps = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(stamps)
+    keep = tr[:, 0] >= 1.0
+    fx = np.array([e.fx for e in ests])[keep].sum(1)
+    s['sum_err'] = float(np.sqrt(np.mean((fx - tr[keep][:, sim.COLS['fx']].sum(1)) ** 2))
+                         / (run.vehicle.mass * G))
+    return est, s
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_the_driven_axle_is_found_in_a_launch(front):
+    est, _ = _run('traction_low_speed', front)
+    assert est.driven_wheels == ('front' if front else 'rear')
+
+
+@pytest.mark.parametrize('name', ['cruise', 'brake_dry', 'step_steer', 'brake_in_turn'])
+def test_no_axle_is_found_without_a_wheel_spin(name):
+    """No propelled straight-line spin: the drivetrain stays unknown (braking, turning
+    and a gentle cruise tell nothing)."""
+    est, _ = _run(name)
+    assert est.driven_wheels == 'unknown'
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_launch_with_the_driven_axle_found_is_split_right(front):
+    """Front- and rear-drive Table 1 cars, full throttle on a wet road from 2 m/s: every
+    wheel within 4 % of its load (3.5 % measured; the model-free split 30-32 %), less than
+    half of the error with the drivetrain held unknown (14-15 % front drive, 8-9 % rear)."""
+    _, s = _run('traction_low_speed', front)
+    _, s0 = _run('traction_low_speed', front, driven_wheels='unknown')
+    assert np.all(s['fx_err'] < 0.04), s['fx_err']
+    assert np.max(s['fx_err']) < 0.5 * np.max(s0['fx_err'])
+    assert np.all(s['fx_err'] < 0.5 * s['fx_base'])
+    assert s['mu_cover'] >= 0.9
+
+
+def test_explicit_drivetrain_settings_are_obeyed():
+    est, _ = _run('traction_low_speed', driven_wheels='unknown')
+    assert est.driven_wheels == 'unknown'
+    est, _ = _run('traction_low_speed', driven_wheels='all')
+    assert est.driven_wheels == 'all'
+
+
+def test_reconciled_forces_follow_the_imu_where_the_model_cannot():
+    """The sport car (its Magic Formula holds its force at the traction-controlled
+    fronts' slip, where the Table 2 LuGre curve falls) launching: the model's force sum
+    falls short of the IMU's by 0.11 g RMS; reconciled with it, the published sum's error
+    is under 0.8 of that, the worst wheel's too, and mu stays honest (truth within 2
+    sigma 90 % of the time, 70 % without)."""
+    _, s = _run('traction_low_speed', sport=True)
+    _, s0 = _run('traction_low_speed', sport=True, force_reconcile_rel=0.0)
+    assert s['sum_err'] < 0.8 * s0['sum_err']
+    assert np.max(s['fx_err']) < 0.8 * np.max(s0['fx_err'])
+    assert s['mu_cover'] >= 0.9
+
+
+@pytest.mark.parametrize('name', ['brake_wet', 'step_steer'])
+def test_reconciliation_leaves_a_fitting_model_alone(name):
+    """Where the model fits, the residual is noise: no wheel's force moves by 0.3 % of
+    its load, and the force sum, within 1 % of the weight of the truth's, is no worse."""
+    _, s = _run(name)
+    _, s0 = _run(name, force_reconcile_rel=0.0)
+    assert np.max(np.abs(s['fx_err'] - s0['fx_err'])) < 0.003
+    assert s['sum_err'] < 0.01 and s['sum_err'] <= s0['sum_err'] + 0.001
+
+
+def test_the_driven_axle_is_on_diagnostics():
+    from test_faults import filter_diagnostics
+    filt = filter_diagnostics(sim.simulate(sim.scenarios()['traction_low_speed']))
+    assert filt['driven_wheels'] == 'front'
