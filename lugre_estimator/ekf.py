@@ -77,10 +77,10 @@ T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
-#: driven_wheels auto: an axle spinning this much (log ratio) faster than the other in a
+#: driven_wheels auto: an axle turning this much (log ratio) faster than the other in a
 #: forward acceleration, for this long, s, is the driven one
-DRIVE_SPIN = 0.05
-DRIVE_SPIN_TIME = 0.1
+DRIVE_SPIN = 0.02
+DRIVE_SPIN_TIME = 0.2
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
@@ -884,12 +884,15 @@ class LugreEstimator:
 
     def _detect_drive(self, dt: float) -> None:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
-        0.1 g, above 1 m/s) an axle whose wheels spin DRIVE_SPIN (5 %) faster than the
-        other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.1 s, the other axle never
-        having done so) is the driven one, from then on. Production traction controls
-        watch the same spin. A four-wheel drive whose axles spin alike is left unknown;
-        one with an open centre differential, whose lower-grip axle spins first while
-        the other still drives, would be taken for a single driven axle (set
+        0.1 g, above 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
+        other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle never
+        having done so) is the driven one, from then on: a driven axle slips 2 % in a
+        brisk acceleration on a dry road (0.35 g), and production traction controls watch
+        the same difference. The radius calibration's front/rear bound (1 %) leaves the
+        threshold a margin. A four-wheel drive splits its force by the axles' loads, so
+        their slips stay within a few tenths of a percent of each other and it is left
+        unknown; one with an open centre differential, whose lower-grip axle spins first
+        while the other still drives, would be taken for a single driven axle (set
         driven_wheels all there)."""
         if self.tu.driven_wheels != 'auto' or self._drive_detected != 'unknown' or \
                 not dt > 0.0:

@@ -341,9 +341,9 @@ class FilterTuning:
     torque_max_age: float = _f(0.05, 'Wheel torques older than this, s, are not used.', 0.0,
                                lo_open=True)
     driven_wheels: str = _c('auto', 'Which wheels the engine drives: auto, unknown, front, '
-                            'rear or all. auto: unknown until one axle\'s wheels spin 5 % '
+                            'rear or all. auto: unknown until one axle\'s wheels turn 2 % '
                             'faster than the other\'s in a straight forward acceleration '
-                            '(0.1 s; a traction-limited launch), then that axle (a '
+                            'above 0.1 g (for 0.2 s; a brisk launch), then that axle (a '
                             'four-wheel drive with an open centre differential would be '
                             'taken for it: set all). With front or rear, while the car '
                             'accelerates forward '

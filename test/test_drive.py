@@ -54,7 +54,7 @@ def test_no_axle_is_found_without_a_wheel_spin(name):
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
 def test_a_launch_with_the_driven_axle_found_is_split_right(front):
     """Front- and rear-drive Table 1 cars, full throttle on a wet road from 2 m/s: every
-    wheel within 4 % of its load (3.5 % measured; the model-free split 30-32 %), less than
+    wheel within 4 % of its load (2.9-3.9 % measured; the model-free split 29-33 %), less than
     half of the error with the drivetrain held unknown (14-15 % front drive, 8-9 % rear)."""
     _, s = _run('traction_low_speed', front)
     _, s0 = _run('traction_low_speed', front, driven_wheels='unknown')
