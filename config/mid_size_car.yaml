@@ -251,7 +251,8 @@ lugre_estimator:
       # Below this speed, m/s, the published per-wheel forces move from the tyre model's
       # split to the load split of the same (IMU-anchored) sums, fully at half of it: the
       # wheel speeds cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise is 0.15 %
-      # slip, several % of the load in force). 0 to disable.
+      # slip, several % of the load in force); a propelled car with a known driven axle
+      # splits Fx over that axle alone. 0 to disable.
       split_speed: 3.0
       # [ADVANCED] Margin below |a|/g for the lower bound on the peak friction (the road
       # grips at least what the car uses).

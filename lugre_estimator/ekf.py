@@ -1468,6 +1468,16 @@ class LugreEstimator:
 
     # ---- outputs ---------------------------------------------------------------------
 
+    def _fx_share(self, fz, share):
+        """How the longitudinal sum splits where the slips cannot tell (below
+        split_speed): by load, except that a propelled car with a known driven axle
+        (driven_wheels, told or found) drives on that axle's wheels alone."""
+        if self._acc_f[0] > FREE_ROLL_ACCEL * V.G and self.driven_wheels in ('front', 'rear'):
+            share = fz.copy()
+            share[[2, 3] if self.driven_wheels == 'front' else [0, 1]] = 0.0
+            share /= share.sum()
+        return share
+
     def _reconciled(self, t_ns: int, fx, fz):
         """The published Fx reconciled with the IMU's longitudinal sum. Where the tyre
         curve's shape is not the model's (a traction-controlled launch whose real tyre
@@ -1509,7 +1519,7 @@ class LugreEstimator:
         w = _speed_ramp(float(x[VX]), self.tu.split_speed)
         if w < 1.0:
             share = fz / np.sum(fz)
-            fx = w * fx + (1.0 - w) * np.sum(fx) * share
+            fx = w * fx + (1.0 - w) * np.sum(fx) * self._fx_share(fz, share)
             fy = w * fy + (1.0 - w) * np.sum(fy) * share
         mz = np.empty(4)
         _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, self.TU, mz)

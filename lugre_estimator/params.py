@@ -402,8 +402,9 @@ class FilterTuning:
                             'from the tyre model\'s split to the load split of the same '
                             '(IMU-anchored) sums, fully at half of it: the wheel speeds '
                             'cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise '
-                            'is 0.15 % slip, several % of the load in force). 0 to '
-                            'disable.', 0.0)
+                            'is 0.15 % slip, several % of the load in force); a propelled '
+                            'car with a known driven axle splits Fx over that axle alone. '
+                            '0 to disable.', 0.0)
     mu_bound_margin: float = _f(0.05, '[ADVANCED] Margin below |a|/g for the lower bound on '
                                 'the peak friction (the road grips at least what the car '
                                 'uses).', 0.0)

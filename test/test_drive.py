@@ -98,3 +98,24 @@ def test_the_driven_axle_is_on_diagnostics():
     from test_faults import filter_diagnostics
     filt = filter_diagnostics(sim.simulate(sim.scenarios()['traction_low_speed']))
     assert filt['driven_wheels'] == 'front'
+
+
+def test_a_launch_from_standstill_drives_on_the_driven_axle_at_walking_pace():
+    """From standstill the slips say nothing below split_speed (3 m/s), where the
+    published sum is split by load; once the driven axle is found (here at 1.5 m/s) a
+    propelled car's sum goes to its wheels alone. Every wheel under half the model-free
+    split's error (9 % against 31 %), the rears' after that and below split_speed within
+    1 % of their load."""
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
+    run = sim.simulate(scn)
+    est, ests, _ = run_estimator(run)
+    assert est.driven_wheels == 'front'
+    s = score(run, ests)
+    assert np.all(s['fx_err'] < 0.5 * s['fx_base'])
+    stamps = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(stamps)
+    window = (tr[:, 0] >= 1.85) & (tr[:, sim.COLS['vx']] < 3.0)
+    assert window.sum() > 40
+    rear = np.array([e.fx[2:] for e in ests])[window] - tr[window][:, sim.COLS['fx']][:, 2:]
+    fz_rear = tr[window][:, sim.COLS['fz']][:, 2:].mean(0)
+    assert np.all(np.sqrt(np.mean(rear ** 2, 0)) < 0.01 * fz_rear)
