@@ -81,6 +81,10 @@ N_INPUT = 9
 #: forward acceleration, for this long, s, is the driven one
 DRIVE_SPIN = 0.02
 DRIVE_SPIN_TIME = 0.2
+#: ... while the other axle has done so for at most this share of that time (noisy wheel
+#: speeds at walking pace cross the threshold both ways; a four-wheel drive's axles take
+#: turns)
+DRIVE_SPIN_OTHER = 0.25
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
@@ -885,8 +889,8 @@ class LugreEstimator:
     def _detect_drive(self, dt: float) -> None:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
         0.1 g, above 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
-        other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle never
-        having done so) is the driven one, from then on: a driven axle slips 2 % in a
+        other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle for at
+        most a quarter of that) is the driven one, from then on: a driven axle slips 2 % in a
         brisk acceleration on a dry road (0.35 g), and production traction controls watch
         the same difference. The radius calibration's front/rear bound (1 %) leaves the
         threshold a margin. A four-wheel drive splits its force by the axles' loads, so
@@ -911,9 +915,9 @@ class LugreEstimator:
         elif d < -DRIVE_SPIN:
             self._drive_spin[1] += dt
         front, rear = self._drive_spin
-        if front >= DRIVE_SPIN_TIME and rear == 0.0:
+        if front >= DRIVE_SPIN_TIME and rear <= DRIVE_SPIN_OTHER * front:
             self._drive_detected = 'front'
-        elif rear >= DRIVE_SPIN_TIME and front == 0.0:
+        elif rear >= DRIVE_SPIN_TIME and front <= DRIVE_SPIN_OTHER * rear:
             self._drive_detected = 'rear'
 
     def _steering_age(self) -> float:

@@ -119,3 +119,16 @@ def test_a_launch_from_standstill_drives_on_the_driven_axle_at_walking_pace():
     rear = np.array([e.fx[2:] for e in ests])[window] - tr[window][:, sim.COLS['fx']][:, 2:]
     fz_rear = tr[window][:, sim.COLS['fz']][:, 2:].mean(0)
     assert np.all(np.sqrt(np.mean(rear ** 2, 0)) < 0.01 * fz_rear)
+
+
+@pytest.mark.parametrize('front, v0', [(True, 2.0), (False, 0.0)],
+                         ids=['front_drive_from_2', 'rear_drive_from_standstill'])
+def test_the_driven_axle_is_found_with_noisy_wheel_speeds(front, v0):
+    """Wheel speeds 7.5 times noisier than the simulator's (0.3 rad/s): at walking pace
+    they cross the 2 % threshold both ways, and a single opposite sample had blocked the
+    detection for good; the other axle may now have a quarter of the driven one's time."""
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=v0)
+    car = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    run = sim.simulate(scn, car=car, noise=dict(wheel=0.3))
+    est, _, _ = run_estimator(run)
+    assert est.driven_wheels == ('front' if front else 'rear')
