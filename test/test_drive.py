@@ -132,3 +132,26 @@ def test_the_driven_axle_is_found_with_noisy_wheel_speeds(front, v0):
     run = sim.simulate(scn, car=car, noise=dict(wheel=0.3))
     est, _, _ = run_estimator(run)
     assert est.driven_wheels == ('front' if front else 'rear')
+
+
+def test_the_reconciliation_is_the_kalman_update_of_the_force_sum():
+    """_reconcile against an independent computation: the Kalman update of four forces
+    with prior covariance diag(s_i^2) by one measurement of their sum with noise
+    variance noise2 (numpy's solve; for a sum, K = P 1 / (1' P 1 + R))."""
+    from lugre_estimator.ekf import _reconcile
+    fx = np.array([2400.0, 2300.0, 150.0, -40.0])
+    fz = np.array([4200.0, 4100.0, 3300.0, 3300.0])
+    residual, rel, noise2 = 900.0, 0.15, 40.0 ** 2
+    for free in (-1, 0, 1):
+        s2 = (rel * np.maximum(np.abs(fx), 0.05 * fz)) ** 2
+        if free >= 0:
+            s2[2 * free:2 * free + 2] = (0.01 * fz[2 * free:2 * free + 2]) ** 2
+        P, H = np.diag(s2), np.ones((1, 4))
+        K = np.linalg.solve(H @ P @ H.T + noise2, H @ P).T
+        expect = fx + (K * residual).ravel()
+        got = fx.copy()
+        _reconcile(got, fz, residual, rel, free, noise2)
+        assert got == pytest.approx(expect, rel=1e-12)
+        # the published sum moves by the residual less what the noise keeps back
+        assert got.sum() - fx.sum() == pytest.approx(
+            residual * s2.sum() / (s2.sum() + noise2), rel=1e-12)
