@@ -827,11 +827,10 @@ class LugreEstimator:
         if self._torque is not None and \
                 abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
             torques, wheels = self._torque, range(4)
-        elif self.driven_wheels in ('front', 'rear') and \
-                self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
+        elif self._free_axle() >= 0:
             # Accelerating with one driven axle: the other's wheels roll free (T = 0).
             torques = np.zeros(4)
-            wheels = (2, 3) if self.driven_wheels == 'front' else (0, 1)
+            wheels = (2 * self._free_axle(), 2 * self._free_axle() + 1)
             free_roll = True
         else:
             return
@@ -885,6 +884,14 @@ class LugreEstimator:
         if self.tu.driven_wheels == 'auto':
             return self._drive_detected
         return self.tu.driven_wheels
+
+    def _free_axle(self, propelled: bool = True) -> int:
+        """The axle that rolls free (0 front, 1 rear, -1 none): the one not driven
+        (driven_wheels front or rear, told or found), while the car accelerates forward
+        (above FREE_ROLL_ACCEL; always with propelled False)."""
+        if propelled and not self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
+            return -1
+        return {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
 
     def _detect_drive(self, dt: float) -> None:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
@@ -1389,7 +1396,7 @@ class LugreEstimator:
         self._turn_since = None
         if ay > 0.05 * V.G or abs(self._u[4]) > 0.02 or self._util > 0.3:
             return
-        free = {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
+        free = self._free_axle(propelled=False)
         # Front against rear only where the slips are the sensors' to better than the
         # bound (at 2 m/s, 0.01 rad/s of wheel noise is 0.15 % of slip).
         eps = self.tu.wheel_radius_axle_eps if x[VX] > AXLE_CAL_SPEED else 0.0
@@ -1472,15 +1479,15 @@ class LugreEstimator:
 
     # ---- outputs ---------------------------------------------------------------------
 
-    def _fx_share(self, fz, share):
+    def _fx_share(self, fz):
         """How the longitudinal sum splits where the slips cannot tell (below
         split_speed): by load, except that a propelled car with a known driven axle
         (driven_wheels, told or found) drives on that axle's wheels alone."""
-        if self._acc_f[0] > FREE_ROLL_ACCEL * V.G and self.driven_wheels in ('front', 'rear'):
-            share = fz.copy()
-            share[[2, 3] if self.driven_wheels == 'front' else [0, 1]] = 0.0
-            share /= share.sum()
-        return share
+        share = fz.copy()
+        free = self._free_axle()
+        if free >= 0:
+            share[2 * free:2 * free + 2] = 0.0
+        return share / share.sum()
 
     def _reconciled(self, t_ns: int, fx, fz):
         """The published Fx reconciled with the IMU's longitudinal sum. Where the tyre
@@ -1501,12 +1508,9 @@ class LugreEstimator:
             return fx
         a = min(max(dt, 0.0) / RECONCILE_TIME, 1.0)
         self._rec_f += a * (self._rec_ax - self._hx[0] - self._rec_f)
-        free = -1
-        if self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
-            free = {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
         m = self.vp.mass
         noise2 = (m * self.noise_std['accel']) ** 2 * max(dt, 1e-3) / (2.0 * RECONCILE_TIME)
-        _reconcile(fx, fz, m * self._rec_f, rel, free, noise2)
+        _reconcile(fx, fz, m * self._rec_f, rel, self._free_axle(), noise2)
         return fx
 
     def estimate(self, t_ns: int) -> Estimate:
@@ -1523,7 +1527,7 @@ class LugreEstimator:
         w = _speed_ramp(float(x[VX]), self.tu.split_speed)
         if w < 1.0:
             share = fz / np.sum(fz)
-            fx = w * fx + (1.0 - w) * np.sum(fx) * self._fx_share(fz, share)
+            fx = w * fx + (1.0 - w) * np.sum(fx) * self._fx_share(fz)
             fy = w * fy + (1.0 - w) * np.sum(fy) * share
         mz = np.empty(4)
         _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, self.TU, mz)
@@ -1533,7 +1537,8 @@ class LugreEstimator:
         mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta)
         # From the reconciled forces: a utilisation from the model's alone (in a launch
         # whose tyre holds more force than the model's) trusted vx longer and made mu
-        # err low beyond its sigma (sport car launch: truth within 2 sigma 67 %, 100 %).
+        # err low beyond its sigma (sport car launch: truth within 2 sigma 67 % of the
+        # time, against 100 %).
         used = _largest_use(fx, fy, fz)
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
