@@ -888,8 +888,9 @@ class LugreEstimator:
     def _free_axle(self, propelled: bool = True) -> int:
         """The axle that rolls free (0 front, 1 rear, -1 none): the one not driven
         (driven_wheels front or rear, told or found), while the car accelerates forward
-        (above FREE_ROLL_ACCEL; always with propelled False)."""
-        if propelled and not self._acc_f[0] > FREE_ROLL_ACCEL * V.G:
+        (above FREE_ROLL_ACCEL, moving forwards: a reversing car that brakes accelerates
+        forward too; always with propelled False)."""
+        if propelled and not (self._acc_f[0] > FREE_ROLL_ACCEL * V.G and self.kf.x[VX] > 0.5):
             return -1
         return {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
 

@@ -155,3 +155,19 @@ def test_the_reconciliation_is_the_kalman_update_of_the_force_sum():
         # the published sum moves by the residual less what the noise keeps back
         assert got.sum() - fx.sum() == pytest.approx(
             residual * s2.sum() / (s2.sum() + noise2), rel=1e-12)
+
+
+def test_a_reversing_car_that_brakes_has_no_free_axle():
+    """Braking while reversing is a forward acceleration too; the driven axle's other
+    wheels do not roll free then (they brake), so no T = 0 pseudo-measurement."""
+    from lugre_estimator.ekf import LugreEstimator
+    est = LugreEstimator(tuning=FilterTuning(driven_wheels='front'))
+    est.kf.x[0] = 5.0
+    est._acc_f[0] = 0.2 * G
+    assert est._free_axle() == 1
+    est.kf.x[0] = -5.0
+    assert est._free_axle() == -1
+    assert est._free_axle(propelled=False) == 1
+    est._acc_f[0] = -0.2 * G
+    est.kf.x[0] = 5.0
+    assert est._free_axle() == -1
