@@ -197,12 +197,12 @@ lugre_estimator:
       torque_max_age: 0.05
       # Which wheels the engine drives: auto, unknown, front, rear or all. auto: unknown
       # until one axle's wheels turn 2 % faster than the other's in a straight forward
-      # acceleration above 0.1 g (for 0.2 s; a brisk launch), then that axle (a four-wheel
-      # drive with an open centre differential would be taken for it: set all). With front
-      # or rear, while the car accelerates forward (above 0.05 g, no brake applied) the
-      # other axle's wheels roll free, T = 0, and J w' = -r Fx measures their Fx as a wheel
-      # torque would (torque_* noise): in a launch at the limit the force sum can then no
-      # longer be split onto them. Ignored while /vehicle/wheel_torques arrive.
+      # acceleration above 0.1 g (for 0.2 s; a brisk launch), or 1.5 % for 1 s, then that
+      # axle (a four-wheel drive with an open centre differential would be taken for it: set
+      # all). With front or rear, while the car accelerates forward (above 0.05 g, no brake
+      # applied) the other axle's wheels roll free, T = 0, and J w' = -r Fx measures their
+      # Fx as a wheel torque would (torque_* noise): in a launch at the limit the force sum
+      # can then no longer be split onto them. Ignored while /vehicle/wheel_torques arrive.
       driven_wheels: 'auto'
       # [ADVANCED] The published Fx are reconciled with the IMU's longitudinal sum: its
       # residual after the update (low-passed, 0.05 s) is shared among the wheels as if

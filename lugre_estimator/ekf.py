@@ -85,6 +85,10 @@ DRIVE_SPIN_TIME = 0.2
 #: speeds at walking pace cross the threshold both ways; a four-wheel drive's axles take
 #: turns)
 DRIVE_SPIN_OTHER = 0.25
+#: ... or this much for this long, s: a heavy car on stiff tyres pulls away at 0.25 g with
+#: its driven axle 1.9 % faster
+DRIVE_SLIP = 0.015
+DRIVE_SLIP_TIME = 1.0
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
@@ -703,7 +707,7 @@ class LugreEstimator:
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
         self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
-        self._drive_spin = [0.0, 0.0]            # seconds of front, rear spin seen
+        self._drive_spin = [0.0] * 4             # seconds of front, rear spin; slip
         self._rec_t = None                       # reconciliation: last stamp, residual,
         self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
         self._rec_ax = None
@@ -898,7 +902,8 @@ class LugreEstimator:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
         0.1 g, above 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
         other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle for at
-        most a quarter of that) is the driven one, from then on: a driven axle slips 2 % in a
+        most a quarter of that), or DRIVE_SLIP (1.5 %) faster for DRIVE_SLIP_TIME (1 s),
+        is the driven one, from then on: a driven axle slips 2 % in a
         brisk acceleration on a dry road (0.35 g), and production traction controls watch
         the same difference. The radius calibration's front/rear bound (1 %) leaves the
         threshold a margin. A four-wheel drive splits its force by the axles' loads, so
@@ -918,15 +923,22 @@ class LugreEstimator:
         if min(w.min(), v.min()) <= 0.0:
             return
         d = math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+        sp = self._drive_spin
         if d > DRIVE_SPIN:
-            self._drive_spin[0] += dt
+            sp[0] += dt
         elif d < -DRIVE_SPIN:
-            self._drive_spin[1] += dt
-        front, rear = self._drive_spin
-        if front >= DRIVE_SPIN_TIME and rear <= DRIVE_SPIN_OTHER * front:
-            self._drive_detected = 'front'
-        elif rear >= DRIVE_SPIN_TIME and front <= DRIVE_SPIN_OTHER * rear:
-            self._drive_detected = 'rear'
+            sp[1] += dt
+        if d > DRIVE_SLIP:
+            sp[2] += dt
+        elif d < -DRIVE_SLIP:
+            sp[3] += dt
+        for fast, slow, need, axle in ((0, 1, DRIVE_SPIN_TIME, 'front'),
+                                       (1, 0, DRIVE_SPIN_TIME, 'rear'),
+                                       (2, 3, DRIVE_SLIP_TIME, 'front'),
+                                       (3, 2, DRIVE_SLIP_TIME, 'rear')):
+            if sp[fast] >= need and sp[slow] <= DRIVE_SPIN_OTHER * sp[fast]:
+                self._drive_detected = axle
+                return
 
     def _steering_age(self) -> float:
         """Seconds since the last steering message (0 before the first)."""

@@ -171,3 +171,21 @@ def test_a_reversing_car_that_brakes_has_no_free_axle():
     est._acc_f[0] = -0.2 * G
     est.kf.x[0] = 5.0
     assert est._free_axle() == -1
+
+
+def test_a_heavy_car_on_stiff_tyres_is_found_by_its_sustained_slip():
+    """A 2100 kg car on the sport tyre pulls away at 0.25 g with its fronts 1.9 % faster
+    than the rears, below the 2 % of a spin: 1.5 % held for 1 s finds it too, and the
+    worst wheel is under half the model-free split's error and better than with the
+    drivetrain unknown (16 %)."""
+    from lugre_estimator.params import VehicleParams
+    vp = VehicleParams(mass=2100.0, yaw_inertia=3900.0, cg_height=0.62)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], vp,
+                       dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE))
+    est, ests, _ = run_estimator(run, vehicle=vp)
+    assert est.driven_wheels == 'front'
+    s = score(run, ests)
+    s0 = score(run, run_estimator(run, vehicle=vp,
+                                  tuning=FilterTuning(driven_wheels='unknown'))[1])
+    assert np.all(s['fx_err'] < 0.5 * s['fx_base'])
+    assert np.max(s['fx_err']) < 0.75 * np.max(s0['fx_err'])
