@@ -143,6 +143,18 @@ def centre_speeds(x, u, VP):
 
 
 @njit(cache=True)
+def _rescale_spins(w, u, u_prev, old, scale):
+    """The wheels' pre-filter states w (spin, rate) and held spins u, u_prev moved from
+    the spin scales ``old`` to ``scale``: a change of scale is no change of slip."""
+    for i in range(4):
+        k = scale[i] / old[i]
+        w[i, 0] *= k
+        w[i, 1] *= k
+        u[i] *= k
+        u_prev[i] *= k
+
+
+@njit(cache=True)
 def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_prev):
     """The common radius from a ground speed (see RadiusCalibration.common_update)."""
     d = 0.0
@@ -160,14 +172,10 @@ def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_
     info = min(st[_NC] + 1.0 / var, 1.0 / COMMON_FLOOR_STD ** 2)
     cs = min(max(st[_CS] - d / (var * info), -limit), limit)
     st[_NC] = info
-    k = math.exp(cs - st[_CS])
+    old = scale.copy()
     st[_CS] = cs
     _set_scales(st, scale)
-    for i in range(4):
-        w[i, 0] *= k
-        w[i, 1] *= k
-        u[i] *= k
-        u_prev[i] *= k
+    _rescale_spins(w, u, u_prev, old, scale)
     return True
 
 
@@ -212,12 +220,7 @@ def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stif
         changed |= _fr_update(st, scale, dt, fw[0, 0] + fw[1, 0], fw[2, 0] + fw[3, 0],
                               fz[0] + fz[1], fz[2] + fz[3], c0, c1, eps, limit, free_axle)
     if changed:
-        for i in range(4):
-            k = scale[i] / old[i]
-            w[i, 0] *= k
-            w[i, 1] *= k
-            u[i] *= k
-            u_prev[i] *= k
+        _rescale_spins(w, u, u_prev, old, scale)
     return changed
 
 
