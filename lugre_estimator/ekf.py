@@ -565,6 +565,21 @@ def _least_slip(x, u, VP):
 
 
 @njit(cache=True)
+def _fastest_wheel(x, u, VP):
+    """(slip, omega r, v_wx, index) of the wheel that turns fastest relative to the ground
+    under it (the largest driving slip), for the braking bound."""
+    best_s, best_wr, best_vwx, best_i = -1e9, 0.0, 0.0, 0
+    for i in range(4):
+        d = u[4] if i < 2 else 0.0
+        vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
+        wr = u[i] * VP[V.RW]
+        s = (wr - vwx) / max(abs(vwx), 1e-3)
+        if s > best_s:
+            best_s, best_wr, best_vwx, best_i = s, wr, vwx, i
+    return best_s, best_wr, best_vwx, best_i
+
+
+@njit(cache=True)
 def _interp_peak(thetas, speeds, table, theta, speed):
     """Bilinear interpolation of the peak table: (mu, d mu / d theta)."""
     th = min(max(theta, thetas[0]), thetas[-1])
@@ -1139,6 +1154,7 @@ class LugreEstimator:
             self._torque_update()
         self._theta_lower_bound()
         self._least_slip_constraint()
+        self._braking_bound()
         self._standstill_update()
         self._track_theta_speed(p_theta)
         P = self.kf.P
@@ -1255,6 +1271,35 @@ class LugreEstimator:
         S = H @ self.kf.P @ H.T + Rm
         self._update(np.array([z - vx]), H, S, Rm, self._theta_weight(),
                      self._stiffness_weights())
+        self.counters.slip_constraint += 1
+
+    def _braking_bound(self) -> None:
+        """A braked wheel does not turn faster than the ground under it. While the car
+        decelerates (above braking_bound_accel, moving forwards) no wheel is propelled,
+        so a wheel that the estimate has turning faster than braking_bound_slip (plus
+        two sigma of its pre-filtered speed) says vx has drifted low: the forces saturate
+        at the limit and no longer tell vx, and with every wheel cycling in ABS nothing
+        else does. vx is pulled, as a soft measurement (braking_bound_std of vx), to the
+        speed at which that wheel is at the bound; an implied jump beyond gate_nis is a
+        glitch of the wheel's sensor, not a drift, and is left. Counted with the
+        least-slip pulls (counters.slip_constraint)."""
+        tol = self.tu.braking_bound_slip
+        x = self.kf.x
+        vx = float(x[VX])
+        if tol <= 0.0 or vx < 2.0 or self._acc_f[0] > -self.tu.braking_bound_accel * V.G:
+            return
+        s, wr, vwx, iw = _fastest_wheel(x, self._u, self.VP)
+        tol += 2.0 * self.TU[T_SWI + iw] * self.vp.wheel_radius / vx
+        if s <= tol:
+            return
+        y = wr / (1.0 + tol) - vwx              # the change of vx that puts it at the bound
+        H = np.zeros((1, N_STATE))
+        H[0, VX] = 1.0
+        Rm = np.array([[(self.tu.braking_bound_std * vx) ** 2]])
+        S = H @ self.kf.P @ H.T + Rm
+        if y * y / S[0, 0] > self.tu.gate_nis:
+            return
+        self._update(np.array([y]), H, S, Rm, self._theta_weight(), self._stiffness_weights())
         self.counters.slip_constraint += 1
 
     def _theta_weight(self) -> float:

@@ -1,6 +1,6 @@
 """Run the estimator over a simulated scenario and score it against the truth.
 
-    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport]
+    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport|touring]
                                        [--params FILE | --own] [--markdown]
                                        [--model velenis2005|romano2023] [--torques]
                                        [--velocity] [--radius-scale S]
@@ -154,8 +154,9 @@ def _range(a):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
-    ap.add_argument('--tyre', choices=('table1', 'sport'), default='table1',
-                    help='the simulated car\'s Magic Formula tyre')
+    ap.add_argument('--tyre', choices=('table1', 'sport', 'touring'), default='table1',
+                    help='the simulated car\'s Magic Formula tyre (touring: a car brakes '
+                         '60/40 on it, added after the tuning as a check on it)')
     src = ap.add_mutually_exclusive_group()
     src.add_argument('--params', help='parameters file whose tyre block the estimator uses '
                      '(default Table 2), e.g. the output of lugre-fit')
@@ -180,6 +181,9 @@ def main(argv=None):
     car = sim.CarTruth(rolling_radius_scale=(args.radius_scale,) * 4)
     if args.tyre == 'sport':
         car = dataclasses.replace(car, tyre=sim.SPORT_TYRE)
+    elif args.tyre == 'touring':
+        car = dataclasses.replace(car, tyre=sim.TOURING_TYRE,
+                                  brake_front_share=sim.TOURING_BRAKE_SHARE)
     tp = load_tyre(args.params) if args.params else fitted_tyre(car.tyre) if args.own else None
     if args.model:
         tp = dataclasses.replace(tp or TyreParams(), model=args.model)

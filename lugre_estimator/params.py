@@ -412,6 +412,21 @@ class FilterTuning:
     max_least_slip: float = _f(0.08, '[ADVANCED] At least one wheel slips less than this (ABS '
                                'and traction control keep it so); an estimate beyond it pulls '
                                'vx back. -.', 0.0, lo_open=True)
+    braking_bound_slip: float = _f(0.005, '[ADVANCED] A braked wheel does not turn faster '
+                                   'than the ground under it: in a braking (the car '
+                                   'decelerating above braking_bound_accel) a wheel that the '
+                                   'estimate has turning faster than this slip (plus its speed '
+                                   'sensor\'s noise) means vx has drifted low, and vx is '
+                                   'pulled up to it. Without it vx drifts 0.3 m/s low while '
+                                   'every wheel cycles in ABS on snow, and the split between '
+                                   'the wheels with it (a touring tyre: 3.9 -> 2.0 % of Fz). '
+                                   '0 to disable. -.', 0.0)
+    braking_bound_std: float = _f(0.005, '[ADVANCED] One-sigma of that pull on vx, as a '
+                                  'fraction of vx (the wheels\' rolling radii are known to '
+                                  'about this). -.', 0.0, lo_open=True)
+    braking_bound_accel: float = _f(0.1, '[ADVANCED] Deceleration above which the car is '
+                                    'taken to brake (no wheel propelled), g.', 0.0,
+                                    lo_open=True)
     reset_gap: float = _f(0.5, 'An IMU gap (or a wheel-speed gap) longer than this, s, '
                           'restarts the fast states instead of predicting across it; counted '
                           'as a reset on /diagnostics.', 0.0, lo_open=True)

@@ -61,6 +61,15 @@ SPORT_TYRE = MFTyre(bx=22.0, cx=1.65, mux=1.15, ex=0.5, by=16.0, cy=1.35, muy=1.
                     ey=-0.6, d_mu=-0.1, relax_x=0.10, relax_y=0.45)
 
 
+#: A third tyre, added after the estimator's tuning as a check on it: a soft touring
+#: tyre (slip stiffness 17 per unit slip against Table 1's 30, its peak at 15 % slip and
+#: flat, 93 % of it left at 20 %), with longer relaxation lengths. Its car brakes 60/40
+#: (TOURING_BRAKE_SHARE), so that on snow every wheel cycles in ABS.
+TOURING_TYRE = MFTyre(bx=12.0, cx=1.45, mux=0.98, ex=0.2, by=10.5, cy=1.45, muy=0.92,
+                      ey=-0.3, d_mu=-0.04, relax_x=0.15, relax_y=0.5)
+TOURING_BRAKE_SHARE = 0.6
+
+
 @dataclass(frozen=True)
 class CarTruth:
     """Properties of the simulated car beyond INTERFACE.md's vehicle block."""

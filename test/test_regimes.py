@@ -138,3 +138,24 @@ def test_divergence_is_detected_and_recovered(corrupt):
     vx = np.array([e.vx for e in ests])[after]
     assert np.max(np.abs(vx - tr[after][:, C['vx']])) < 0.1
     assert np.all(_per_wheel(ests, tr, after) < 0.025)
+
+
+def test_every_wheel_in_abs_on_snow_keeps_vx():
+    """A car on a soft touring tyre (a tyre no tuning saw) that brakes 60/40 on snow: all
+    four wheels cycle in ABS, the forces saturate and no longer tell vx, and no wheel
+    rolls. A braked wheel still cannot turn faster than the ground under it; with that
+    bound vx stays on the truth, and the per-wheel split stays within 3 % of the load
+    (with Table 2's tyre; without the bound vx drifted 0.3 m/s low, 5.5 %)."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['brake_snow'], car=car)
+    est, ests, _ = run_estimator(run)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    t, tr = st * 1e-9, run.truth_at(st)
+    _healthy(est, ests)
+    hard = (tr[:, C['ax']] < -0.2 * sim.G) & (tr[:, C['vx']] > 3.0)
+    assert np.all(np.abs(tr[hard][:, C['kappa']]).min(0) < 0.03)    # ABS cycles them all
+    assert np.all(np.abs(tr[hard][:, C['kappa']]).mean(0) > 0.04)
+    vx = np.array([e.vx for e in ests])[hard]
+    assert np.sqrt(np.mean((vx - tr[hard][:, C['vx']]) ** 2)) < 0.08
+    assert np.all(_per_wheel(ests, tr, t > 1.0) < 0.03)
+    assert est.counters.divergence_resets == 0
