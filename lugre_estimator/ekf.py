@@ -890,11 +890,50 @@ class LugreEstimator:
         # IMU, which the right split helps (dry braking's mu error +0.08 -> +0.02).
         Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
         # A free-rolling wheel is the classic speed reference (its slip is nil, so the
-        # longitudinal state it settles to is set by vx): there vx may move too.
-        for k in (() if free_roll else (VX,)) + (VY, R, TH, BAX, BAY, KY, BR) + ZY:
+        # longitudinal state it settles to is set by vx): there vx may move too. It
+        # carries no force, so it says nothing about the slip stiffness: the shared
+        # stiffness scale moved by it took the driven wheels' force with it (with the
+        # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
+        # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
+        for k in ((KX,) if free_roll else (VX,)) + (VY, R, TH, BAX, BAY, KY, BR) + ZY:
             Kg[k, :] = 0.0
         self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1
+        if free_roll:
+            self._free_roll_speed(on)
+
+    def _free_roll_speed(self, on) -> None:
+        """The free-rolling wheels' speeds as a measurement of the body's motion: each
+        turns at the speed of its centre along its heading, v_wx(vx, vy, r, delta) =
+        omega r, within its pre-filtered sensor noise and free_roll_speed_std of vx (its
+        rolling radius, the slip of its rolling resistance). Gated by gate_nis."""
+        rel = self.tu.free_roll_speed_std
+        if rel <= 0.0:
+            return
+        x = self.kf.x
+        n = len(on)
+        y = np.empty(n)
+        H = np.zeros((n, N_STATE))
+        Rm = np.zeros((n, n))
+        v = abs(float(x[VX]))
+        for row, i in enumerate(on):
+            d = self._u[4] if i < 2 else 0.0
+            vwx, _ = V.k_wheel_velocity(x[VX], x[VY], x[R], d, i, self.VP)
+            xw, yw = V.k_wheel_xy(i, self.VP)
+            c, s = math.cos(d), math.sin(d)
+            y[row] = self._u[i] * self.vp.wheel_radius - vwx
+            H[row, VX], H[row, VY], H[row, R] = c, s, xw * s - yw * c
+            Rm[row, row] = (self.TU[T_SWI + i] * self.vp.wheel_radius) ** 2 + (rel * v) ** 2
+        S = H @ self.kf.P @ H.T + Rm
+        nis = float(y @ np.linalg.solve(S, y))
+        if not math.isfinite(nis) or nis > self.tu.gate_nis:
+            return
+        # The speed along the car: what it says about the lateral states (through their
+        # correlations with vx) is noise in a straight launch.
+        Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
+        for k in (VY, R, BAY, KY, BR) + ZY:
+            Kg[k, :] = 0.0
+        self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
 
     @property
     def driven_wheels(self) -> str:

@@ -412,6 +412,17 @@ class FilterTuning:
     max_least_slip: float = _f(0.08, '[ADVANCED] At least one wheel slips less than this (ABS '
                                'and traction control keep it so); an estimate beyond it pulls '
                                'vx back. -.', 0.0, lo_open=True)
+    free_roll_speed_std: float = _f(0.003, '[ADVANCED] A wheel known to roll free (the '
+                                    'axle that does not drive, while the car accelerates '
+                                    'with driven_wheels front, rear or found by auto) turns '
+                                    'at the speed of the ground under it: its speed is '
+                                    'then a measurement of vx, with this one-sigma as a '
+                                    'fraction of vx (its rolling radius, its drag) on top of '
+                                    'its sensor noise. It keeps vx from drifting high in a '
+                                    'launch, where the free wheels were given braking '
+                                    'force (sport car, front drive: 13.4 -> 6.6 % of Fz; a '
+                                    'dry launch 9.9 -> 3.7 %, without the 6 restarts). '
+                                    '0 to disable. -.', 0.0)
     braking_bound_slip: float = _f(0.005, '[ADVANCED] A braked wheel does not turn faster '
                                    'than the ground under it: in a braking (the car '
                                    'decelerating above braking_bound_accel) a wheel that the '

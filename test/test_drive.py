@@ -189,3 +189,20 @@ def test_a_heavy_car_on_stiff_tyres_is_found_by_its_sustained_slip():
                                   tuning=FilterTuning(driven_wheels='unknown'))[1])
     assert np.all(s['fx_err'] < 0.5 * s['fx_base'])
     assert np.max(s['fx_err']) < 0.75 * np.max(s0['fx_err'])
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_the_free_wheels_roll_at_the_speed_of_the_ground(front):
+    """A launch at the limit on the sport tyre with Table 2's model (a tyre that holds
+    its force where the model's falls): the free axle's wheels turn at the speed of the
+    ground under them, which pins vx; their force stays the rolling resistance's (the
+    truth's -0.04 kN), not a braking force the sum would then give the driven axle.
+    Before the free wheels' speeds were a measurement of vx (free_roll_speed_std) the
+    front-drive car's free rears erred by 11 % of their load, vx by 0.08 m/s, and the
+    rear-drive car's mu erred high (+0.08 while working hard)."""
+    est, s = _run('traction_low_speed', front=front, sport=True)
+    free = [2, 3] if front else [0, 1]
+    assert est.driven_wheels == ('front' if front else 'rear')
+    assert np.all(s['fx_err'][free] < 0.05)
+    assert np.all(s['fx_err'] < 0.08) and s['vx_err'] < 0.04
+    assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.07
