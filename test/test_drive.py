@@ -206,3 +206,39 @@ def test_the_free_wheels_roll_at_the_speed_of_the_ground(front):
     assert np.all(s['fx_err'][free] < 0.05)
     assert np.all(s['fx_err'] < 0.08) and s['vx_err'] < 0.04
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.07
+
+
+@functools.lru_cache(maxsize=None)
+def _own_tyre(sport):
+    from lugre_estimator.evaluate import fitted_tyre
+    return fitted_tyre(sim.SPORT_TYRE if sport else sim.MFTyre())
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+@pytest.mark.parametrize('sport', [False, True], ids=['table1_tyre', 'sport_tyre'])
+@pytest.mark.parametrize('own, err_max, sigma_max', [(True, 0.05, 0.05), (False, 0.2, None)],
+                         ids=['own', 'table2'])
+def test_mu_is_sharp_within_a_second_of_the_limit_in_a_launch(front, sport, own, err_max,
+                                                              sigma_max):
+    """Issue 3's sharpness at the limit, in traction: 1 s after the true utilisation of
+    a wet launch first reaches 0.8, |mu error| <= 0.05 and sigma <= 0.05 with the car's
+    own (lugre-fit) tyre, |error| <= 0.2 with Table 2. Front and rear drive, both tyres,
+    the drivetrain found (auto). With the free wheels' speeds not yet a measurement of
+    vx, two of the four own-tyre launches still read +0.15 and +0.17 (sigma 0.32-0.34)."""
+    car = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    if sport:
+        car = dataclasses.replace(car, tyre=sim.SPORT_TYRE)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
+    est, ests, _ = run_estimator(run, tyre=_own_tyre(sport) if own else None)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(st)
+    C = sim.COLS
+    idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)
+    mu_t = run.mu_peak[idx]
+    util = np.max(np.hypot(tr[:, C['fx']], tr[:, C['fy']]) / tr[:, C['fz']] / mu_t[:, None], 1)
+    i = int(np.argmax(util >= 0.8))
+    assert util[i] >= 0.8
+    j = np.searchsorted(tr[:, 0], tr[i, 0] + 1.0)
+    assert abs(ests[j].mu - mu_t[j]) <= err_max
+    if sigma_max is not None:
+        assert ests[j].mu_sigma <= sigma_max
