@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Cost of the estimator: one predict+update cycle, and real-time factors.
 
-    python benchmarks/bench_estimator.py [SCENARIO] [--model velenis2005|romano2023]
+    python benchmarks/bench_estimator.py [SCENARIO ...] [--model velenis2005|romano2023]
 
-Prints, on one run: the cost of one IMU cycle (predict to the stamp, update, build the
+Prints, on one run (by default for braking in a turn and for a launch, the costliest):
+the cost of one IMU cycle (predict to the stamp, update, build the
 estimate) in us; the real-time factor of the core filter over a whole simulated scenario
 (bag time / wall time, messages already decoded); and that of lugre-replay on the same
 scenario's bag (decoding, validation, estimation and writing every output).
@@ -25,7 +26,14 @@ def main():
     args = [a for a in sys.argv[1:] if not a.startswith('--')]
     model = 'romano2023' if '--model' in sys.argv and 'romano2023' in sys.argv else \
         'velenis2005'
-    name = args[0] if args and args[0] != model else 'brake_in_turn'
+    names = [a for a in args if a != model]
+    # Braking in a turn is the typical cycle; a launch with a free axle is the costliest
+    # (each cycle adds the free wheels' force and speed updates).
+    for name in names or ['brake_in_turn', 'traction_low_speed']:
+        bench(name, model)
+
+
+def bench(name, model):
     tp = TyreParams(model=model)
     run = sim.simulate({**sim.scenarios(), **sim.extra_scenarios()}[name])
     run_estimator(run, tyre=tp)              # warm-up: compiled kernels, peak table

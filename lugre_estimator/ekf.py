@@ -97,6 +97,11 @@ FREE_ROLL_ACCEL = 0.05
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
+#: States a wheel's own Fx measurement (torque or free roll) leaves alone: see
+#: _torque_update; and the lateral ones a speed along the car leaves alone.
+_TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
+_FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
+_LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
 #: the front/rear radius calibration takes samples above this speed, m/s
 AXLE_CAL_SPEED = 5.0
 #: a steady turn gives radius-against-load samples after this long, s
@@ -565,6 +570,44 @@ def _least_slip(x, u, VP):
 
 
 @njit(cache=True)
+def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, y, H, rd):
+    """Rows of the wheels' spin-dynamics measurement (see _torque_update): y = (T - J w')
+    / r - Fx, H on the wheel's longitudinal state and k_x, and the variances rd."""
+    s0 = TP[K.S0X]
+    for row in range(on.size):
+        i = on[row]
+        wdot, wvar, t = w[i, 1], wP[i, 1, 1], torques[i]
+        y[row] = (t - J * wdot) / r - fw[i, 0]
+        H[row, 3 + i] = fz[i] * s0 * x[14]
+        H[row, 14] = fz[i] * s0 * x[3 + i]
+        rd[row] = ((rel * t) ** 2 + abs_ ** 2 + J * J * wvar + (wrel * J * wdot) ** 2) / (r * r)
+
+
+@njit(cache=True)
+def _innovation(P, H, rdiag, y):
+    """S = H P H^T + diag(rdiag) and the NIS y^T S^-1 y of a small measurement."""
+    S = H @ P @ H.T
+    for k in range(rdiag.size):
+        S[k, k] += rdiag[k]
+    return S, float(y @ np.linalg.solve(S, y))
+
+
+@njit(cache=True)
+def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
+    """Rows of the free-rolling wheels' speed measurement (see _free_roll_speed)."""
+    v = abs(x[0])
+    for row in range(on.size):
+        i = on[row]
+        d = u[4] if i < 2 else 0.0
+        vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
+        xw, yw = V.k_wheel_xy(i, VP)
+        c, s = math.cos(d), math.sin(d)
+        y[row] = u[i] * VP[V.RW] - vwx
+        H[row, 0], H[row, 1], H[row, 2] = c, s, xw * s - yw * c
+        var[row] = (TU[T_SWI + i] * VP[V.RW]) ** 2 + (rel * v) ** 2
+
+
+@njit(cache=True)
 def _fastest_wheel(x, u, VP):
     """(slip, omega r, v_wx, index) of the wheel that turns fastest relative to the ground
     under it (the largest driving slip), for the braking bound."""
@@ -861,24 +904,19 @@ class LugreEstimator:
         if not on:
             return
         _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
-        wdot, wdot_var = self._w[on, 1], self._wP[on, 1, 1]
-        torque = torques[on]
-        y = (torque - J * wdot) / r - self._fw[on, 0]
-        H = np.zeros((len(on), N_STATE))
-        s0 = self.TP[K.S0X]
-        for row, i in enumerate(on):
-            H[row, ZX[i]] = self._fz[i] * s0 * x[KX]
-            H[row, KX] = self._fz[i] * s0 * x[ZX[i]]
-        Rm = np.diag(((self.tu.torque_rel_std * torque) ** 2
-                      + self.tu.torque_abs_std ** 2 + J * J * wdot_var
-                      + (self.tu.torque_wdot_rel * J * wdot) ** 2) / (r * r))
-        S = H @ self.kf.P @ H.T + Rm
-        nis = float(y @ np.linalg.solve(S, y))
+        n = len(on)
+        y, H, rd = np.empty(n), np.zeros((n, N_STATE)), np.empty(n)
+        _wheel_force_rows(x, self.TP, self._fz, self._fw, self._w, self._wP,
+                          np.asarray(on, dtype=np.int64), np.asarray(torques, dtype=float),
+                          J, r, self.tu.torque_rel_std, self.tu.torque_abs_std,
+                          self.tu.torque_wdot_rel, y, H, rd)
+        P = np.ascontiguousarray(self.kf.P)
+        S, nis = _innovation(P, H, rd, y)
         if free_roll and math.isfinite(nis) and nis > self.tu.torque_gate_nis:
             # T = 0 is no sensor that can fail: a large innovation is the tyre states'
             # drift, to be pulled back, not rejected; only its weight is lowered (Huber).
-            Rm = Rm * (nis / self.tu.torque_gate_nis)
-            S = H @ self.kf.P @ H.T + Rm
+            rd = rd * (nis / self.tu.torque_gate_nis)
+            S, _ = _innovation(P, H, rd, y)
         elif not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
             self.counters.torque_rejected_gate += 1
             return
@@ -888,16 +926,15 @@ class LugreEstimator:
         # at the end of the snow braking) and theta (with the car's own tyre, mu sharper
         # than its shape supports: coverage on snow 51 %); theta keeps learning from the
         # IMU, which the right split helps (dry braking's mu error +0.08 -> +0.02).
-        Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
         # A free-rolling wheel is the classic speed reference (its slip is nil, so the
         # longitudinal state it settles to is set by vx): there vx may move too. It
         # carries no force, so it says nothing about the slip stiffness: the shared
         # stiffness scale moved by it took the driven wheels' force with it (with the
         # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
         # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
-        for k in ((KX,) if free_roll else (VX,)) + (VY, R, TH, BAX, BAY, KY, BR) + ZY:
-            Kg[k, :] = 0.0
-        self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
+        Kg = np.linalg.solve(S, (P @ H.T).T).T
+        Kg[_FREE_FIXED if free_roll else _TORQUE_FIXED, :] = 0.0
+        self._update(y, H, S, np.diag(rd), self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1
         if free_roll:
             self._free_roll_speed(on)
@@ -906,34 +943,23 @@ class LugreEstimator:
         """The free-rolling wheels' speeds as a measurement of the body's motion: each
         turns at the speed of its centre along its heading, v_wx(vx, vy, r, delta) =
         omega r, within its pre-filtered sensor noise and free_roll_speed_std of vx (its
-        rolling radius, the slip of its rolling resistance). Gated by gate_nis."""
+        rolling radius, the slip of its rolling resistance). Gated by gate_nis. It moves
+        vx and the longitudinal states, not the lateral ones: what a speed along the car
+        says about those, through their correlations with vx, is noise."""
         rel = self.tu.free_roll_speed_std
         if rel <= 0.0:
             return
-        x = self.kf.x
         n = len(on)
-        y = np.empty(n)
-        H = np.zeros((n, N_STATE))
-        Rm = np.zeros((n, n))
-        v = abs(float(x[VX]))
-        for row, i in enumerate(on):
-            d = self._u[4] if i < 2 else 0.0
-            vwx, _ = V.k_wheel_velocity(x[VX], x[VY], x[R], d, i, self.VP)
-            xw, yw = V.k_wheel_xy(i, self.VP)
-            c, s = math.cos(d), math.sin(d)
-            y[row] = self._u[i] * self.vp.wheel_radius - vwx
-            H[row, VX], H[row, VY], H[row, R] = c, s, xw * s - yw * c
-            Rm[row, row] = (self.TU[T_SWI + i] * self.vp.wheel_radius) ** 2 + (rel * v) ** 2
-        S = H @ self.kf.P @ H.T + Rm
-        nis = float(y @ np.linalg.solve(S, y))
+        y, H, var = np.empty(n), np.zeros((n, N_STATE)), np.empty(n)
+        _free_roll_rows(self.kf.x, self._u, self.VP, self.TU, np.asarray(on, dtype=np.int64),
+                        rel, y, H, var)
+        P = np.ascontiguousarray(self.kf.P)
+        S, nis = _innovation(P, H, var, y)
         if not math.isfinite(nis) or nis > self.tu.gate_nis:
             return
-        # The speed along the car: what it says about the lateral states (through their
-        # correlations with vx) is noise in a straight launch.
-        Kg = np.linalg.solve(S, (self.kf.P @ H.T).T).T
-        for k in (VY, R, BAY, KY, BR) + ZY:
-            Kg[k, :] = 0.0
-        self._update(y, H, S, Rm, self._theta_weight(), self._stiffness_weights(), Kg)
+        Kg = np.linalg.solve(S, (P @ H.T).T).T
+        Kg[_LATERAL, :] = 0.0
+        self._update(y, H, S, np.diag(var), self._theta_weight(), self._stiffness_weights(), Kg)
 
     @property
     def driven_wheels(self) -> str:
