@@ -159,3 +159,21 @@ def test_every_wheel_in_abs_on_snow_keeps_vx():
     assert np.sqrt(np.mean((vx - tr[hard][:, C['vx']]) ** 2)) < 0.08
     assert np.all(_per_wheel(ests, tr, t > 1.0) < 0.03)
     assert est.counters.divergence_resets == 0
+
+
+def test_wheel_speeds_at_50_hz_keep_vx_in_a_hard_braking():
+    """Wheel speeds at 50 Hz instead of 100 (every second message of the simulated run):
+    the speeds held between messages move with the body's deceleration. Braking in a
+    turn at 0.8 g, vx stays within 0.1 m/s RMS and every wheel within 5 % of its load;
+    with the held speeds frozen vx was 0.21 m/s off and the worst wheel 6.3 %."""
+    import dataclasses
+    run = sim.simulate(sim.scenarios()['brake_in_turn'])
+    run = dataclasses.replace(run, wheel_msgs=run.wheel_msgs[::2])
+    est, ests, _ = run_estimator(run)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    t, tr = st * 1e-9, run.truth_at(st)
+    _healthy(est, ests)
+    keep = t > 1.0
+    vx = np.array([e.vx for e in ests])[keep]
+    assert np.sqrt(np.mean((vx - tr[keep][:, C['vx']]) ** 2)) < 0.1
+    assert np.all(_per_wheel(ests, tr, keep) < 0.05)

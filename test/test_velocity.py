@@ -110,11 +110,12 @@ def test_equal_radii_with_a_ground_speed_stay_equal(name):
 
 
 def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
-    """In ABS braking the wheels do not tell vx (it integrates the accelerometer): the
-    ground speed halves its error at least (0.08 m/s RMS without it)."""
+    """In ABS braking the wheels hardly tell vx (it integrates the accelerometer, held to
+    the wheels by the braking bound): the ground speed (0.05 m/s of noise at 10 Hz) brings
+    vx within 0.035 m/s RMS, well below its error without it (0.05-0.08 m/s)."""
     _, s = _run('brake_dry', 1.0)
     _, s0 = _run('brake_dry', 1.0, velocity=False)
-    assert s['vx_err'] < 0.5 * s0['vx_err']
+    assert s['vx_err'] < 0.035 and s['vx_err'] < 0.6 * s0['vx_err']
 
 
 def _started(tuning=None):
