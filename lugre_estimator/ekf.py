@@ -1090,7 +1090,7 @@ class LugreEstimator:
         elif self._steer_stale:
             self._steer_stale = False
             self._steer_recovered = t_ns
-        if self._have_wheels and self._acc_f[0] < 0.0:
+        if self._have_wheels:
             # In a braking the wheel speeds held since their message move with the body:
             # at 50 Hz in a hard braking the held speed is up to 0.16 m/s behind, and vx
             # followed it (braking in a turn 6.3 -> 4.5 % of Fz, vx 0.21 -> 0.05 m/s).
@@ -1098,9 +1098,9 @@ class LugreEstimator:
             # pre-filter's rate is too noisy to extrapolate with (the 100 Hz grid worse).
             # Not in a launch: its driven wheels spin apart from the body, its free ones
             # are measured (a launch with the drivetrain unknown: mu +0.05 -> +0.09).
-            age = min((t_ns - self._w_t) * 1e-9, WHEEL_HOLD_MAX)
-            if age > 0.0:
-                self._u[0:4] = self._w[:, 0] + self._acc_f[0] / self.vp.wheel_radius * age
+            age = min(max((t_ns - self._w_t) * 1e-9, 0.0), WHEEL_HOLD_MAX)
+            rate = min(self._acc_f[0], 0.0) / self.vp.wheel_radius
+            self._u[0:4] = self._w[:, 0] + rate * age
         if self.spin_table is not None:
             self._camber_spins()
         self.elasticity = _predict(kf.x, self._u_prev, self._u, dt, self.VP, self.TP,
