@@ -595,6 +595,35 @@ def _innovation(P, H, rdiag, y):
 
 
 @njit(cache=True)
+def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
+    """The gain's rows scaled by the states' weights (see LugreEstimator._update), in
+    place: theta, the stiffness scales, vx's share of the two accelerations (w_vx < 0:
+    not an IMU update), the accelerometer biases; k_y, the gyro and lateral biases and
+    theta zeroed while the steering is stale."""
+    n = Kg.shape[1]
+    for j in range(n):
+        if w_theta < 1.0:
+            Kg[11, j] *= w_theta
+        Kg[14, j] *= w_kx
+        Kg[15, j] *= w_ky
+        if w_vx >= 0.0 and j < 2:
+            Kg[0, j] *= w_vx
+        Kg[12, j] *= w_bx
+        Kg[13, j] *= w_by
+        if stale:
+            Kg[15, j] = 0.0
+            Kg[16, j] = 0.0
+            Kg[13, j] = 0.0
+            Kg[11, j] = 0.0
+
+
+@njit(cache=True)
+def _kalman_gain(P, H, S):
+    """K = P H^T S^-1 of a small measurement."""
+    return np.linalg.solve(S, np.ascontiguousarray((P @ H.T).T)).T
+
+
+@njit(cache=True)
 def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
     """Rows of the free-rolling wheels' speed measurement (see _free_roll_speed)."""
     v = abs(x[0])
@@ -934,7 +963,7 @@ class LugreEstimator:
         # stiffness scale moved by it took the driven wheels' force with it (with the
         # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
         # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
-        Kg = np.linalg.solve(S, (P @ H.T).T).T
+        Kg = np.ascontiguousarray(_kalman_gain(P, H, S))
         Kg[_FREE_FIXED if free_roll else _TORQUE_FIXED, :] = 0.0
         self._update(y, H, S, np.diag(rd), self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1
@@ -959,7 +988,7 @@ class LugreEstimator:
         S, nis = _innovation(P, H, var, y)
         if not math.isfinite(nis) or nis > self.tu.gate_nis:
             return
-        Kg = np.linalg.solve(S, (P @ H.T).T).T
+        Kg = np.ascontiguousarray(_kalman_gain(P, H, S))
         Kg[_LATERAL, :] = 0.0
         self._update(y, H, S, np.diag(var), self._theta_weight(), self._stiffness_weights(), Kg)
 
@@ -1434,30 +1463,23 @@ class LugreEstimator:
         kf = self.kf
         if Kg is None:
             Kg = np.linalg.solve(S, (kf.P @ H.T).T).T
-        else:
-            Kg = Kg.copy()
-        if theta_weight < 1.0:
-            Kg[TH, :] *= theta_weight
-        Kg[KX, :] *= stiffness_weights[0]
-        Kg[KY, :] *= stiffness_weights[1]
+        vx_w = -1.0
         if H.shape[0] == 3:
-            Kg[VX, 0:2] *= self._vx_weight() * min(1.0, VX_NIS / max(self.last_nis, 1e-9))
+            vx_w = self._vx_weight() * min(1.0, VX_NIS / max(self.last_nis, 1e-9))
         bx, by = self._bias_weights()
-        Kg[BAX, :] *= bx
-        Kg[BAY, :] *= by
-        if self._steering_age() > 0.1 or (
-                self._steer_recovered is not None and self._t_ns is not None
-                and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0):
-            # Steering stale, or back for less than a second: the slip angles are guesses
-            # or still settling; learn nothing slow from them.
-            Kg[KY, :] = 0.0
-            Kg[BR, :] = 0.0
-            Kg[BAY, :] = 0.0
-            Kg[TH, :] = 0.0
+        # Steering stale, or back for less than a second: the slip angles are guesses or
+        # still settling; learn nothing slow from them (k_y, the gyro and lateral
+        # accelerometer biases, theta).
+        stale = self._steering_age() > 0.1 or (
+            self._steer_recovered is not None and self._t_ns is not None
+            and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
+        Kg = np.array(Kg, dtype=float, order='C')       # the caller's gain stays as it was
+        _scale_gain(Kg, theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w,
+                    bx, by, stale)
         x = kf.x.copy()
         P = np.ascontiguousarray(kf.P)
-        _joseph(x, P, np.ascontiguousarray(Kg), np.ascontiguousarray(H),
-                np.ascontiguousarray(Rm), np.asarray(y, dtype=float))
+        _joseph(x, P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm),
+                np.asarray(y, dtype=float))
         kf.x, kf.P = x, P
         kf.y, kf.S, kf.K = y, S, Kg
         self._clamp()
