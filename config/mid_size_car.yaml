@@ -272,8 +272,9 @@ lugre_estimator:
       # braking (the car decelerating above braking_bound_accel) a wheel that the estimate
       # has turning faster than this slip (plus its speed sensor's noise) means vx has
       # drifted low, and vx is pulled up to it. Without it vx drifts 0.3 m/s low while every
-      # wheel cycles in ABS on snow, and the split between the wheels with it (a touring
-      # tyre: 3.9 -> 2.0 % of Fz). 0 to disable. -.
+      # wheel cycles in ABS on snow, and the split between the wheels with it (the touring
+      # car on snow: 5.5 -> 2.1 % of Fz with Table 2, 2.6 -> 2.0 % with its own tyre). 0 to
+      # disable. -.
       braking_bound_slip: 0.005
       # [ADVANCED] One-sigma of that pull on vx, as a fraction of vx (the wheels' rolling
       # radii are known to about this). -.

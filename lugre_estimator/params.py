@@ -430,8 +430,9 @@ class FilterTuning:
                                    'sensor\'s noise) means vx has drifted low, and vx is '
                                    'pulled up to it. Without it vx drifts 0.3 m/s low while '
                                    'every wheel cycles in ABS on snow, and the split between '
-                                   'the wheels with it (a touring tyre: 3.9 -> 2.0 % of Fz). '
-                                   '0 to disable. -.', 0.0)
+                                   'the wheels with it (the touring car on snow: 5.5 -> 2.1 % '
+                                   'of Fz with Table 2, 2.6 -> 2.0 % with its own tyre). 0 to '
+                                   'disable. -.', 0.0)
     braking_bound_std: float = _f(0.005, '[ADVANCED] One-sigma of that pull on vx, as a '
                                   'fraction of vx (the wheels\' rolling radii are known to '
                                   'about this). -.', 0.0, lo_open=True)
