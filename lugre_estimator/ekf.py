@@ -108,6 +108,9 @@ AXLE_CAL_SPEED = 5.0
 TURN_SETTLE = 0.3
 #: held wheel speeds follow the body's deceleration for at most this long, s
 WHEEL_HOLD_MAX = 0.03
+#: a wheel whose speed repeats bit for bit over this many messages while the others
+#: change is a frozen signal (a noisy sensor never repeats itself at speed)
+WHEEL_FROZEN_MESSAGES = 10
 
 
 def _pack_tuning(t: FilterTuning):
@@ -731,6 +734,7 @@ class Counters:
     divergence_resets: int = 0
     torque_updates: int = 0
     torque_rejected_gate: int = 0
+    wheel_frozen: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
 
@@ -789,6 +793,8 @@ class LugreEstimator:
         self._nis_f = 0.0
         self.last_divergence = ''
         self._have_wheels = False
+        self._w_raw = None                       # the last wheel message, as sent
+        self._w_same = np.zeros(4, dtype=int)    # messages each wheel has repeated it
         self._initialised = False
         self._t_ns = None
         self._t_init = None                      # stamp of the last (re)initialisation
@@ -865,7 +871,10 @@ class LugreEstimator:
         if slope != 0.0:
             factor = factor * (1.0 + slope / self.vp.wheel_radius * (self._fz - self._fz_static))
         self._w_factor = factor
+        frozen = self._frozen_wheels(omega)
         omega = omega * factor
+        if frozen.any():
+            omega = self._replace_frozen(omega, frozen)
         sw2 = self.noise_std['wheel'] ** 2
         self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
@@ -885,6 +894,41 @@ class LugreEstimator:
         if not self._initialised:
             self._u_prev[0:4] = self._u[0:4]
         self.TU[T_SWI:T_SWI + 4] = np.sqrt(self._wP[:, 0, 0])
+
+    def _frozen_wheels(self, omega) -> np.ndarray:
+        """Which wheels' signals are frozen: the same value, bit for bit, for
+        WHEEL_FROZEN_MESSAGES messages while at least two other wheels changed in each
+        (a CAN signal stuck at its last value; a live sensor's noise never repeats at
+        speed, and at a standstill every wheel repeats alike)."""
+        if self._w_raw is None:
+            self._w_raw = omega.copy()
+            return np.zeros(4, dtype=bool)
+        same = omega == self._w_raw
+        self._w_raw = omega.copy()
+        moving = np.count_nonzero(~same) >= 2
+        self._w_same = np.where(same & moving, self._w_same + 1, np.where(same, self._w_same, 0))
+        return self._w_same >= WHEEL_FROZEN_MESSAGES
+
+    def _replace_frozen(self, omega, frozen) -> np.ndarray:
+        """A frozen wheel's speed replaced by its axle partner's, moved to its own
+        centre's speed by the body's kinematics (inner and outer wheels of a turn differ
+        by the yaw rate times the track); by the other axle's when both are frozen.
+        Counted per message (counters.wheel_frozen, on /diagnostics)."""
+        out = omega.copy()
+        if self._initialised:
+            v = radius_mod.centre_speeds(self.kf.x, self._u, self.VP)
+        else:
+            v = np.ones(4)
+        for i in np.flatnonzero(frozen):
+            partner = i ^ 1
+            donors = [partner] if not frozen[partner] else \
+                [j for j in range(4) if not frozen[j]]
+            if not donors:
+                return omega                      # every wheel frozen: nothing to go by
+            ratio = [omega[j] / v[j] if abs(v[j]) > 0.5 else omega[j] for j in donors]
+            out[i] = float(np.mean(ratio)) * (v[i] if abs(v[i]) > 0.5 else 1.0)
+        self.counters.wheel_frozen += 1
+        return out
 
     def steering(self, t_ns: int, road_wheel_angle: float) -> None:
         """Hold the front road-wheel angle, rad."""

@@ -293,3 +293,36 @@ def test_wheel_torques_reach_the_estimator_matched_by_name():
     r.on_message('wheel_torques', _torques(t, names=names, eff=[4.0, 1.0, 3.0, 2.0]))
     np.testing.assert_array_equal(r.est._torque, [1.0, 2.0, 3.0, 4.0])
     assert r.stats['wheel_torques'].rejected == {}
+
+
+@pytest.mark.parametrize('name, wheel', [('brake_dry', 'wheel_fl'), ('step_steer', 'wheel_fr')])
+def test_a_frozen_wheel_speed_signal_is_replaced_and_counted(name, wheel):
+    """One wheel's signal stuck at its last value from 1.5 s on (a frozen CAN signal): the
+    wheel seemed to lock (-100 % slip) and the estimate fell apart (105 % of Fz on it, 13
+    restarts of the fast states in the dry braking). Frozen after 10 repeats while the
+    others change, it takes its axle partner's speed, moved to its own centre's speed by
+    the body's kinematics: every wheel within 4 % of its load, no restart, counted. The
+    same runs without the fault find nothing frozen."""
+    import dataclasses
+    run = sim.simulate(sim.scenarios()[name])
+    msgs, stuck = [], None
+    for t, names, vals in run.wheel_msgs:
+        vals = list(vals)
+        i = names.index(wheel)
+        if (t - run.t0_ns) * 1e-9 > 1.5:
+            stuck = vals[i] if stuck is None else stuck
+            vals[i] = stuck
+        msgs.append((t, names, vals))
+    clean, _, _ = run_estimator(run)
+    assert clean.counters.wheel_frozen == 0
+    faulty = dataclasses.replace(run, wheel_msgs=msgs)
+    est, ests, _ = run_estimator(faulty)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(st)
+    keep = st * 1e-9 > 1.0
+    C = sim.COLS
+    f = np.array([e.fx for e in ests])[keep]
+    err = np.sqrt(np.mean((f - tr[keep][:, C['fx']]) ** 2, 0)) / tr[keep][:, C['fz']].mean(0)
+    assert np.all(err < 0.04), err
+    assert est.counters.divergence_resets == 0
+    assert est.counters.wheel_frozen > 0.8 * (len(msgs) - 150 - 10)
