@@ -559,17 +559,23 @@ def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
 
 
 @njit(cache=True)
-def _least_slip(x, u, VP):
-    """(slip, omega r, v_wx, index) of the wheel that slips least, for the least-slip
-    constraint."""
-    best_s, best_wr, best_vwx, best_i = 1e9, 0.0, 0.0, 0
+def _pick_wheel(x, u, VP, fastest):
+    """(slip, omega r, v_wx, index) of one wheel: the one that slips least (for the
+    least-slip constraint; slip over the larger of omega r and v_wx, bounded either way)
+    or, with ``fastest``, the one that turns fastest relative to the ground under it (the
+    largest driving slip over v_wx, for the braking bound)."""
+    best_s, best_wr, best_vwx, best_i = (-1e9 if fastest else 1e9), 0.0, 0.0, 0
     for i in range(4):
         d = u[4] if i < 2 else 0.0
         vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
         wr = u[i] * VP[V.RW]
-        den = max(abs(wr), abs(vwx), 1e-3)
-        s = (wr - vwx) / den
-        if abs(s) < abs(best_s):
+        if fastest:
+            s = (wr - vwx) / max(abs(vwx), 1e-3)
+            better = s > best_s
+        else:
+            s = (wr - vwx) / max(abs(wr), abs(vwx), 1e-3)
+            better = abs(s) < abs(best_s)
+        if better:
             best_s, best_wr, best_vwx, best_i = s, wr, vwx, i
     return best_s, best_wr, best_vwx, best_i
 
@@ -639,21 +645,6 @@ def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
         y[row] = u[i] * VP[V.RW] - vwx
         H[row, 0], H[row, 1], H[row, 2] = c, s, xw * s - yw * c
         var[row] = (TU[T_SWI + i] * VP[V.RW]) ** 2 + (rel * v) ** 2
-
-
-@njit(cache=True)
-def _fastest_wheel(x, u, VP):
-    """(slip, omega r, v_wx, index) of the wheel that turns fastest relative to the ground
-    under it (the largest driving slip), for the braking bound."""
-    best_s, best_wr, best_vwx, best_i = -1e9, 0.0, 0.0, 0
-    for i in range(4):
-        d = u[4] if i < 2 else 0.0
-        vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
-        wr = u[i] * VP[V.RW]
-        s = (wr - vwx) / max(abs(vwx), 1e-3)
-        if s > best_s:
-            best_s, best_wr, best_vwx, best_i = s, wr, vwx, i
-    return best_s, best_wr, best_vwx, best_i
 
 
 @njit(cache=True)
@@ -1389,7 +1380,7 @@ class LugreEstimator:
         if abs(vx) < 1.0:
             return
         smax = self.tu.max_least_slip
-        s, wr, vwx, iw = _least_slip(x, self._u, self.VP)
+        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, False)
         # Divergence: every wheel slips (|s| > 0.15) while the body hardly accelerates
         # (< 0.1 g): forces the IMU would see are not there, so vx has left the wheels.
         if abs(s) > 0.15 and math.hypot(self._acc_f[0], self._acc_f[1]) < 0.1 * V.G:
@@ -1415,13 +1406,19 @@ class LugreEstimator:
             return
         # Speed of the wheel centre (along its heading) at which |slip| = smax.
         target_vwx = wr / (1.0 - smax) if s < 0 else wr * (1.0 - smax)
-        z = vx + (target_vwx - vwx)
+        self._pull_vx(target_vwx - vwx, self.tu.least_slip_sigma * abs(vx))
+
+    def _pull_vx(self, dy: float, std: float, gate: float = math.inf) -> None:
+        """A soft measurement that vx is dy more than it is, with one-sigma std (m/s):
+        the least-slip constraint and the braking bound. Left when its NIS exceeds
+        ``gate``; counted (counters.slip_constraint)."""
+        s = float(self.kf.P[VX, VX]) + std * std
+        if dy * dy / s > gate:
+            return
         H = np.zeros((1, N_STATE))
         H[0, VX] = 1.0
-        Rm = np.array([[(self.tu.least_slip_sigma * abs(vx)) ** 2]])
-        S = H @ self.kf.P @ H.T + Rm
-        self._update(np.array([z - vx]), H, S, Rm, self._theta_weight(),
-                     self._stiffness_weights())
+        self._update(np.array([dy]), H, np.array([[s]]), np.array([[std * std]]),
+                     self._theta_weight(), self._stiffness_weights())
         self.counters.slip_constraint += 1
 
     def _braking_bound(self) -> None:
@@ -1439,19 +1436,13 @@ class LugreEstimator:
         vx = float(x[VX])
         if tol <= 0.0 or vx < 2.0 or self._acc_f[0] > -self.tu.braking_bound_accel * V.G:
             return
-        s, wr, vwx, iw = _fastest_wheel(x, self._u, self.VP)
+        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, True)
         tol += 2.0 * self.TU[T_SWI + iw] * self.vp.wheel_radius / vx
         if s <= tol:
             return
-        y = wr / (1.0 + tol) - vwx              # the change of vx that puts it at the bound
-        H = np.zeros((1, N_STATE))
-        H[0, VX] = 1.0
-        Rm = np.array([[(self.tu.braking_bound_std * vx) ** 2]])
-        S = H @ self.kf.P @ H.T + Rm
-        if y * y / S[0, 0] > self.tu.gate_nis:
-            return
-        self._update(np.array([y]), H, S, Rm, self._theta_weight(), self._stiffness_weights())
-        self.counters.slip_constraint += 1
+        # The change of vx that puts it at the bound.
+        self._pull_vx(wr / (1.0 + tol) - vwx, self.tu.braking_bound_std * vx,
+                      self.tu.gate_nis)
 
     def _theta_weight(self) -> float:
         """Share of the Kalman gain theta takes: 0 in the tyres' linear range, where the
