@@ -248,6 +248,15 @@ lugre_estimator:
       # Standstill: when every wheel and the estimated body move slower than this, m/s, the
       # body velocity is taken as zero (a zero-velocity update). 0 to disable.
       standstill_speed: 0.05
+      # Sigma of the prior split the published Fx are weighed against (between the axles by
+      # load, within an axle alike; a free-rolling axle its spin-up), as a fraction of each
+      # wheel's share: how far a brake balance or a driven axle's share may stray from it.
+      # Against it each wheel's modelled force has the sigma its wheel-speed noise gives at
+      # the current speed. 0: the model's split as it is. -.
+      split_prior_rel: 0.3
+      # Sigma of that prior split besides, as a fraction of the wheel's load (rolling
+      # resistance, drag on the wheels). -.
+      split_prior_abs: 0.01
       # Below this speed, m/s, the published per-wheel forces move from the tyre model's
       # split to the load split of the same (IMU-anchored) sums, fully at half of it: the
       # wheel speeds cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise is 0.15 %

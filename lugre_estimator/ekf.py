@@ -195,6 +195,27 @@ def _reconcile(fx, fz, residual, rel, free_axle, noise2):
 
 
 @njit(cache=True)
+def _noise_split(f, prior, s2, p2):
+    """Each wheel's force f[i] (variance s2[i] from its slip's sensor noise) combined with
+    a prior split prior[i] (variance p2[i]) of the same sum, in place, and the sum put
+    back as a constrained least-squares (Gaussian) estimate shares it: in proportion
+    to each combined force's variance."""
+    total = 0.0
+    v = np.empty(f.size)
+    vs = 0.0
+    for i in range(f.size):
+        total += f[i]
+        v[i] = s2[i] * p2[i] / (s2[i] + p2[i])
+        f[i] = (f[i] * p2[i] + prior[i] * s2[i]) / (s2[i] + p2[i])
+        vs += v[i]
+    d = total
+    for i in range(f.size):
+        d -= f[i]
+    for i in range(f.size):
+        f[i] += d * v[i] / vs
+
+
+@njit(cache=True)
 def _largest_use(fx, fy, fz):
     """max over wheels of |F| / Fz."""
     out = 0.0
@@ -1706,6 +1727,44 @@ class LugreEstimator:
         _reconcile(fx, fz, m * self._rec_f, rel, self._free_axle(), noise2)
         return fx
 
+    def _noise_weighted_split(self, fx, fz) -> None:
+        """The published Fx split, weighed against the sensors' noise, in place.
+
+        A wheel's modelled force follows its slip, and at low speed a slip is mostly the
+        wheel-speed sensor's noise: sigma_F = k_i sigma_w r / vx, with k_i the model's
+        linear slip stiffness and sigma_w the wheel's pre-filtered speed sigma (at
+        2.4 m/s a 0.015 rad/s error is 0.2 % slip, 5 % of the load). Against it stands
+        a prior split of the same (IMU-anchored) sum: between the axles by their loads,
+        within an axle alike (one brake pressure, one open differential), a free-rolling
+        axle's wheels (driven_wheels, while propelled) taking only their spin-up,
+        -J w'/r; its sigma is split_prior_rel of each share plus split_prior_abs of the
+        load. Each wheel takes the variance-weighted mean of the two, and the sum is put
+        back as the constrained Gaussian estimate puts it (by each mean's variance). Where
+        the car is propelled and its driven axle unknown, no split is a prior and the
+        model's stands. At speed the model's sigma is a fraction of the prior's and
+        nothing much moves; in the slow tail of a braking, where the wheels coast with no
+        force, most of the per-wheel error went (61 % of the mean square of the Table 1
+        car's wet braking, front left)."""
+        c = self.tu.split_prior_rel
+        free = self._free_axle()
+        if not c > 0.0 or (free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G):
+            return
+        x = self.kf.x
+        k = max(float(x[KX]), 0.1) * self._slip_stiffness * fz / max(abs(float(x[VX])), 0.1)
+        s2 = (k * self.TU[T_SWI:T_SWI + 4] * self.vp.wheel_radius) ** 2 + 1.0
+        total = float(np.sum(fx))
+        prior = np.empty(4)
+        if free >= 0:
+            j = slice(2 * free, 2 * free + 2)
+            prior[j] = -self.vp.wheel_inertia * self._w[j, 1] / self.vp.wheel_radius
+            prior[2 - 2 * free:4 - 2 * free] = 0.5 * (total - prior[j].sum())
+        else:
+            front = (fz[0] + fz[1]) / np.sum(fz)
+            prior[0:2] = 0.5 * front * total
+            prior[2:4] = 0.5 * (1.0 - front) * total
+        p2 = (c * prior) ** 2 + (self.tu.split_prior_abs * fz) ** 2
+        _noise_split(fx, prior, s2, p2)
+
     def estimate(self, t_ns: int) -> Estimate:
         kf = self.kf
         x = kf.x
@@ -1714,13 +1773,20 @@ class LugreEstimator:
         fx = self._fw[:, 0].copy()
         fy = self._fw[:, 1].copy()
         fx = self._reconciled(t_ns, fx, fz)
+        # The filter's own view of how hard the tyres work (below) is taken before the
+        # published split is weighed against the sensors' noise: a publication step
+        # that fed back into the vx trust took a wheel spinning on ice for a rolling one.
+        fx_filter = fx.copy()
+        self._noise_weighted_split(fx, fz)
         # Below split_speed the wheels' slips are mostly sensor noise (0.01 rad/s is 1 %
         # slip at 0.3 m/s): the split between the wheels falls back towards the load split
         # of the IMU-anchored sums, fully at half that speed.
         w = _speed_ramp(float(x[VX]), self.tu.split_speed)
         if w < 1.0:
             share = fz / np.sum(fz)
-            fx = w * fx + (1.0 - w) * np.sum(fx) * self._fx_share(fz)
+            fxs = self._fx_share(fz)
+            fx = w * fx + (1.0 - w) * np.sum(fx) * fxs
+            fx_filter = w * fx_filter + (1.0 - w) * np.sum(fx_filter) * fxs
             fy = w * fy + (1.0 - w) * np.sum(fy) * share
         mz = np.empty(4)
         _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, self.TU, mz)
@@ -1736,7 +1802,7 @@ class LugreEstimator:
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
         mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])))[0]
-        self._util = used / max(mu_now, 1e-3)
+        self._util = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
         u = min(util, 1.0)

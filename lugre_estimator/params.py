@@ -399,6 +399,17 @@ class FilterTuning:
     standstill_speed: float = _f(0.05, 'Standstill: when every wheel and the estimated body '
                                  'move slower than this, m/s, the body velocity is taken '
                                  'as zero (a zero-velocity update). 0 to disable.', 0.0)
+    split_prior_rel: float = _f(0.3, 'Sigma of the prior split the published Fx are weighed '
+                                'against (between the axles by load, within an axle '
+                                'alike; a free-rolling axle its spin-up), as a fraction of '
+                                'each wheel\'s share: how far a brake balance or a driven '
+                                'axle\'s share may stray from it. Against it each wheel\'s '
+                                'modelled force has the sigma its wheel-speed noise gives '
+                                'at the current speed. 0: the model\'s split as it is. -.',
+                                0.0)
+    split_prior_abs: float = _f(0.01, 'Sigma of that prior split besides, as a fraction of '
+                                'the wheel\'s load (rolling resistance, drag on the '
+                                'wheels). -.', 0.0)
     split_speed: float = _f(3.0, 'Below this speed, m/s, the published per-wheel forces move '
                             'from the tyre model\'s split to the load split of the same '
                             '(IMU-anchored) sums, fully at half of it: the wheel speeds '

@@ -134,26 +134,69 @@ def test_imu_pins_the_force_sums(name):
     assert np.sqrt(np.mean((sy - ty) ** 2)) < 0.02 * fz_total
 
 
-@pytest.mark.parametrize('name, limit', [('brake_dry', 0.03), ('brake_wet', 0.04),
-                                         ('mu_drop_brake', 0.05)])
-def test_straight_braking_per_wheel_forces(name, limit):
-    """Per-wheel Fx over the wheel's mean load while moving (v > 5 m/s): the brake
-    balance (70/30, not the load split) is recovered from the wheels' slips. Dry braking
-    meets issue 3's 3 % on every wheel (1.2-2.8 %); on the wet road and across the
-    friction drop the rears do not (3.2-3.4 % and 4.0-4.7 %; docs/estimator.md)."""
+@pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake'])
+def test_straight_braking_per_wheel_forces(name):
+    """Per-wheel Fx over the wheel's mean load, the whole run after the first second, on
+    Table 2's generic tyre: issue 3's 3 % on every wheel. The brake balance (70/30, not
+    the load split) is recovered from the wheels' slips while the car moves; in the slow
+    tail, where the wheels coast, the sensor-noise-weighted split keeps them near zero
+    (1.1-1.7, 1.6-2.4, 2.2-2.8 and 2.6-2.9 %; before it, the wet rears and the
+    friction drop were at 3.1-3.4 %)."""
     run, est, ests, t, tr, mu_t = scenario(name)
-    mv = (t > 1.0) & (tr[:, C['vx']] > 5.0)
-    fx = np.array([e.fx for e in ests])[mv]
-    err = np.sqrt(np.mean((fx - tr[mv][:, C['fx']]) ** 2, 0)) / tr[mv][:, C['fz']].mean(0)
-    assert np.all(err <= limit), err
+    keep = t > 1.0
+    fx = np.array([e.fx for e in ests])[keep]
+    err = np.sqrt(np.mean((fx - tr[keep][:, C['fx']]) ** 2, 0)) / tr[keep][:, C['fz']].mean(0)
+    assert np.all(err <= 0.03), err
 
 
-@pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow'])
+@pytest.mark.parametrize('split', [0.3, 0.0], ids=['weighted', 'model_alone'])
+def test_coasting_wheels_after_a_braking_carry_no_force(split):
+    """After the brakes are released at 2.4 m/s the wheels coast: no force on any of them
+    (truth). A slip is there mostly the wheel-speed sensor's noise (0.015 rad/s after
+    the pre-filter is 0.2 % slip, several % of the load), so the published split weighs
+    each wheel's modelled force against the sensors' noise and a prior split of the
+    (IMU-anchored) sum, which here is nothing: every wheel within 1.5 % of its load
+    (0.6 %). The model's split alone, split_prior_rel 0, leaves 2-3.3 %."""
+    run = sim.simulate(sim.scenarios()['brake_wet'])
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(split_prior_rel=split))
+    tr = run.truth_at(np.array([e.stamp_ns for e in ests]) - run.t0_ns)
+    coast = (tr[:, C['vx']] < 4.0) & (np.abs(tr[:, C['fx']]).max(1) < 50.0)
+    assert coast.sum() > 200                   # 1.5 s of coasting at 2.4 m/s
+    fx = np.array([e.fx for e in ests])[coast]
+    err = np.sqrt(np.mean((fx - tr[coast][:, C['fx']]) ** 2, 0)) / tr[coast][:, C['fz']].mean(0)
+    if split > 0:
+        assert np.all(err < 0.015), err
+    else:
+        assert np.max(err) > 0.02, err         # the mechanism is what the first case tests
+
+
+def test_noise_split_is_the_constrained_gaussian_estimate():
+    """_noise_split against the closed form it stands for, solved here as the KKT system
+    of min sum (f - m)^2 / s2 + (f - p)^2 / p2 subject to sum f = sum m."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        m = rng.normal(0, 2000, 4)
+        p = rng.normal(0, 1, 4)
+        p *= m.sum() / p.sum()                 # the prior splits the same sum
+        s2, p2 = rng.uniform(1, 1e5, 4), rng.uniform(1, 1e5, 4)
+        A = np.zeros((5, 5))
+        A[:4, :4] = np.diag(1 / s2 + 1 / p2)
+        A[:4, 4] = A[4, :4] = 1.0
+        b = np.concatenate([m / s2 + p / p2, [m.sum()]])
+        want = np.linalg.solve(A, b)[:4]
+        got = m.copy()
+        ekf._noise_split(got, p, s2, p2)
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-6)
+        assert np.isclose(got.sum(), m.sum())
+
+
+@pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake'])
 def test_own_tyre_braking_meets_3_percent_on_every_wheel(name):
     """With the car's own tyre (lugre-fit on its Magic Formula, as the hidden evaluation
     gets it) every wheel's Fx is within issue 3's 3 % of its mean load over the whole run
-    after the first second, on dry, wet and snow: 1.7-2.2, 1.6-2.9 and 2.1-2.8 %. (Held
-    at mu_s/mu_k <= 2, the fit gave the wet and snow rears 3.3 and 3.5 %.)"""
+    after the first second, on dry, wet, snow and across the friction drop: 1.2-1.8,
+    1.3-2.0, 1.9-2.4 and 2.3-2.7 %. (Held at mu_s/mu_k <= 2, the fit gave the wet and
+    snow rears 3.3 and 3.5 %.)"""
     run, est, ests, t, tr, mu_t = scenario(name, True)
     keep = t > 1.0
     fx = np.array([e.fx for e in ests])[keep]

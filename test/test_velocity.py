@@ -87,15 +87,16 @@ def test_a_common_radius_error_is_learned_from_the_ground_speed(scale):
 
 
 def test_dry_braking_with_a_ground_speed_and_small_radii():
-    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load
-    (3.4 % with the calibration off), and mu errs low, not high, while the tyres work
-    hard (median at most +0.05)."""
+    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load (1.7 %;
+    2.9 % with the calibration off, vx then 0.11 m/s off against 0.03), and mu errs low,
+    not high, while the tyres work hard (median at most +0.05)."""
     _, s = _run('brake_dry', 0.99)
     assert s['mu_err_hard'] <= 0.05
     assert s['mu_cover'] >= 0.9
     assert np.all(s['fx_err'] < 0.03), s['fx_err']
     _, s0 = _run('brake_dry', 0.99, calibrate=False)
-    assert np.max(s0['fx_err']) > 0.03
+    assert np.max(s0['fx_err']) > 1.5 * np.max(s['fx_err'])
+    assert s0['vx_err'] > 2.0 * s['vx_err']
 
 
 @pytest.mark.parametrize('name', ['cruise', 'brake_dry'])
