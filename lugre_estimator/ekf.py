@@ -216,6 +216,31 @@ def _noise_split(f, prior, s2, p2):
 
 
 @njit(cache=True)
+def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s2, prior, p2):
+    """The sensor-noise variances s2, the prior split and its variances p2 of
+    LugreEstimator._noise_weighted_split (free: the free-rolling axle, -1 none)."""
+    v = max(abs(vx), 0.1)
+    total = 0.0
+    for i in range(4):
+        k = k_slip * fz[i] / v
+        s2[i] = (k * sw[i] * r_w) ** 2 + 1.0
+        total += fx[i]
+    if free >= 0:
+        spin = 0.0
+        for i in range(2 * free, 2 * free + 2):
+            prior[i] = -inertia * wdot[i] / r_w
+            spin += prior[i]
+        for i in range(2 - 2 * free, 4 - 2 * free):
+            prior[i] = 0.5 * (total - spin)
+    else:
+        front = (fz[0] + fz[1]) / (fz[0] + fz[1] + fz[2] + fz[3])
+        prior[0] = prior[1] = 0.5 * front * total
+        prior[2] = prior[3] = 0.5 * (1.0 - front) * total
+    for i in range(4):
+        p2[i] = (rel * prior[i]) ** 2 + (floor * fz[i]) ** 2
+
+
+@njit(cache=True)
 def _largest_use(fx, fy, fz):
     """max over wheels of |F| / Fz."""
     out = 0.0
@@ -820,6 +845,7 @@ class LugreEstimator:
         self._rec_ax = None
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
+        self._split_work = np.empty((3, 4))      # _noise_weighted_split's scratch
         self._lt = None                          # load-transfer lag state (value, rate) x 2
         self._torque = None                      # newest wheel torques (N m) and stamp
         self._torque_t = None
@@ -1750,19 +1776,11 @@ class LugreEstimator:
         if not c > 0.0 or (free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G):
             return
         x = self.kf.x
-        k = max(float(x[KX]), 0.1) * self._slip_stiffness * fz / max(abs(float(x[VX])), 0.1)
-        s2 = (k * self.TU[T_SWI:T_SWI + 4] * self.vp.wheel_radius) ** 2 + 1.0
-        total = float(np.sum(fx))
-        prior = np.empty(4)
-        if free >= 0:
-            j = slice(2 * free, 2 * free + 2)
-            prior[j] = -self.vp.wheel_inertia * self._w[j, 1] / self.vp.wheel_radius
-            prior[2 - 2 * free:4 - 2 * free] = 0.5 * (total - prior[j].sum())
-        else:
-            front = (fz[0] + fz[1]) / np.sum(fz)
-            prior[0:2] = 0.5 * front * total
-            prior[2:4] = 0.5 * (1.0 - front) * total
-        p2 = (c * prior) ** 2 + (self.tu.split_prior_abs * fz) ** 2
+        s2, prior, p2 = self._split_work
+        _split_prior(fx, fz, self.TU[T_SWI:T_SWI + 4], max(float(x[KX]), 0.1) *
+                     self._slip_stiffness, float(x[VX]), self.vp.wheel_radius,
+                     self.vp.wheel_inertia, self._w[:, 1], c, self.tu.split_prior_abs,
+                     free, s2, prior, p2)
         _noise_split(fx, prior, s2, p2)
 
     def estimate(self, t_ns: int) -> Estimate:
