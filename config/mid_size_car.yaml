@@ -136,6 +136,11 @@ lugre_estimator:
       vx_trust_util_on: 0.5
       # [ADVANCED] Above this utilisation they do not correct vx at all. -.
       vx_trust_util_off: 0.8
+      # [ADVANCED] While the car brakes (a_x below -0.1 g) and turns harder than this, g, vx
+      # takes none of the IMU's force innovations and follows the measured acceleration
+      # (fully so from half of it up): the longitudinal innovations then carry the lateral
+      # model's errors through the combined slip. 0: off.
+      vx_trust_turn_accel: 0.1
       # [ADVANCED] Unmodelled yaw acceleration, rad/s^2 per sqrt(s).
       yaw_accel_process_std: 0.5
       # [ADVANCED] Tyre-model mismatch per step: relative part of the force uncertainty, -.

@@ -1517,11 +1517,20 @@ class LugreEstimator:
         wheel speeds well while the tyres work in their linear range; near the limit its
         forces are least certain, and an innovation there is the model's error, not vx's:
         vx then follows the measured acceleration alone (as an anti-lock reference speed
-        does), from utilisation vx_trust_util_off down."""
+        does), from utilisation vx_trust_util_off down. So it does in a braking turn
+        (a_x below -0.1 g, |a_y| above vx_trust_turn_accel, from half of it up): there
+        the longitudinal force innovations carry the lateral model's errors through the
+        combined slip (vy 0.1 m/s off in the Table 1 car's turn), and vx had taken them,
+        0.3 % high after the onset, the outer wheels given too much of an equal brake
+        pressure's force."""
         if not self.tu.vx_from_imu:
             return 1.0
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
-        return min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
+        w = min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
+        turn = self.tu.vx_trust_turn_accel * V.G
+        if turn > 0.0 and self._acc_f[0] < -0.1 * V.G:
+            w *= min(max(2.0 * (turn - abs(self._acc_f[1])) / turn, 0.0), 1.0)
+        return w
 
     def _bias_weights(self):
         """Shares of the gain the accelerometer biases take: a bias is told apart from the

@@ -283,6 +283,13 @@ class FilterTuning:
                                  0.0, 1.0)
     vx_trust_util_off: float = _f(0.8, '[ADVANCED] Above this utilisation they do not '
                                   'correct vx at all. -.', 0.0, 1.0, lo_open=True)
+    vx_trust_turn_accel: float = _f(0.1, '[ADVANCED] While the car brakes (a_x below '
+                                    '-0.1 g) and turns harder than this, g, vx takes none '
+                                    'of the IMU\'s force innovations and follows the '
+                                    'measured acceleration (fully so from half of it up): '
+                                    'the longitudinal innovations then carry the lateral '
+                                    'model\'s errors through the combined slip. 0: off.',
+                                    0.0)
     yaw_accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled yaw acceleration, rad/s^2 '
                                       'per sqrt(s).', 0.0, lo_open=True)
     force_model_rel: float = _f(0.03, '[ADVANCED] Tyre-model mismatch per step: relative part '

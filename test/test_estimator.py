@@ -8,7 +8,7 @@ import pytest
 
 from lugre_estimator import ekf, sim, tyre
 from lugre_estimator import vehicle as V
-from lugre_estimator.evaluate import baseline, fitted_tyre, run_estimator
+from lugre_estimator.evaluate import baseline, fitted_tyre, run_estimator, score
 from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams
 
 C = sim.COLS
@@ -168,6 +168,25 @@ def test_coasting_wheels_after_a_braking_carry_no_force(split):
         assert np.all(err < 0.015), err
     else:
         assert np.max(err) > 0.02, err         # the mechanism is what the first case tests
+
+
+@pytest.mark.parametrize('turn', [0.1, 0.0], ids=['accelerometer', 'innovations'])
+def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
+    """Braking at 0.5 g in a 0.5 g turn: while the car brakes and turns, vx follows the
+    accelerometer (as an anti-lock reference speed does) and not the force innovations,
+    which carry the lateral model's errors through the combined slip. vx within 0.035
+    m/s RMS (0.030) and the outer wheels no longer given too much of an equal brake
+    pressure's force: worst wheel 3.3 % of Fz. Taking the innovations
+    (vx_trust_turn_accel 0), vx ran 0.3 % high after the onset: 0.043 m/s and 4.0 %."""
+    run = sim.simulate(sim.scenarios()['brake_in_turn'])
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn))
+    s = score(run, ests)
+    if turn > 0:
+        assert s['vx_err'] < 0.035, s['vx_err']
+        assert np.max(s['fx_err']) < 0.036, s['fx_err']
+    else:
+        assert s['vx_err'] > 0.04, s['vx_err']       # what the first case guards against
+        assert np.max(s['fx_err']) > 0.038, s['fx_err']
 
 
 def test_noise_split_is_the_constrained_gaussian_estimate():
