@@ -1336,7 +1336,16 @@ class LugreEstimator:
             self._lt = lt_new
             self._u[5:7] = u_try[5:7]
             self._u_prev[5:7] = u_try[5:7]
-            self._u[7:9] = (ax, ay)
+            # vx integrates the accelerometer (vx_from_imu): over the last interval it
+            # held the previous sample, and the trapezoid's half of this one's change is
+            # added now; the next interval starts from this sample. (It had started
+            # from the one before, as the prediction copies its inputs before this
+            # update sets them: a lag of one and a half samples, 0.04 m/s behind after
+            # a 0.8 g braking onset, which the tyre states then took.) A gated sample
+            # is not integrated: the interval keeps the last accepted one.
+            if self.tu.vx_from_imu and dt_imu > 0.0:
+                kf.x[VX] += 0.5 * (ax - self._u_prev[7]) * dt_imu
+            self._u[7:9] = self._u_prev[7:9] = (ax, ay)
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)
             self.counters.imu_updates += 1

@@ -174,19 +174,19 @@ def test_coasting_wheels_after_a_braking_carry_no_force(split):
 def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
     """Braking at 0.5 g in a 0.5 g turn: while the car brakes and turns, vx follows the
     accelerometer (as an anti-lock reference speed does) and not the force innovations,
-    which carry the lateral model's errors through the combined slip. vx within 0.035
-    m/s RMS (0.030) and the outer wheels no longer given too much of an equal brake
-    pressure's force: worst wheel 3.3 % of Fz. Taking the innovations
-    (vx_trust_turn_accel 0), vx ran 0.3 % high after the onset: 0.043 m/s and 4.0 %."""
+    which carry the lateral model's errors through the combined slip. vx within 0.02
+    m/s RMS (0.014) and every wheel within issue 3's 3 % of its load (2.8 %): the outer
+    wheels are no longer given too much of an equal brake pressure's force. Taking the
+    innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.038 m/s, 3.7 %."""
     run = sim.simulate(sim.scenarios()['brake_in_turn'])
     est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn))
     s = score(run, ests)
     if turn > 0:
-        assert s['vx_err'] < 0.035, s['vx_err']
-        assert np.max(s['fx_err']) < 0.036, s['fx_err']
+        assert s['vx_err'] < 0.02, s['vx_err']
+        assert np.max(s['fx_err']) < 0.03, s['fx_err']
     else:
-        assert s['vx_err'] > 0.04, s['vx_err']       # what the first case guards against
-        assert np.max(s['fx_err']) > 0.038, s['fx_err']
+        assert s['vx_err'] > 0.03, s['vx_err']       # what the first case guards against
+        assert np.max(s['fx_err']) > 0.034, s['fx_err']
 
 
 def test_noise_split_is_the_constrained_gaussian_estimate():
@@ -446,9 +446,10 @@ def test_sigma_is_no_blanket_when_working_hard(name, own, request):
 def test_published_mu_is_a_lower_quantile():
     """A rear-drive launch at the limit (driven wheels unknown): vx drifts high, the free
     fronts are given braking force and theta climbs, so the posterior mean errs high
-    (+0.08). The published mu is its 1/3 quantile (mu_quantile, pinball loss with erring
-    high twice as costly), which errs low enough: at most +0.05 while working hard; and
-    the quantile is mean - 0.43 sigma_theta, so with mu_quantile 0.5 it is the mean."""
+    (+0.058, beyond the issue's +0.05). The published mu is its 1/3 quantile
+    (mu_quantile, pinball loss with erring high twice as costly), which errs low enough:
+    at most +0.05 while working hard; and the quantile is mean - 0.43 sigma_theta, so
+    with mu_quantile 0.5 it is the mean."""
     car = dataclasses.replace(sim.CarTruth(), drive_front=False)
     run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
     errs = {}
@@ -461,7 +462,7 @@ def test_published_mu_is_a_lower_quantile():
         mu_t = run.mu_peak[idx]
         hard = _util_true(tr, mu_t) > 0.5
         errs[q] = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
-    assert errs[0.5] > 0.06
+    assert errs[0.5] > 0.05
     assert errs[1.0 / 3.0] <= 0.05
     assert errs[0.5] - errs[1.0 / 3.0] > 0.03
 

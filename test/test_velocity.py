@@ -113,10 +113,11 @@ def test_equal_radii_with_a_ground_speed_stay_equal(name):
 def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
     """In ABS braking the wheels hardly tell vx (it integrates the accelerometer, held to
     the wheels by the braking bound): the ground speed (0.05 m/s of noise at 10 Hz) brings
-    vx within 0.035 m/s RMS, well below its error without it (0.05-0.08 m/s)."""
+    vx within 0.035 m/s RMS (0.025), below its error without it (0.033; 0.05-0.08 m/s
+    while the accelerometer's integration lagged it by one and a half samples)."""
     _, s = _run('brake_dry', 1.0)
     _, s0 = _run('brake_dry', 1.0, velocity=False)
-    assert s['vx_err'] < 0.035 and s['vx_err'] < 0.6 * s0['vx_err']
+    assert s['vx_err'] < 0.035 and s['vx_err'] < 0.85 * s0['vx_err']
 
 
 def _started(tuning=None):
@@ -173,3 +174,43 @@ def test_a_bag_with_a_ground_speed_replays_it(tmp_path):
     assert int(values['velocity_radius_samples']) > 50
     for w in ('fl', 'fr', 'rl', 'rr'):
         assert float(values[f'radius_scale_{w}']) == pytest.approx(0.99, abs=1.5e-3)
+
+
+def test_vx_integrates_the_accelerometer_by_the_trapezoid():
+    """Through a 0.9 g braking onset (the specific force falls 1 m/s^2 every 10 ms) vx
+    integrates the accelerometer: between two accepted IMU samples it moves by
+    dt (a_prev + a_now) / 2 - dt b, the trapezoid of the two samples, bias removed.
+    Here vx takes nothing from the tyres (vx trust, least-slip pull and braking bound
+    off), so the integration is all that moves it. It had held the sample before the
+    previous one over each interval: a lag of one and a half samples, 0.04 m/s behind
+    after the onset, which the tyre states then took."""
+    from lugre_estimator.ekf import BAX, VX, LugreEstimator
+    from lugre_estimator.evaluate import by_wheel
+    run = sim.simulate(sim.scenarios()['brake_dry'])
+    tu = FilterTuning(vx_trust_util_on=0.0, vx_trust_util_off=1e-6, least_slip_sigma=1e3,
+                      braking_bound_std=1e3)
+    est = LugreEstimator(run.vehicle, tuning=tu)
+    events = sorted([(t, 0, m) for t, *m in run.wheel_msgs] +
+                    [(t, 1, m) for t, *m in run.steer_msgs] +
+                    [(t, 2, m) for t, *m in run.imu_msgs], key=lambda e: (e[0], e[1]))
+    steps, last = [], None
+    for t, kind, m in events:
+        if kind == 0:
+            est.wheel_speeds(t, by_wheel(*m))
+        elif kind == 1:
+            est.steering(t, m[0])
+        else:
+            n = est.counters.imu_updates
+            est.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3], pitch_rate=m[4])
+            x = np.ravel(est.kf.x)
+            now = (t, m[0], float(x[VX]), float(x[BAX]))
+            if last is not None and est.counters.imu_updates == n + 1:
+                steps.append((last, now))
+            last = now
+    onset = [(a, b) for a, b in steps if 1.5 < (b[0] - run.t0_ns) * 1e-9 < 1.9]
+    assert len(onset) > 60
+    jump = max(abs(b[1] - a[1]) for a, b in onset)
+    assert jump > 0.15                             # the specific force does ramp
+    for (t0, a0, v0, _), (t1, a1, v1, b1) in onset:
+        dt = (t1 - t0) * 1e-9
+        assert v1 - v0 == pytest.approx(dt * (0.5 * (a0 + a1) - b1), abs=2e-4)
