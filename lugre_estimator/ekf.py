@@ -1278,6 +1278,16 @@ class LugreEstimator:
         dt_imu = (t_ns - self._t_ns) * 1e-9
         self._predict_to(t_ns)
         kf = self.kf
+        # vx integrates the accelerometer (vx_from_imu) by the trapezoid of consecutive
+        # accepted samples: the prediction held the last one over the interval, and half
+        # of this one's change is added here, before the innovation, and taken back if
+        # the sample is gated. (Each interval had held the sample before the previous
+        # one, as the prediction copies its inputs before the update sets them: a lag
+        # of one and a half samples, 0.04 m/s behind after a 0.8 g braking onset, which
+        # the tyre states then took.)
+        dvx = 0.5 * (ax - self._u_prev[7]) * dt_imu \
+            if self.tu.vx_from_imu and dt_imu > 0.0 else 0.0
+        kf.x[VX] += dvx
         p_theta = float(kf.P[TH, TH])
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
         # measurement that passes the gate may move them (and the |a|/g bound on mu).
@@ -1323,6 +1333,7 @@ class LugreEstimator:
             return self.estimate(t_ns)
         if nis > self.tu.gate_nis or not math.isfinite(nis):
             self.counters.imu_rejected_gate += 1
+            kf.x[VX] -= dvx
             if self._gated_since is None:
                 self._gated_since = t_ns
             elif (t_ns - self._gated_since) * 1e-9 > self.tu.divergence_time:
@@ -1336,16 +1347,7 @@ class LugreEstimator:
             self._lt = lt_new
             self._u[5:7] = u_try[5:7]
             self._u_prev[5:7] = u_try[5:7]
-            # vx integrates the accelerometer (vx_from_imu): over the last interval it
-            # held the previous sample, and the trapezoid's half of this one's change is
-            # added now; the next interval starts from this sample. (It had started
-            # from the one before, as the prediction copies its inputs before this
-            # update sets them: a lag of one and a half samples, 0.04 m/s behind after
-            # a 0.8 g braking onset, which the tyre states then took.) A gated sample
-            # is not integrated: the interval keeps the last accepted one.
-            if self.tu.vx_from_imu and dt_imu > 0.0:
-                kf.x[VX] += 0.5 * (ax - self._u_prev[7]) * dt_imu
-            self._u[7:9] = self._u_prev[7:9] = (ax, ay)
+            self._u[7:9] = self._u_prev[7:9] = (ax, ay)    # the next interval holds it
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
                          PHT @ SI)
             self.counters.imu_updates += 1
@@ -1529,9 +1531,9 @@ class LugreEstimator:
         does), from utilisation vx_trust_util_off down. So it does in a braking turn
         (a_x below -0.1 g, |a_y| above vx_trust_turn_accel, from half of it up): there
         the longitudinal force innovations carry the lateral model's errors through the
-        combined slip (vy 0.1 m/s off in the Table 1 car's turn), and vx had taken them,
-        0.3 % high after the onset, the outer wheels given too much of an equal brake
-        pressure's force."""
+        combined slip (vy 0.1 m/s off in the Table 1 car's turn), and vx had taken them
+        (0.038 against 0.014 m/s RMS there), the outer wheels given too much of an equal
+        brake pressure's force."""
         if not self.tu.vx_from_imu:
             return 1.0
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
