@@ -137,9 +137,9 @@ lugre_estimator:
       # [ADVANCED] Above this utilisation they do not correct vx at all. -.
       vx_trust_util_off: 0.8
       # [ADVANCED] While the car brakes (a_x below -0.1 g) and turns harder than this, g, vx
-      # takes none of the IMU's force innovations and follows the measured acceleration
-      # (fully so from half of it up): the longitudinal innovations then carry the lateral
-      # model's errors through the combined slip. 0: off.
+      # takes none of the IMU's force innovations and follows the measured acceleration (its
+      # share falls linearly from half of this lateral acceleration to it): the longitudinal
+      # innovations then carry the lateral model's errors through the combined slip. 0: off.
       vx_trust_turn_accel: 0.1
       # [ADVANCED] Unmodelled yaw acceleration, rad/s^2 per sqrt(s).
       yaw_accel_process_std: 0.5

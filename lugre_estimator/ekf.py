@@ -1529,7 +1529,8 @@ class LugreEstimator:
         forces are least certain, and an innovation there is the model's error, not vx's:
         vx then follows the measured acceleration alone (as an anti-lock reference speed
         does), from utilisation vx_trust_util_off down. So it does in a braking turn
-        (a_x below -0.1 g, |a_y| above vx_trust_turn_accel, from half of it up): there
+        (a_x below -0.1 g, |a_y| above vx_trust_turn_accel; its share falls linearly from
+        half of that to it): there
         the longitudinal force innovations carry the lateral model's errors through the
         combined slip (vy 0.1 m/s off in the Table 1 car's turn), and vx had taken them
         (0.038 against 0.014 m/s RMS there), the outer wheels given too much of an equal

@@ -286,8 +286,9 @@ class FilterTuning:
     vx_trust_turn_accel: float = _f(0.1, '[ADVANCED] While the car brakes (a_x below '
                                     '-0.1 g) and turns harder than this, g, vx takes none '
                                     'of the IMU\'s force innovations and follows the '
-                                    'measured acceleration (fully so from half of it up): '
-                                    'the longitudinal innovations then carry the lateral '
+                                    'measured acceleration (its share falls linearly from '
+                                    'half of this lateral acceleration to it): the '
+                                    'longitudinal innovations then carry the lateral '
                                     'model\'s errors through the combined slip. 0: off.',
                                     0.0)
     yaw_accel_process_std: float = _f(0.5, '[ADVANCED] Unmodelled yaw acceleration, rad/s^2 '
