@@ -694,42 +694,59 @@ def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
 
 
 @njit(cache=True)
-def _interp_peak(thetas, speeds, table, theta, speed):
-    """Bilinear interpolation of the peak table: (mu, d mu / d theta)."""
+def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx):
+    """Trilinear interpolation of the peak table (in theta, speed and the logarithm of
+    the longitudinal stiffness scale): (mu, d mu / d theta)."""
     th = min(max(theta, thetas[0]), thetas[-1])
     v = min(max(abs(speed), speeds[0]), speeds[-1])
+    lk = math.log(min(max(kx, kxs[0]), kxs[-1]))
     i = min(max(np.searchsorted(thetas, th) - 1, 0), thetas.size - 2)
     j = min(max(np.searchsorted(speeds, v) - 1, 0), speeds.size - 2)
+    k = min(max(np.searchsorted(kxs, math.exp(lk)) - 1, 0), kxs.size - 2)
     wt = (th - thetas[i]) / (thetas[i + 1] - thetas[i])
     wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
-    lo = table[i, j] * (1 - wv) + table[i, j + 1] * wv
-    hi = table[i + 1, j] * (1 - wv) + table[i + 1, j + 1] * wv
+    lk0, lk1 = math.log(kxs[k]), math.log(kxs[k + 1])
+    wk = (lk - lk0) / (lk1 - lk0)
+    lo = ((table[i, j, k] * (1 - wv) + table[i, j + 1, k] * wv) * (1 - wk)
+          + (table[i, j, k + 1] * (1 - wv) + table[i, j + 1, k + 1] * wv) * wk)
+    hi = ((table[i + 1, j, k] * (1 - wv) + table[i + 1, j + 1, k] * wv) * (1 - wk)
+          + (table[i + 1, j, k + 1] * (1 - wv) + table[i + 1, j + 1, k + 1] * wv) * wk)
     return lo * (1 - wt) + hi * wt, (hi - lo) / (thetas[i + 1] - thetas[i])
 
 
 @lru_cache(maxsize=16)
 def peak_table(tp: TyreParams):
-    """Peak friction coefficient on a (theta, speed) grid: (thetas, speeds, table).
+    """Peak friction coefficient on a (theta, speed, k_x) grid: (thetas, speeds, kxs,
+    table), k_x the longitudinal stiffness scale (sigma_0x times k_x).
 
-    One vectorised sweep of the steady state over braking and driving slip for the whole
-    grid, then a parabola through the best point and its neighbours (in log |slip|) for
+    The peak depends on the stiffness as well as on theta: a softer tyre reaches its
+    sliding force at a larger slip, where the Stribeck curve has fallen further (Table 2
+    at 20 m/s: 0.97 at k_x = 1, 0.88 at 0.5, 1.06 at 2). The filter's forces are the
+    model's at the learned k_x, so its peak is too.
+
+    One vectorised sweep of the steady state over braking and driving slip for each
+    k_x, then a parabola through the best point and its neighbours (in log |slip|) for
     the maximum: agrees with :func:`lugre_estimator.tyre.peak_friction` to ~1e-4.
     """
     thetas = np.linspace(0.05, 1.7, 34)
     speeds = np.array([1.0, 3.0, 6.0, 10.0, 15.0, 20.0, 28.0, 40.0])
+    kxs = np.geomspace(0.4, 2.5, 9)      # the bounds of x[KX]
     mag = np.geomspace(2e-4, 0.999, 220)
     slips = np.concatenate([-mag[::-1], mag])
     th, v, s = np.meshgrid(thetas, speeds, slips, indexing='ij')
-    f = np.abs(tyre_mod.steady_state_slip(s, 0.0, v, 1.0, tp, th).fx)
-    i = np.clip(np.argmax(f, axis=-1), 1, slips.size - 2)
-    f0 = np.take_along_axis(f, i[..., None] - 1, -1)[..., 0]
-    f1 = np.take_along_axis(f, i[..., None], -1)[..., 0]
-    f2 = np.take_along_axis(f, i[..., None] + 1, -1)[..., 0]
-    den = f0 - 2 * f1 + f2
-    with np.errstate(all='ignore'):
-        peak = np.where(den < 0, f1 - 0.125 * (f2 - f0) ** 2 / den, f1)
-    table = np.maximum(peak, np.max(f, axis=-1))
-    return thetas, speeds, table
+    table = np.empty((thetas.size, speeds.size, kxs.size))
+    for k, kx in enumerate(kxs):
+        tk = dataclasses.replace(tp, sigma0_x=tp.sigma0_x * kx)
+        f = np.abs(tyre_mod.steady_state_slip(s, 0.0, v, 1.0, tk, th).fx)
+        i = np.clip(np.argmax(f, axis=-1), 1, slips.size - 2)
+        f0 = np.take_along_axis(f, i[..., None] - 1, -1)[..., 0]
+        f1 = np.take_along_axis(f, i[..., None], -1)[..., 0]
+        f2 = np.take_along_axis(f, i[..., None] + 1, -1)[..., 0]
+        den = f0 - 2 * f1 + f2
+        with np.errstate(all='ignore'):
+            peak = np.where(den < 0, f1 - 0.125 * (f2 - f0) ** 2 / den, f1)
+        table[..., k] = np.maximum(peak, np.max(f, axis=-1))
+    return thetas, speeds, kxs, table
 
 
 @dataclass
@@ -1664,6 +1681,17 @@ class LugreEstimator:
         self.radii.calm_step(dt, x, self._u, self._u_prev, self._w, self.VP, self._fw,
                              self._fz, eps, x[KX] * self._slip_stiffness, free)
 
+    def _peak_kx(self) -> float:
+        """The longitudinal stiffness scale the published peak is taken at: with Table
+        2's generic tyre the learned k_x where it is below 1 (a soft touring tyre learns
+        about 0.5, where the model's peak is 10 % lower, and mu erred +0.15 in a dry
+        braking without it); no credit for a stiffer tyre (its higher peak is the
+        Stribeck curve's extrapolation: a rear-drive sport launch erred +0.07 with it,
+        +0.056 without); with a fitted tyre 1, its stiffness being the car's (k_x's
+        excursions in anti-lock cycles are transients, 0.53-0.75 across the sport car's
+        friction drop, and cost coverage 0.90 -> 0.72)."""
+        return min(float(self.kf.x[KX]), 1.0) if self.generic_tyre else 1.0
+
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at
         least |a| / g over the car (filtered, bias-corrected specific force), less a
@@ -1672,7 +1700,7 @@ class LugreEstimator:
         if need <= 0.05:
             return
         th = self.kf.x[TH]
-        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]))
+        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]), self._peak_kx())
         if mu < need and dmu > 0:
             self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
 
@@ -1832,7 +1860,7 @@ class LugreEstimator:
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).
-        mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta)
+        mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta, self._peak_kx())
         # From the reconciled forces: a utilisation from the model's alone (in a launch
         # whose tyre holds more force than the model's) trusted vx longer and made mu
         # err low beyond its sigma (sport car launch: truth within 2 sigma 67 % of the
@@ -1840,7 +1868,7 @@ class LugreEstimator:
         used = _largest_use(fx, fy, fz)
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
-        mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])))[0]
+        mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])), self._peak_kx())[0]
         self._util = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.

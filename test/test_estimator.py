@@ -405,6 +405,28 @@ def test_mu_errs_low_when_working_hard(name, own):
     assert np.median((mu - mu_t)[hard]) <= 0.05
 
 
+@pytest.mark.parametrize('peak_at_kx', [True, False], ids=['peak_at_kx', 'control'])
+def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkeypatch):
+    """A soft touring tyre (slip stiffness 17 against Table 2's 31, its peak at 15 %
+    slip) braked hard on a dry road, Table 2 in the estimator: k_x is learned at about
+    0.5 in the linear range, and the model's peak at that stiffness is 10 % below its
+    peak at k_x = 1 (Stribeck). Taken at k_x, mu errs at most +0.05 while the tyres work
+    hard; taken at k_x = 1 (the control) it erred +0.15."""
+    if not peak_at_kx:
+        monkeypatch.setattr(ekf.LugreEstimator, '_peak_kx', lambda self: 1.0)
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['brake_dry'], car=car)
+    est, ests, _ = run_estimator(run)
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(st)
+    idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)
+    mu_t = run.mu_peak[idx]
+    hard = _util_true(tr, mu_t) > 0.5
+    assert est.kf.x[ekf.KX] < 0.7
+    err = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
+    assert (err <= 0.05) if peak_at_kx else (err > 0.1)
+
+
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
 @pytest.mark.parametrize('name', list(sim.scenarios()))
 def test_mu_is_honest(name, own):

@@ -56,3 +56,22 @@ def test_peak_friction_grows_with_theta_but_not_proportionally():
     ratio = mus / (thetas * mus[thetas == 1.0])
     assert np.all(np.diff(ratio) < 0)
     assert np.all(thetas * tp.mu_k_x < mus) and np.all(mus < thetas * tp.mu_s_x)
+
+
+def test_peak_table_follows_the_stiffness_scale():
+    """The filter's peak table has the longitudinal stiffness scale k_x as a third axis:
+    interpolated between its nodes, it agrees with the golden-section peak of the tyre
+    whose sigma_0x is scaled by k_x to within 1 %; and a softer tyre's peak is lower (it
+    reaches its sliding force at a larger slip, where the Stribeck curve has fallen)."""
+    import dataclasses
+    from lugre_estimator.ekf import _interp_peak, peak_table
+    tp = TyreParams()
+    tab = peak_table(tp)
+    for theta, v, kx in ((1.0, 20.0, 0.48), (0.6, 12.0, 0.7), (0.3, 25.0, 1.3),
+                         (1.2, 8.0, 2.1), (1.0, 16.67, 1.0)):
+        scaled = dataclasses.replace(tp, sigma0_x=tp.sigma0_x * kx)
+        ref = tyre.peak_friction(scaled, theta, v)[0]
+        np.testing.assert_allclose(_interp_peak(*tab, theta, v, kx)[0], ref, rtol=0.01)
+    soft, stiff = (_interp_peak(*tab, 1.0, 20.0, k)[0] for k in (0.5, 2.0))
+    p = tyre.peak_friction(tp, 1.0, 20.0)[0]
+    assert soft < 0.93 * p and stiff > 1.04 * p
