@@ -308,7 +308,8 @@ lugre_estimator:
       # samples).
       substeps: 4.0
       # Relative uncertainty of the peak friction that comes from the assumed tyre-curve
-      # shape, at low utilisation; it shrinks as the tyres approach their limit. -.
+      # shape, at low utilisation; it shrinks as the tyres approach their limit (times 1 -
+      # utilisation, at least shape_uncertainty_limit; a fitted tyre). -.
       shape_uncertainty: 0.15
       # Relative uncertainty of the peak friction left at the limit when the tyre block is
       # the car's own (e.g. from lugre-fit): the fitted curve is not the tyre. -.
@@ -317,16 +318,21 @@ lugre_estimator:
       # Table 2's generic defaults: a peak inferred from forces below it depends on the
       # shape assumed (up to about 0.2 mu for passenger tyres). -.
       shape_uncertainty_generic: 0.12
+      # With Table 2's generic tyre, the shape's relative uncertainty of the peak grows by
+      # this times (1 - utilisation) (added in quadrature to the floor above), and comes in
+      # the share of theta's prior variance that the forces removed (none while theta is at
+      # its prior, whose sigma carries it). For a fitted tyre, shape_uncertainty instead. -.
+      shape_uncertainty_generic_slope: 0.6
       # Speed at which the published peak friction is taken until the tyres first work at
       # their limit, m/s; from then on, the speed at which theta was learned. The LuGre
       # model's peak depends on speed (Stribeck), a road's grip hardly does. 16.67 m/s = 60
       # km/h, where Table 2 was identified and lugre-fit fits by default.
       mu_reference_speed: 16.67
-      # The published mu is this quantile of what the data say about it (theta's part of
-      # sigma, normal): 0.5 is the mean; the default 1/3 is the best estimate when erring
-      # high costs twice what erring low does (pinball loss), 0.43 sigma below the mean, and
-      # never below what the car uses. An ABS told the road grips more than it does is the
-      # dangerous failure. -.
+      # The published mu is this quantile of what the data say about it (normal, with the
+      # published sigma: theta's part and the tyre shape's): 0.5 is the mean; the default
+      # 1/3 is the best estimate when erring high costs twice what erring low does (pinball
+      # loss), 0.43 sigma below the mean, and never below what the car uses. An ABS told the
+      # road grips more than it does is the dangerous failure. -.
       mu_quantile: 0.3333333333333333
       # Largest published sigma of mu, -.
       mu_sigma_cap: 1.0

@@ -258,6 +258,11 @@ def _scaled(TP, kx, ky):
     return out
 
 
+#: smallest relaxation share of one step used to take the steady state's sensitivity
+#: to theta from the step's (the elasticity); below it the tyre hardly slides
+ELAST_RELAX_MIN = 0.05
+
+
 @njit(cache=True)
 def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     """x_out = f(x, u0 -> u1, dt); F = df/dx; Q the process noise (inputs included).
@@ -266,9 +271,9 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     SA, TN, TD: the romano2023 spin tables (SA[0] = 0: velenis2005); PG the wheels'
     camber spins, 1/m. The turn spin comes from the yaw rate state (plus the steering
     rate at the front wheels), so with romano2023 the tyre states depend on r directly.
-    Returns the force-weighted elasticity of the tyre forces with respect to theta,
-    sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the tyres, near 1
-    at their limit. It measures how much the data can say about theta.
+    Returns the force-weighted elasticity of the tyre forces' steady state with respect
+    to theta, sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the
+    tyres, near 1 at their limit. It measures how much the data can say about theta.
     """
     e_num = 0.0
     e_den = 1e-9
@@ -377,7 +382,14 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         sfy += fyb
         smz += xw * fyb - yw * fxb
         kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
-        e_num += abs(th * kx * dzx_th) + abs(th * ky * dzy_th)
+        # The steady state's sensitivity to theta, not one step's: a step relaxes the
+        # states by 1 - dz1/dz0 towards their steady state, so one step's dz1/dtheta is
+        # that share of it (0.4 in a wet launch at 3 m/s on a soft tyre at 200 Hz, which
+        # kept theta from learning at the limit for 2.6 s, and would change with the IMU
+        # rate).
+        rx = max(1.0 - dzx_zx, ELAST_RELAX_MIN)
+        ry = max(1.0 - dzy_zy, ELAST_RELAX_MIN)
+        e_num += abs(th * kx * dzx_th) / rx + abs(th * ky * dzy_th) / ry
         e_den += abs(kx * zx1) + abs(ky * zy1)
         for col in range(17):
             dfx = kx * F[3 + i, col]
@@ -763,7 +775,7 @@ class Estimate:
     yaw_rate: float           # rad/s
     velocity_cov: np.ndarray  # (3, 3) of (vx, vy, yaw_rate)
     #: peak friction coefficient of the road, -, published as its mu_quantile (1/3)
-    #: quantile, the mean less 0.43 sigma_theta
+    #: quantile, the mean less 0.43 mu_sigma
     mu: float
     mu_sigma: float           # its one-sigma uncertainty, -
     utilisation: float        # max over wheels of |F| / (mu Fz) with the published mu, 0..1
@@ -897,6 +909,7 @@ class LugreEstimator:
         self.last_nis = math.nan
         self.elasticity = 0.0
         self._v_theta = self.tu.mu_reference_speed
+        self._u_theta = 1.0
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._innov_f = np.zeros(2)
 
@@ -1444,6 +1457,10 @@ class LugreEstimator:
             return
         gain = 1.0 / p_after - 1.0 / p_before
         self._v_theta += gain * p_after * (abs(float(self.kf.x[VX])) - self._v_theta)
+        # Likewise the filter's utilisation (its own model's) where theta was told, for
+        # the generic shape's extrapolation (the prior counts as at the limit: no
+        # extrapolation, its own sigma carries its uncertainty).
+        self._u_theta += gain * p_after * (min(self._util, 1.0) - self._u_theta)
 
     def _least_slip_constraint(self) -> None:
         """Anti-lock brakes and traction control keep at least one wheel near rolling: when
@@ -1873,13 +1890,24 @@ class LugreEstimator:
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.
         u = min(util, 1.0)
-        shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
+        if self.generic_tyre:
+            # A generic curve's peak inferred from forces below it: the further below, the
+            # more it depends on the curve's shape (a dry launch at 62 % of the grip read
+            # as 85 % by Table 2: mu -0.32, within 2 sigma 61 % of the time with the floor
+            # alone). The utilisation is the one at which the forces taught theta
+            # (information-weighted, _track_theta_speed), not the present one: a car
+            # stopped after an anti-lock braking still knows its road to the floor's width.
+            shape = mu * math.hypot(
+                self.tu.shape_uncertainty_generic_slope * (1.0 - self._u_theta),
+                self._shape_limit)
+        else:
+            shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
         need = self._mu_need()
         s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
         mu_sigma = min(math.hypot(s_theta, shape), self.tu.mu_sigma_cap)
         # Published: a lower quantile of what the data say about mu (mu_quantile), not its
         # mean: erring high is the dangerous direction. Never below what the car uses.
-        mu = max(mu + self._mu_z * s_theta, need, 0.0)
+        mu = max(mu + self._mu_z * mu_sigma, need, 0.0)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
         # The published utilisation is against the published mu (INTERFACE.md).
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,

@@ -469,7 +469,9 @@ class FilterTuning:
                          'inputs between samples).', 1.0, 32.0)
     shape_uncertainty: float = _f(0.15, 'Relative uncertainty of the peak friction that comes '
                                   'from the assumed tyre-curve shape, at low utilisation; it '
-                                  'shrinks as the tyres approach their limit. -.', 0.0)
+                                  'shrinks as the tyres approach their limit (times 1 - '
+                                  'utilisation, at least shape_uncertainty_limit; a fitted '
+                                  'tyre). -.', 0.0)
     shape_uncertainty_limit: float = _f(0.045, 'Relative uncertainty of the peak friction left '
                                         'at the limit when the tyre block is the car\'s own '
                                         '(e.g. from lugre-fit): the fitted curve is not the '
@@ -479,6 +481,15 @@ class FilterTuning:
                                           'generic defaults: a peak inferred from forces below '
                                           'it depends on the shape assumed (up to about 0.2 mu '
                                           'for passenger tyres). -.', 0.0)
+    shape_uncertainty_generic_slope: float = _f(0.6, 'With Table 2\'s generic tyre, the '
+                                                'shape\'s relative uncertainty of the peak '
+                                                'grows by this times (1 - utilisation) '
+                                                '(added in quadrature to the floor above), '
+                                                'and comes in the share of theta\'s prior '
+                                                'variance that the forces removed (none while '
+                                                'theta is at its prior, whose sigma carries '
+                                                'it). For a fitted tyre, shape_uncertainty '
+                                                'instead. -.', 0.0)
     mu_reference_speed: float = _f(16.67, 'Speed at which the published peak friction is '
                                    'taken until the tyres first work at their limit, m/s; '
                                    'from then on, the speed at which theta was learned. The '
@@ -487,11 +498,12 @@ class FilterTuning:
                                    'Table 2 was identified and lugre-fit fits by default.',
                                    0.0, lo_open=True)
     mu_quantile: float = _f(1.0 / 3.0, 'The published mu is this quantile of what the data '
-                            'say about it (theta\'s part of sigma, normal): 0.5 is the mean; '
-                            'the default 1/3 is the best estimate when erring high costs '
-                            'twice what erring low does (pinball loss), 0.43 sigma below '
-                            'the mean, and never below what the car uses. An ABS told the '
-                            'road grips more than it does is the dangerous failure. -.',
+                            'say about it (normal, with the published sigma: theta\'s part '
+                            'and the tyre shape\'s): 0.5 is the mean; the default 1/3 is '
+                            'the best estimate when erring high costs twice what erring low '
+                            'does (pinball loss), 0.43 sigma below the mean, and never below '
+                            'what the car uses. An ABS told the road grips more than it does '
+                            'is the dangerous failure. -.',
                             0.001, 0.999)
     mu_sigma_cap: float = _f(1.0, 'Largest published sigma of mu, -.', 0.0, lo_open=True)
     roll_gradient: float = _f(0.007, 'tyre.model romano2023 without an IMU orientation: body '

@@ -86,6 +86,39 @@ def test_prediction_jacobian_matches_central_differences(model):
     assert np.allclose(Q, Q.T) and np.all(np.linalg.eigvalsh(Q) >= -1e-18)
 
 
+@pytest.mark.parametrize('v, slip', [(3.0, -0.10), (3.0, -0.04), (20.0, -0.08),
+                                     (20.0, -0.02)])
+def test_elasticity_is_the_steady_state_s_and_not_one_step_s(v, slip):
+    """The elasticity that opens theta's gate, sum |theta dF/dtheta| / sum |F|, is that
+    of the steady-state forces at the wheels' slip (the tyre module's, by central
+    differences in theta), whatever the step: one step of 2.5, 5 or 20 ms from the
+    steady state gives the same. (One step's own sensitivity was the share 1 - dz1/dz0
+    of it that the step relaxes: at 3 m/s and 10 % slip 0.4 of it at 5 ms, so that theta
+    could not learn in a slow launch at the limit, and it depended on the IMU rate.)"""
+    VP, TP, TU = _packed()
+    TU[ekf.T_LS] = 0.0                       # one friction scale for every wheel's load
+    tp, th = TyreParams(), 0.7
+    wr = float(tyre.wheel_speed_for_slip(slip, v, 0.0))
+    z = tyre.steady_state_states(wr - v, 0.0, abs(wr), tp, th)
+    x = np.zeros(ekf.N_STATE)
+    x[ekf.VX] = v
+    x[list(ekf.ZX)] = z[0]
+    x[list(ekf.ZY)] = z[1]
+    x[ekf.TH], x[ekf.KX], x[ekf.KY] = th, 1.0, 1.0
+    u = np.zeros(ekf.N_INPUT)
+    u[:4] = wr / VP[V.RW]
+    h = 1e-4
+    f = [float(tyre.steady_state_slip(slip, 0.0, v, 1.0, tp, t).fx)
+         for t in (th - h, th, th + h)]
+    expected = th * abs(f[2] - f[0]) / (2 * h) / abs(f[1])
+    assert 0.05 < expected < 1.0
+    n = ekf.N_STATE
+    for dt in (0.0025, 0.005, 0.02):
+        e = ekf._predict(x, u, u, dt, VP, TP, TU, np.empty(n), np.empty((n, n)),
+                         np.empty((n, n)), np.empty(4), *_spin_off())
+        assert e == pytest.approx(expected, rel=0.03, abs=0.01)
+
+
 def test_imu_jacobian_matches_central_differences():
     VP, TP, _ = _packed()
     x, u = _state()
@@ -411,7 +444,7 @@ def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkey
     slip) braked hard on a dry road, Table 2 in the estimator: k_x is learned at about
     0.5 in the linear range, and the model's peak at that stiffness is 10 % below its
     peak at k_x = 1 (Stribeck). Taken at k_x, mu errs at most +0.05 while the tyres work
-    hard; taken at k_x = 1 (the control) it erred +0.15."""
+    hard (+0.01); taken at k_x = 1 (the control) +0.11."""
     if not peak_at_kx:
         monkeypatch.setattr(ekf.LugreEstimator, '_peak_kx', lambda self: 1.0)
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
@@ -424,7 +457,29 @@ def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkey
     hard = _util_true(tr, mu_t) > 0.5
     assert est.kf.x[ekf.KX] < 0.7
     err = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
-    assert (err <= 0.05) if peak_at_kx else (err > 0.1)
+    assert (err <= 0.05) if peak_at_kx else (err > 0.08)
+
+
+def test_a_soft_tyre_s_slow_launch_at_its_limit_teaches_theta():
+    """The touring car (a tyre no tuning saw) launched on the wet road with its own
+    fitted tyre: traction control holds the front wheels at 10-15 % slip from 3 m/s, at
+    the tyre's limit. With the steady state's elasticity opening theta's gate, mu is
+    sharp 1 s after the true utilisation first reaches 0.8 (|error| <= 0.05, sigma <=
+    0.05; +0.02 +- 0.04). With one prediction step's elasticity (0.4 of it at 3 m/s and
+    200 Hz) theta stayed at its prior until 10 m/s: +0.17, sigma 0.55 mu while the tyres
+    worked hard."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
+    est, ests, _ = run_estimator(run, tyre=fitted_tyre(sim.TOURING_TYRE))
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr, t = run.truth_at(st), st * 1e-9
+    idx = np.clip(np.searchsorted(run.truth[:, 0], t, side='right') - 1, 0, None)
+    mu_t = run.mu_peak[idx]
+    util = _util_true(tr, mu_t)
+    i = int(np.argmax(util >= 0.8))
+    assert util[i] >= 0.8 and tr[i, C['vx']] < 4.0
+    j = np.searchsorted(t, t[i] + 1.0)
+    assert abs(ests[j].mu - mu_t[j]) <= 0.05 and ests[j].mu_sigma <= 0.05
 
 
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
@@ -470,11 +525,13 @@ def test_published_mu_is_a_lower_quantile():
     fronts are given braking force and theta climbs, so the posterior mean errs high
     (+0.058, beyond the issue's +0.05). The published mu is its 1/3 quantile
     (mu_quantile, pinball loss with erring high twice as costly), which errs low enough:
-    at most +0.05 while working hard; and the quantile is mean - 0.43 sigma_theta, so
-    with mu_quantile 0.5 it is the mean."""
+    at most +0.05 while working hard; and the quantile is mean - 0.43 sigma, the sigma
+    published with it (theta's part and the tyre shape's), so with mu_quantile 0.5 it
+    is the mean. (The quantile of theta's part alone left a rear-drive sport launch on
+    Table 2 at +0.09; at +0.06 with the full sigma.)"""
     car = dataclasses.replace(sim.CarTruth(), drive_front=False)
     run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
-    errs = {}
+    errs, pub = {}, {}
     for q in (0.5, 1.0 / 3.0):
         est, ests, _ = run_estimator(run, tuning=FilterTuning(mu_quantile=q,
                                                               driven_wheels='unknown'))
@@ -484,9 +541,18 @@ def test_published_mu_is_a_lower_quantile():
         mu_t = run.mu_peak[idx]
         hard = _util_true(tr, mu_t) > 0.5
         errs[q] = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
+        pub[q] = np.array([(e.mu, e.mu_sigma) for e in ests])
     assert errs[0.5] > 0.05
     assert errs[1.0 / 3.0] <= 0.05
     assert errs[0.5] - errs[1.0 / 3.0] > 0.03
+    # The same filter (the quantile is publication only): one published sigma apart,
+    # times the normal's 1/3 quantile, wherever the quantile is not held up by what the
+    # car uses.
+    gap = pub[0.5][:, 0] - pub[1.0 / 3.0][:, 0]
+    np.testing.assert_allclose(pub[0.5][:, 1], pub[1.0 / 3.0][:, 1])
+    free = gap > 1e-6
+    assert free.mean() > 0.5
+    np.testing.assert_allclose(gap[free], 0.43073 * pub[0.5][free, 1], rtol=1e-4)
 
 
 def test_bounded_sigma_is_the_truncated_normal_sigma():
@@ -547,6 +613,24 @@ def test_sigma_carries_the_shape_of_a_generic_tyre():
         sg = np.array([e.mu_sigma for e in ests])
         assert np.all(sg >= floor * mu - 1e-9)
     assert est.generic_tyre is False and scenario('brake_wet')[1].generic_tyre is True
+
+
+@pytest.mark.parametrize('slope, honest', [(0.6, True), (0.0, False)],
+                         ids=['default', 'control'])
+def test_sigma_carries_a_generic_shape_s_extrapolation(slope, honest):
+    """A rear-drive launch on a dry road from 2 m/s: the Table 1 tyre works at 62 % of
+    its grip (2.7 % slip), which Table 2's curve reads as 85 %, and theta learns a peak
+    of 0.8 against 1.1. Sigma carries the shape's extrapolation from that far below the
+    limit (shape_uncertainty_generic_slope): the truth within 2 sigma at least 90 % of
+    the time after the first second; with the slope at 0 (the control) 61 %."""
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=2.0,
+                              mu_scale=lambda t: 1.0)
+    run = sim.simulate(scn, car=dataclasses.replace(sim.CarTruth(), drive_front=False))
+    est, ests, _ = run_estimator(
+        run, tuning=FilterTuning(shape_uncertainty_generic_slope=slope))
+    s = score(run, ests)
+    assert s['mu_err_hard'] < -0.2             # far off, and low: the shape, not the data
+    assert (s['mu_cover'] >= 0.9) == honest
 
 
 def test_theta_speed_is_the_information_weighted_speed_of_its_updates():
