@@ -222,6 +222,27 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
         assert np.max(s['fx_err']) > 0.034, s['fx_err']
 
 
+def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
+    """Wet braking on the sport car with its own fitted tyre: the fronts cycle in ABS
+    while the rears hold about 2 % slip. The stiffness scale learns in the share of the
+    force its linear range carries (1 - elasticity), not only where theta does not: the
+    rears' split error falls by at least 0.3 % of their load against the control (the
+    stiffness weighted by 1 - theta's weight alone, 4.4 % on the worst rear)."""
+    tp = fitted_tyre(sim.SPORT_TYRE)
+    run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
+    rears = [score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:].max()]
+
+    def control(self):
+        lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
+        w = [min(max((abs(a) / V.G - lo) / (hi - lo), 0.0), 1.0) for a in self._acc_f]
+        lin = 1.0 - self._theta_weight()
+        return w[0] * lin, w[1] * lin
+
+    monkeypatch.setattr(ekf.LugreEstimator, '_stiffness_weights', control)
+    rears.append(score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:].max())
+    assert rears[0] < rears[1] - 0.003, rears
+
+
 def test_noise_split_is_the_constrained_gaussian_estimate():
     """_noise_split against the closed form it stands for, solved here as the KKT system
     of min sum (f - m)^2 / s2 + (f - p)^2 / p2 subject to sum f = sum m."""
