@@ -1707,10 +1707,10 @@ class LugreEstimator:
         2's generic tyre the learned k_x where it is below 1 (a soft touring tyre learns
         about 0.5, where the model's peak is 10 % lower, and mu erred +0.15 in a dry
         braking without it); no credit for a stiffer tyre (its higher peak is the
-        Stribeck curve's extrapolation: a rear-drive sport launch erred +0.07 with it,
-        +0.056 without); with a fitted tyre 1, its stiffness being the car's (k_x's
-        excursions in anti-lock cycles are transients, 0.53-0.75 across the sport car's
-        friction drop, and cost coverage 0.90 -> 0.72)."""
+        Stribeck curve's extrapolation: when this was added, it took a rear-drive sport
+        launch from +0.056 to +0.070); with a fitted tyre 1, its stiffness being the
+        car's (k_x's excursions in anti-lock cycles are transients, 0.53-0.75 across the
+        sport car's friction drop, and cost coverage 0.90 -> 0.72)."""
         return min(float(self.kf.x[KX]), 1.0) if self.generic_tyre else 1.0
 
     def _theta_lower_bound(self) -> None:
