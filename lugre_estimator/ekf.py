@@ -711,10 +711,11 @@ def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx):
     the longitudinal stiffness scale): (mu, d mu / d theta)."""
     th = min(max(theta, thetas[0]), thetas[-1])
     v = min(max(abs(speed), speeds[0]), speeds[-1])
-    lk = math.log(min(max(kx, kxs[0]), kxs[-1]))
+    kc = min(max(kx, kxs[0]), kxs[-1])
+    lk = math.log(kc)
     i = min(max(np.searchsorted(thetas, th) - 1, 0), thetas.size - 2)
     j = min(max(np.searchsorted(speeds, v) - 1, 0), speeds.size - 2)
-    k = min(max(np.searchsorted(kxs, math.exp(lk)) - 1, 0), kxs.size - 2)
+    k = min(max(np.searchsorted(kxs, kc) - 1, 0), kxs.size - 2)
     wt = (th - thetas[i]) / (thetas[i + 1] - thetas[i])
     wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
     lk0, lk1 = math.log(kxs[k]), math.log(kxs[k + 1])
