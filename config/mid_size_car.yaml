@@ -231,8 +231,8 @@ lugre_estimator:
       roll_front_share: 0.55
       # Aerodynamic drag 0.5 rho Cd A, N/(m/s)^2 (0 to ignore).
       drag_coef: 0.4
-      # [ADVANCED] Below this elasticity of the tyre forces in theta (0 linear range, 1 at
-      # the limit) the data do not move theta.
+      # [ADVANCED] Below this elasticity of the tyre forces' steady state in theta (0 linear
+      # range, 1 at the limit) the data do not move theta.
       theta_elasticity_off: 0.5
       # [ADVANCED] Above this elasticity theta takes its full Kalman gain.
       theta_elasticity_on: 0.8

@@ -386,8 +386,8 @@ class FilterTuning:
                                  '(front roll stiffness share), -.', 0.0, 1.0)
     drag_coef: float = _f(0.4, 'Aerodynamic drag 0.5 rho Cd A, N/(m/s)^2 (0 to ignore).', 0.0)
     theta_elasticity_off: float = _f(0.5, '[ADVANCED] Below this elasticity of the tyre '
-                                     'forces in theta (0 linear range, 1 at the limit) the '
-                                     'data do not move theta.', 0.0)
+                                     'forces\' steady state in theta (0 linear range, 1 at '
+                                     'the limit) the data do not move theta.', 0.0)
     theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
                                     'full Kalman gain.', 0.0, lo_open=True)
     divergence_time: float = _f(0.5, 'Divergence: when every IMU update is rejected by the '
