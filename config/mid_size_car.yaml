@@ -148,6 +148,10 @@ lugre_estimator:
       # [ADVANCED] Tyre-model mismatch per step: part of the force uncertainty proportional
       # to the load, -.
       force_model_abs: 0.005
+      # [ADVANCED] The relative part is this much larger (times 1 + gain) on a wheel at its
+      # limit, where the force is what the tyre's shape makes it: linear in the wheel's
+      # elasticity in theta, from theta_elasticity_off (0) to 1 (the gain), -.
+      force_model_limit_gain: 4.0
       # Initial road friction scale theta (1 = the tyre parameters' road, a dry one). 0.9:
       # the prior leans below the driest road, because a road told to grip more than it does
       # is the dangerous error; with 1.0, dry ABS braking's mu erred +0.04 to +0.07 (theta

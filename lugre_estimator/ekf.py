@@ -74,6 +74,7 @@ T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN,
 T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
+T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
@@ -119,7 +120,8 @@ def _pack_tuning(t: FilterTuning):
                      t.theta_walk_std ** 2, t.accel_bias_walk_std ** 2, float(int(t.substeps)),
                      t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
-                    + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0])
+                    + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
+                    + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99)])
 
 
 def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
@@ -359,9 +361,23 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         F[7 + i, 3 + i], F[7 + i, 7 + i], F[7 + i, 11] = dzy_zx, dzy_zy, dzy_th
         # Process noise of the tyre states: model mismatch per step, plus the wheel-speed
         # and steering noise pushed through the step.
+        # The relative part grows with this wheel's own elasticity in theta (0 in its
+        # linear range, 1 at its limit; the steady state's, as below), linearly from
+        # where theta starts to learn (theta_elasticity_off) to force_model_limit_gain
+        # more at 1: near and past the peak the force is what the tyre's shape makes
+        # it, which a generic or fitted curve only approximates, while the linear range
+        # is its learned stiffness. So an IMU innovation goes to the wheels at their
+        # limit rather than to those that still grip.
         fzi = fz[i]
-        sx = TU[T_QREL] * abs(TP[K.S0X] * zx1) + TU[T_QABS]
-        sy = TU[T_QREL] * abs(TP[K.S0Y] * zy1) + TU[T_QABS]
+        kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
+        rx = max(1.0 - dzx_zx, ELAST_RELAX_MIN)
+        ry = max(1.0 - dzy_zy, ELAST_RELAX_MIN)
+        e_th = abs(th * kx * dzx_th) / rx + abs(th * ky * dzy_th) / ry
+        e_f = abs(kx * zx1) + abs(ky * zy1)
+        e_i, e_off = min(e_th / max(e_f, 1e-9), 1.0), TU[T_EOFF]
+        qlim = 1.0 + TU[T_QLIM] * max(e_i - e_off, 0.0) / (1.0 - e_off)
+        sx = qlim * TU[T_QREL] * abs(TP[K.S0X] * zx1) + TU[T_QABS]
+        sy = qlim * TU[T_QREL] * abs(TP[K.S0Y] * zy1) + TU[T_QABS]
         Q[3 + i, 3 + i] += (sx / TP[K.S0X]) ** 2
         Q[7 + i, 7 + i] += (sy / TP[K.S0Y]) ** 2
         gw = (dzx_vx * VP[V.RW], dzy_vx * VP[V.RW])          # d z / d omega
@@ -381,16 +397,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         sfx += fxb
         sfy += fyb
         smz += xw * fyb - yw * fxb
-        kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
-        # The steady state's sensitivity to theta, not one step's: a step relaxes the
-        # states by 1 - dz1/dz0 towards their steady state, so one step's dz1/dtheta is
-        # that share of it (0.4 in a wet launch at 3 m/s on a soft tyre at 200 Hz, which
-        # kept theta from learning at the limit for 2.6 s, and would change with the IMU
-        # rate).
-        rx = max(1.0 - dzx_zx, ELAST_RELAX_MIN)
-        ry = max(1.0 - dzy_zy, ELAST_RELAX_MIN)
-        e_num += abs(th * kx * dzx_th) / rx + abs(th * ky * dzy_th) / ry
-        e_den += abs(kx * zx1) + abs(ky * zy1)
+        # The steady state's sensitivity to theta, not one step's (e_th above): a step
+        # relaxes the states by 1 - dz1/dz0 towards their steady state, so one step's
+        # dz1/dtheta is that share of it (0.4 in a wet launch at 3 m/s on a soft tyre at
+        # 200 Hz, which kept theta from learning at the limit for 2.6 s, and would change
+        # with the IMU rate).
+        e_num += e_th
+        e_den += e_f
         for col in range(17):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
@@ -560,6 +573,17 @@ def _joseph(x, P, Kg, H, Rm, y):
     for i in range(n):
         for j in range(n):
             P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit(cache=True)
+def _apply_update(x, P, Kg, H, Rm, y, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale,
+                  theta_min, theta_max, bias_max):
+    """One update in place: the gain's rows scaled by the states' weights
+    (_scale_gain), the Joseph step (_joseph) and the states kept in their ranges
+    (_clamp_state)."""
+    _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale)
+    _joseph(x, P, Kg, H, Rm, y)
+    _clamp_state(x, theta_min, theta_max, bias_max)
 
 
 @njit(cache=True)
@@ -1616,15 +1640,11 @@ class LugreEstimator:
             self._steer_recovered is not None and self._t_ns is not None
             and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
         Kg = np.array(Kg, dtype=float, order='C')       # the caller's gain stays as it was
-        _scale_gain(Kg, theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w,
-                    bx, by, stale)
-        x = kf.x.copy()
-        P = np.ascontiguousarray(kf.P)
-        _joseph(x, P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm),
-                np.asarray(y, dtype=float))
-        kf.x, kf.P = x, P
+        y = np.asarray(y, dtype=float)
+        _apply_update(kf.x, kf.P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm), y,
+                      theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w, bx, by,
+                      stale, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
         kf.y, kf.S, kf.K = y, S, Kg
-        self._clamp()
 
     def _clamp(self) -> None:
         _clamp_state(self.kf.x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)

@@ -298,6 +298,12 @@ class FilterTuning:
     force_model_abs: float = _f(0.005, '[ADVANCED] Tyre-model mismatch per step: part of the '
                                 'force uncertainty proportional to the load, -.', 0.0,
                                 lo_open=True)
+    force_model_limit_gain: float = _f(4.0, '[ADVANCED] The relative part is this much '
+                                       'larger (times 1 + gain) on a wheel at its limit, '
+                                       'where the force is what the tyre\'s shape makes '
+                                       'it: linear in the wheel\'s elasticity in theta, '
+                                       'from theta_elasticity_off (0) to 1 (the gain), -.',
+                                       0.0)
     theta_init: float = _f(0.9, 'Initial road friction scale theta (1 = the tyre '
                            'parameters\' road, a dry one). 0.9: the prior leans below the '
                            'driest road, because a road told to grip more than it does is '

@@ -223,14 +223,17 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
 
 
 def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
-    """Wet braking on the sport car with its own fitted tyre: the fronts cycle in ABS
-    while the rears hold about 2 % slip. The stiffness scale learns in the share of the
-    force its linear range carries (1 - elasticity), not only where theta does not: the
-    rears' split error falls by at least 0.3 % of their load against the control (the
-    stiffness weighted by 1 - theta's weight alone, 4.4 % on the worst rear)."""
-    tp = fitted_tyre(sim.SPORT_TYRE)
+    """Wet braking on the sport car: the fronts cycle in ABS while the rears hold about
+    2 % slip. The stiffness scale learns in the share of the force its linear range
+    carries (1 - elasticity), not only where theta does not: both rears' errors are at
+    least 0.1 % of their load smaller than with the control (the stiffness weighted by
+    1 - theta's weight alone), with the car's own tyre (3.7 and 3.9 % against 3.8 and
+    4.1 %) and with Table 2's (4.5 and 4.7 % against 4.6 and 4.9 %). It was 0.5 % on the
+    own tyre's worst rear before the tyre states' model noise grew at the limit
+    (force_model_limit_gain), which keeps the IMU's innovations off the rears too."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
-    rears = [score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:].max()]
+    tyres = (fitted_tyre(sim.SPORT_TYRE), None)
+    rears = [[score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:] for tp in tyres]]
 
     def control(self):
         lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
@@ -239,8 +242,33 @@ def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
         return w[0] * lin, w[1] * lin
 
     monkeypatch.setattr(ekf.LugreEstimator, '_stiffness_weights', control)
-    rears.append(score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:].max())
-    assert rears[0] < rears[1] - 0.003, rears
+    rears.append([score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:] for tp in tyres])
+    assert np.all(np.array(rears[0]) < np.array(rears[1]) - 0.001), rears
+
+
+def test_the_wheels_at_their_limit_take_the_force_innovation():
+    """Wet braking on the sport car with Table 2's generic tyre: the fronts cycle in ABS,
+    past their peak at the bottom of each cycle, where the force is what the tyre's
+    shape makes it and the generic curve grips more than the car's. The tyre states'
+    model noise grows with each wheel's elasticity in theta (force_model_limit_gain), so
+    the IMU's innovation goes to the wheels at their limit instead of also dragging the
+    rears, which still grip. While the fronts slip beyond 10 %, every wheel's error is at
+    least 1.5 % of its load smaller than with the gain at 0 (the control: 6.2-9.1 %),
+    and while all wheels grip (slip 1-5 %) it is no worse than the control's + 0.3 %."""
+    run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
+    rms = []
+    for gain in (FilterTuning().force_model_limit_gain, 0.0):
+        ests = run_estimator(run, tuning=FilterTuning(force_model_limit_gain=gain))[1]
+        tr = run.truth_at(np.array([e.stamp_ns for e in ests]) - run.t0_ns)
+        err = (np.array([e.fx for e in ests]) - tr[:, C['fx']]) / tr[:, C['fz']].mean(0)
+        slip = np.min(tr[:, C['kappa']], 1)
+        deep = (tr[:, 0] >= 1.0) & (slip < -0.1)
+        grip = (tr[:, 0] >= 1.0) & (slip > -0.05) & (slip < -0.01)
+        assert deep.sum() > 100 and grip.sum() > 100            # both happen, often
+        rms.append([np.sqrt(np.mean(err[m] ** 2, 0)) for m in (deep, grip)])
+    (deep, grip), (deep0, grip0) = rms
+    assert np.all(deep < deep0 - 0.015), (deep, deep0)
+    assert np.all(grip < grip0 + 0.003), (grip, grip0)
 
 
 def test_noise_split_is_the_constrained_gaussian_estimate():
