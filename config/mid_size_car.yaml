@@ -240,6 +240,13 @@ lugre_estimator:
       theta_elasticity_off: 0.5
       # [ADVANCED] Above this elasticity theta takes its full Kalman gain.
       theta_elasticity_on: 0.8
+      # [ADVANCED] With a fitted tyre (parameters other than Table 2's), theta also learns
+      # from the longitudinal forces' part of the elasticity above this: their shape is the
+      # car's own.
+      theta_elasticity_off_fitted: 0.3
+      # [ADVANCED] With a fitted tyre, theta takes its full gain above this longitudinal
+      # part of the elasticity.
+      theta_elasticity_on_fitted: 0.6
       # Divergence: when every IMU update is rejected by the gate for this long, s, the
       # filter has left the data and restarts its fast states (counted as
       # divergence_resets).

@@ -275,10 +275,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     rate at the front wheels), so with romano2023 the tyre states depend on r directly.
     Returns the force-weighted elasticity of the tyre forces' steady state with respect
     to theta, sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the
-    tyres, near 1 at their limit. It measures how much the data can say about theta.
+    tyres, near 1 at their limit. It measures how much the data can say about theta. And
+    the longitudinal forces' part of it (the same sum over their dFx_i only, over the
+    same denominator).
     """
     e_num = 0.0
     e_den = 1e-9
+    ex_num = 0.0                   # the longitudinal forces' part of e_num
     kxs, kys = x[14], x[15]
     TPn = TP
     TP = _scaled(TPn, kxs, kys)
@@ -404,6 +407,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         # with the IMU rate).
         e_num += e_th
         e_den += e_f
+        ex_num += abs(th * kx * dzx_th) / rx
         for col in range(17):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
@@ -459,7 +463,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     Q[14, 14] += TU[T_QK] * dt
     Q[15, 15] += TU[T_QK] * dt
     Q[16, 16] += TU[T_QBR] * dt
-    return e_num / e_den
+    return e_num / e_den, ex_num / e_den
 
 
 @njit(cache=True)
@@ -933,6 +937,7 @@ class LugreEstimator:
                                                   bool(self.tu.calibrate_wheel_radii))
         self.last_nis = math.nan
         self.elasticity = 0.0
+        self.elasticity_x = 0.0          # its longitudinal forces' part
         self._v_theta = self.tu.mu_reference_speed
         self._u_theta = 1.0
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
@@ -1269,9 +1274,9 @@ class LugreEstimator:
             self._u[0:4] = self._w[:, 0] + rate * age
         if self.spin_table is not None:
             self._camber_spins()
-        self.elasticity = _predict(kf.x, self._u_prev, self._u, dt, self.VP, self.TP,
-                                   self.TU, self._x1, self._F, self._Q, self._fz,
-                                   self._SA, self._TN, self._TD, self._PG)
+        self.elasticity, self.elasticity_x = _predict(
+            kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
+            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG)
         kf.x = self._x1.copy()
         self._clamp()
         # P = F P F^T + Q, theta's variance capped at its prior (its random walk never
@@ -1564,9 +1569,20 @@ class LugreEstimator:
     def _theta_weight(self) -> float:
         """Share of the Kalman gain theta takes: 0 in the tyres' linear range, where the
         forces hardly depend on theta and a tyre-shape mismatch would drag it; 1 where the
-        forces are elastic in theta (near the limit). Between, linear in the elasticity."""
+        forces are elastic in theta (near the limit). Between, linear in the elasticity.
+        With a fitted tyre (the car's own curves, not Table 2's generic ones) the
+        longitudinal forces' part of the elasticity opens it from lower on
+        (theta_elasticity_off_fitted, _on_fitted): their shape is the car's, and in a dry
+        ABS braking at 0.9 of the grip (elasticity 0.46-0.57) the generic gate had left
+        a theta learned high at the onset where it was (the touring car: +0.07). The
+        lateral forces keep the generic gate: the fitted combined-slip lateral curve is
+        further from the car's (a step steer's coverage fell to 0.35-0.62 when they did
+        not)."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
+        if not self.generic_tyre:
+            f0, f1 = self.tu.theta_elasticity_off_fitted, self.tu.theta_elasticity_on_fitted
+            w = max(w, min(max((self.elasticity_x - f0) / (f1 - f0), 0.0), 1.0))
         # Below theta_min_speed the slips are mostly sensor noise and the model works in
         # its static-friction regime, least like a tyre: the data do not move theta there.
         return w * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)

@@ -396,6 +396,14 @@ class FilterTuning:
                                      'the limit) the data do not move theta.', 0.0)
     theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
                                     'full Kalman gain.', 0.0, lo_open=True)
+    theta_elasticity_off_fitted: float = _f(0.3, '[ADVANCED] With a fitted tyre (parameters '
+                                            'other than Table 2\'s), theta also learns '
+                                            'from the longitudinal forces\' part of the '
+                                            'elasticity above this: their shape is the '
+                                            'car\'s own.', 0.0)
+    theta_elasticity_on_fitted: float = _f(0.6, '[ADVANCED] With a fitted tyre, theta '
+                                           'takes its full gain above this longitudinal '
+                                           'part of the elasticity.', 0.0, lo_open=True)
     divergence_time: float = _f(0.5, 'Divergence: when every IMU update is rejected by the '
                                 'gate for this long, s, the filter has left the data and '
                                 'restarts its fast states (counted as divergence_resets).',
@@ -523,6 +531,10 @@ class FilterTuning:
         if self.bias_trust_util_on >= self.bias_trust_util_off:
             raise ParameterError('estimator.bias_trust_util_on must be < '
                                  'estimator.bias_trust_util_off')
+        for off, on in (('theta_elasticity_off', 'theta_elasticity_on'),
+                        ('theta_elasticity_off_fitted', 'theta_elasticity_on_fitted')):
+            if getattr(self, off) >= getattr(self, on):
+                raise ParameterError(f'estimator.{off} must be < estimator.{on}')
 
 
 def validate(obj: Any, prefix: str) -> None:

@@ -114,9 +114,10 @@ def test_elasticity_is_the_steady_state_s_and_not_one_step_s(v, slip):
     assert 0.05 < expected < 1.0
     n = ekf.N_STATE
     for dt in (0.0025, 0.005, 0.02):
-        e = ekf._predict(x, u, u, dt, VP, TP, TU, np.empty(n), np.empty((n, n)),
-                         np.empty((n, n)), np.empty(4), *_spin_off())
+        e, e_x = ekf._predict(x, u, u, dt, VP, TP, TU, np.empty(n), np.empty((n, n)),
+                              np.empty((n, n)), np.empty(4), *_spin_off())
         assert e == pytest.approx(expected, rel=0.03, abs=0.01)
+        assert e_x == pytest.approx(e, rel=1e-6)      # straight: all of it longitudinal
 
 
 def test_imu_jacobian_matches_central_differences():
@@ -485,6 +486,25 @@ def test_mu_errs_low_when_working_hard(name, own):
     hard = _util_true(tr, mu_t) > 0.5
     mu = np.array([e.mu for e in ests])
     assert np.median((mu - mu_t)[hard]) <= 0.05
+
+
+def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():
+    """The touring car (a soft tyre none of the tuning saw, 60/40 brakes) in a dry ABS
+    braking with its own fitted tyre: at the onset theta is learned high (0.9 -> 1.2 in
+    60 ms, the rears at their limit while the loads are still moving), after which the
+    tyres work at 0.9 of the grip, 0.46-0.57 of the elasticity in the model's eyes. With
+    a fitted tyre the longitudinal forces' elasticity opens theta's gate from 0.3
+    (theta_elasticity_off_fitted), so the braking brings it back: while the tyres work
+    hard the median mu error is within issue 3's +0.05; with the generic gate (the
+    control) it is above +0.06."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['brake_dry'], car=car)
+    tp = fitted_tyre(sim.TOURING_TYRE)
+    generic = FilterTuning(theta_elasticity_off_fitted=FilterTuning().theta_elasticity_off,
+                           theta_elasticity_on_fitted=FilterTuning().theta_elasticity_on)
+    errs = [score(run, run_estimator(run, tyre=tp, tuning=tu)[1])['mu_err_hard']
+            for tu in (FilterTuning(), generic)]
+    assert errs[0] <= 0.05 and errs[1] > 0.06, errs
 
 
 @pytest.mark.parametrize('peak_at_kx', [True, False], ids=['peak_at_kx', 'control'])
