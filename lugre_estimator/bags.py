@@ -18,8 +18,41 @@ from mcap.writer import CompressionType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
 
+from .fastcdr import DECODERS as FAST_DECODERS
 from .fastcdr import ENCODERS as FAST_ENCODERS
 from .msgdefs import DEFINITIONS
+
+
+def _top_fields(text: str) -> list[str]:
+    """The top-level message's field lines of a ros2msg definition, comments and spacing
+    dropped (what fixes its CDR layout)."""
+    out = []
+    for line in text.split('\n=====')[0].splitlines():
+        line = line.split('#')[0].split()
+        if line:
+            out.append(' '.join(line))
+    return out
+
+
+class FastDecoderFactory(DecoderFactory):
+    """mcap_ros2's decoders, with the fixed-layout ones of lugre_estimator.fastcdr for the
+    input types whose schema is the standard ROS 2 definition; a message those cannot
+    read goes to the generic decoder, so that what decodes, and how, does not change."""
+
+    def decoder_for(self, message_encoding, schema):
+        generic = super().decoder_for(message_encoding, schema)
+        fast = FAST_DECODERS.get(schema.name) if schema is not None else None
+        if generic is None or fast is None or schema.encoding != 'ros2msg' or \
+                _top_fields(schema.data.decode(errors='replace')) != \
+                _top_fields(DEFINITIONS[schema.name]):
+            return generic
+
+        def decode(data):
+            try:
+                return fast(data)
+            except Exception:            # noqa: BLE001 - the generic decoder decides
+                return generic(data)
+        return decode
 
 
 def _qos(reliability: int, durability: int = 2, depth: int = 10) -> str:
@@ -135,7 +168,7 @@ def read_messages(path: str, topics=None, errors: list | None = None):
         n, last = 0, None
         try:
             with open(fpath, 'rb') as f:
-                reader = make_reader(f, decoder_factories=[DecoderFactory()])
+                reader = make_reader(f, decoder_factories=[FastDecoderFactory()])
                 it = reader.iter_decoded_messages(topics=topics, log_time_order=True)
                 for schema, channel, message, decoded in it:
                     n += 1
@@ -155,11 +188,13 @@ def read_messages_streaming(path: str, errors: list | None = None, progress=None
     ``progress(bytes_read, bytes_total)`` is called every 10000 messages when given."""
     from mcap.stream_reader import StreamReader
     from mcap.records import Channel, Message, Schema
-    factory = DecoderFactory()
     files = bag_files(path)
     total = sum(os.path.getsize(p) for p in files)
     done = 0
     for fpath in files:
+        # One factory per file: it caches decoders by schema id, and the files of a
+        # split bag number their schemas each in their own order.
+        factory = FastDecoderFactory()
         schemas, channels, decoders = {}, {}, {}
         n, last = 0, None
         try:

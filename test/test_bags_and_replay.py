@@ -45,6 +45,109 @@ def test_fast_encoders_are_byte_identical_to_mcap_ros2():
             assert fastcdr.ENCODERS[t](m) == ref
 
 
+def _fields(o):
+    """A decoded message as nested dicts and lists, whichever decoder made it."""
+    if isinstance(o, (list, tuple)):
+        return [_fields(v) for v in o]
+    if hasattr(o, '__dict__') or hasattr(o, '__slots__'):
+        names = [n for n in dir(o) if not n.startswith('_') and not callable(getattr(o, n))]
+        return {n: _fields(getattr(o, n)) for n in names}
+    return o
+
+
+def _input_cases(rng):
+    """Input messages with every layout case: strings of each length mod 4 (the padding
+    before the doubles), empty and short arrays, empty frames, NaN (ASCII: mcap_ros2's
+    encoder writes a string's length in characters, not bytes)."""
+    for k in range(40):
+        ns = int(rng.integers(0, 2 ** 31)) * 1_000_000_000 + int(rng.integers(0, 10 ** 9))
+        frame = ['', 'b', 'base_link', 'imu_link', 'x' * (k % 7)][k % 5]
+        names = [f'w{"_" * ((j + k) % 5)}{j}' for j in range(k % 6)]
+        arr = [list(rng.normal(0, 50, int(rng.integers(0, 6)))) for _ in range(3)]
+        if k % 9 == 0 and arr[1]:
+            arr[1][0] = float('nan')
+        yield 'sensor_msgs/msg/JointState', {
+            'header': {'stamp': convert.stamp_dict(ns), 'frame_id': frame}, 'name': names,
+            'position': arr[0], 'velocity': arr[1], 'effort': arr[2]}
+        v = list(rng.normal(0, 3, 37))
+        yield 'sensor_msgs/msg/Imu', {
+            'header': {'stamp': convert.stamp_dict(ns), 'frame_id': frame},
+            'orientation': dict(zip('xyzw', v[0:4])), 'orientation_covariance': v[4:13],
+            'angular_velocity': dict(zip('xyz', v[13:16])),
+            'angular_velocity_covariance': v[16:25],
+            'linear_acceleration': dict(zip('xyz', v[25:28])),
+            'linear_acceleration_covariance': v[28:37]}
+        yield 'geometry_msgs/msg/TwistStamped', {
+            'header': {'stamp': convert.stamp_dict(ns), 'frame_id': frame},
+            'twist': {'linear': dict(zip('xyz', v[0:3])), 'angular': dict(zip('xyz', v[3:6]))}}
+
+
+def test_fast_decoders_read_what_mcap_ros2_reads():
+    """The fixed-layout input decoders against mcap_ros2's generic one, field for field,
+    on every layout case and on the shipped bags; NaN compared as NaN."""
+    from mcap.records import Schema
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    from lugre_estimator.bags import FastDecoderFactory
+
+    def same(a, b):
+        a, b = _fields(a), _fields(b)
+        return repr(a) == repr(b)              # NaN == NaN in their repr, not in ==
+
+    generic, fast = DecoderFactory(), FastDecoderFactory()
+    schemas = {t: Schema(id=i + 1, name=t, encoding='ros2msg', data=DEFINITIONS[t].encode())
+               for i, t in enumerate(fastcdr.DECODERS)}     # mcap_ros2 caches by the id
+    n = 0
+    for t, m in _input_cases(np.random.default_rng(1)):
+        data = serialize_dynamic(t, DEFINITIONS[t])[t](m)
+        ref = generic.decoder_for('cdr', schemas[t])(data)
+        assert same(fastcdr.DECODERS[t](data), ref), t
+        assert same(fast.decoder_for('cdr', schemas[t])(data), ref)
+        n += 1
+    assert n == 120
+    for name in ('brake_wet', 'traction_low_speed'):
+        for _topic, _schema, _ns, msg in read_messages_streaming(f'{BAGS}/{name}.mcap'):
+            assert isinstance(msg, fastcdr.Fields)             # the fast path was taken
+    with open(f'{BAGS}/brake_wet.mcap', 'rb') as f:
+        ref = [d for _, _, _, d in make_reader(
+            f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
+    got = [m for _, _, _, m in read_messages(f'{BAGS}/brake_wet.mcap')]
+    assert len(got) == len(ref) > 2000 and all(same(a, b) for a, b in zip(got, ref))
+
+
+def test_fast_decoders_leave_what_they_cannot_read_to_mcap_ros2():
+    """A truncated message, a big-endian one and a type whose schema is not the standard
+    definition go to the generic decoder: the same exception or the same fields."""
+    from mcap.records import Schema
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    from lugre_estimator.bags import FastDecoderFactory
+
+    t = 'sensor_msgs/msg/JointState'
+    schema = Schema(id=1, name=t, encoding='ros2msg', data=DEFINITIONS[t].encode())
+    msg = next(m for tt, m in _input_cases(np.random.default_rng(2)) if tt == t)
+    msg['name'], msg['velocity'] = ['wheel_fl', 'wheel_fr'], [1.0, 2.0]
+    data = serialize_dynamic(t, DEFINITIONS[t])[t](msg)
+    generic = DecoderFactory().decoder_for('cdr', schema)
+    fast = FastDecoderFactory().decoder_for('cdr', schema)
+    for bad in (data[:len(data) - 5], data[:14]):
+        with pytest.raises(Exception) as want:
+            generic(bad)
+        with pytest.raises(want.type):
+            fast(bad)
+        with pytest.raises(Exception):
+            fastcdr.DECODERS[t](bad)         # it does not read past the end itself
+    with pytest.raises(ValueError):
+        fastcdr.DECODERS[t](b'\x00\x00' + data[2:])       # big-endian: not its case
+    custom = Schema(id=2, name=t, encoding='ros2msg',
+                    data=b'std_msgs/Header header\nstring[] name\nfloat64[] velocity\n'
+                         + DEFINITIONS[t].encode()[DEFINITIONS[t].index('\n====='):])
+    short = {'header': msg['header'], 'name': ['a'], 'velocity': [3.0]}
+    data = serialize_dynamic(t, custom.data.decode())[t](short)
+    got = FastDecoderFactory().decoder_for('cdr', custom)(data)
+    assert not isinstance(got, fastcdr.Fields) and list(got.velocity) == [3.0]
+
+
 def test_written_bag_reads_back_equal(tmp_path):
     path = str(tmp_path / 'w.mcap')
     msgs = [convert.wrench(1_000 + k, k % 4, k * 1.5, -k, 3000.0 + k, 0.25 * k) for k in range(50)]
@@ -172,6 +275,41 @@ def test_rosbag2_directory_and_parallel_output_dir(tmp_path, capsys):
     assert replay_main(inputs + ['--output-dir', str(outdir), '--jobs', '2', '--quiet']) == 0
     assert sorted(os.listdir(outdir)) == ['bagdir.mcap', 'step_steer.mcap']
     _check_interface(os.path.join(BAGS, 'step_steer.mcap'), str(outdir / 'step_steer.mcap'))
+
+
+def test_a_split_bag_whose_files_number_their_schemas_differently(tmp_path):
+    """rosbag2 numbers each file's schemas in the order it meets them: in a split bag
+    whose second file met the Vector3Stamped first, the ids of the two types swap. Each
+    file is decoded with its own schemas (one decoder factory for the whole bag, which
+    caches by id, read the second file's friction as wrenches and failed)."""
+    d = tmp_path / 'split'
+    d.mkdir()
+    wrenches = [('/w', 'geometry_msgs/msg/WrenchStamped', convert.wrench(k, 0, k, -k, 3e3, 1.0))
+                for k in range(1, 41)]
+    friction = [('/f', 'geometry_msgs/msg/Vector3Stamped', convert.friction(k, 0.5, 0.1, 0.2))
+                for k in range(1, 41)]
+    halves = [wrenches[:20] + friction[:20], friction[20:] + wrenches[20:]]
+    for k, part in enumerate(halves):
+        with BagWriter(str(d / f'split_{k}.mcap')) as w:
+            for topic, t, m in part:
+                w.write(topic, t, m, convert.stamp_ns(_HeaderView(m["header"])))
+    (d / 'metadata.yaml').write_text(yaml.safe_dump({'rosbag2_bagfile_information': {
+        'storage_identifier': 'mcap', 'relative_file_paths': ['split_0.mcap',
+                                                              'split_1.mcap']}}))
+    errors = []
+    got = list(read_messages_streaming(str(d), errors))
+    assert not errors and len(got) == 80
+    for topic, t, _ns, m in got:
+        assert hasattr(m, 'vector' if topic == '/f' else 'wrench')
+        assert t == ('geometry_msgs/msg/Vector3Stamped' if topic == '/f'
+                     else 'geometry_msgs/msg/WrenchStamped')
+
+
+class _HeaderView:
+    """A header dict seen as the attributes convert.stamp_ns reads."""
+
+    def __init__(self, header):
+        self.stamp = type('Stamp', (), header['stamp'])
 
 
 def test_bad_parameters_and_inputs_exit_2(tmp_path, capsys):
