@@ -547,6 +547,41 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
 
 
 @njit(cache=True)
+def _count_frozen(omega, raw, same_count, limit):
+    """LugreEstimator._frozen_wheels' count, in place: a wheel whose value repeats bit
+    for bit while at least two others changed counts up, one that repeats while fewer
+    changed keeps its count, one that changed restarts it; raw takes the new values.
+    Returns which wheels have repeated ``limit`` times."""
+    changed = 0
+    for i in range(4):
+        if omega[i] != raw[i]:
+            changed += 1
+    out = np.zeros(4, dtype=np.bool_)
+    for i in range(4):
+        if omega[i] == raw[i]:
+            if changed >= 2:
+                same_count[i] += 1
+        else:
+            same_count[i] = 0
+        raw[i] = omega[i]
+        out[i] = same_count[i] >= limit
+    return out
+
+
+@njit(cache=True)
+def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
+    """The IMU update's model (_imu_model, into hx, H, fz, fw), its innovation y, its
+    covariance S = H P H^T + R, the gain P H^T S^-1 and the NIS y^T S^-1 y."""
+    _imu_model(x, u, VP, TP, hx, H, fz, fw)
+    PHT = P @ H.T
+    S = H @ PHT + R
+    SI = _inv3(S)
+    y = np.empty(3)
+    y[0], y[1], y[2] = ax - hx[0], ay - hx[1], yaw_rate - hx[2]
+    return S, y, PHT @ SI, float(np.dot(np.dot(y, SI), y))
+
+
+@njit(cache=True)
 def _inv3(S):
     """Inverse of a 3x3 matrix (the IMU innovation covariance), by cofactors."""
     a, b, c = S[0, 0], S[0, 1], S[0, 2]
@@ -1001,11 +1036,7 @@ class LugreEstimator:
         if self._w_raw is None:
             self._w_raw = omega.copy()
             return np.zeros(4, dtype=bool)
-        same = omega == self._w_raw
-        self._w_raw = omega.copy()
-        moving = np.count_nonzero(~same) >= 2
-        self._w_same = np.where(same & moving, self._w_same + 1, np.where(same, self._w_same, 0))
-        return self._w_same >= WHEEL_FROZEN_MESSAGES
+        return _count_frozen(omega, self._w_raw, self._w_same, WHEEL_FROZEN_MESSAGES)
 
     def _replace_frozen(self, omega, frozen) -> np.ndarray:
         """A frozen wheel's speed replaced by its axle partner's, moved to its own
@@ -1365,14 +1396,9 @@ class LugreEstimator:
                               2.0 * math.pi * self.tu.load_transfer_freq,
                               self.tu.load_transfer_damping)
         u_try[5:7] = share * lt_new[:, 0] + (1.0 - share) * acc_new
-        _imu_model(kf.x, u_try, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
-        z = np.array([ax, ay, yaw_rate])
         H, hx = self._H, self._hx
-        PHT = kf.P @ H.T
-        S = H @ PHT + self._R_imu
-        SI = _inv3(S)
-        y = z - hx
-        nis = float(y @ SI @ y)
+        S, y, Kg, nis = _imu_innovation(kf.x, u_try, self.VP, self.TP, np.ascontiguousarray(
+            kf.P), self._R_imu, ax, ay, yaw_rate, hx, H, self._fz, self._fw)
         self.last_nis = nis
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
@@ -1409,7 +1435,7 @@ class LugreEstimator:
             self._u_prev[5:7] = u_try[5:7]
             self._u[7:9] = self._u_prev[7:9] = (ax, ay)    # the next interval holds it
             self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
-                         PHT @ SI)
+                         Kg)
             self.counters.imu_updates += 1
             self._torque_update()
         self._theta_lower_bound()
