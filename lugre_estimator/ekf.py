@@ -748,6 +748,13 @@ def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
 
 
 @njit(cache=True)
+def _innovation_gain(P, H, rdiag, y):
+    """_innovation and _kalman_gain in one call: S, the NIS and K = P H^T S^-1 (C order)."""
+    S, nis = _innovation(P, H, rdiag, y)
+    return S, nis, np.ascontiguousarray(_kalman_gain(P, H, S))
+
+
+@njit(cache=True)
 def _kalman_gain(P, H, S):
     """K = P H^T S^-1 of a small measurement."""
     return np.linalg.solve(S, np.ascontiguousarray((P @ H.T).T)).T
@@ -1115,12 +1122,12 @@ class LugreEstimator:
                           J, r, self.tu.torque_rel_std, self.tu.torque_abs_std,
                           self.tu.torque_wdot_rel, y, H, rd)
         P = np.ascontiguousarray(self.kf.P)
-        S, nis = _innovation(P, H, rd, y)
+        S, nis, Kg = _innovation_gain(P, H, rd, y)
         if free_roll and math.isfinite(nis) and nis > self.tu.torque_gate_nis:
             # T = 0 is no sensor that can fail: a large innovation is the tyre states'
             # drift, to be pulled back, not rejected; only its weight is lowered (Huber).
             rd = rd * (nis / self.tu.torque_gate_nis)
-            S, _ = _innovation(P, H, rd, y)
+            S, _, Kg = _innovation_gain(P, H, rd, y)
         elif not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
             self.counters.torque_rejected_gate += 1
             return
@@ -1136,7 +1143,6 @@ class LugreEstimator:
         # stiffness scale moved by it took the driven wheels' force with it (with the
         # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
         # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
-        Kg = np.ascontiguousarray(_kalman_gain(P, H, S))
         Kg[_FREE_FIXED if free_roll else _TORQUE_FIXED, :] = 0.0
         self._update(y, H, S, np.diag(rd), self._theta_weight(), self._stiffness_weights(), Kg)
         self.counters.torque_updates += 1
@@ -1158,10 +1164,9 @@ class LugreEstimator:
         _free_roll_rows(self.kf.x, self._u, self.VP, self.TU, np.asarray(on, dtype=np.int64),
                         rel, y, H, var)
         P = np.ascontiguousarray(self.kf.P)
-        S, nis = _innovation(P, H, var, y)
+        S, nis, Kg = _innovation_gain(P, H, var, y)
         if not math.isfinite(nis) or nis > self.tu.gate_nis:
             return
-        Kg = np.ascontiguousarray(_kalman_gain(P, H, S))
         Kg[_LATERAL, :] = 0.0
         self._update(y, H, S, np.diag(var), self._theta_weight(), self._stiffness_weights(), Kg)
 
