@@ -321,12 +321,21 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         ez = 1e-7
         ev = 1e-5
         et = 1e-5
-        a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        dzx_zx, dzy_zx = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
+        if SA[0] < 0.5:
+            # velenis2005: the step is linear in z with rates free of it, z1 = z e^(-a h)
+            # + ..., so these derivatives are exact (the central differences below gave
+            # them to rounding, at four steps' cost).
+            cxr, cyr = K.c0(vrx1, vry1, thi, TP)
+            axr, ayr, _ = K.rates(cxr, cyr, wr1, TP)
+            dzx_zx, dzy_zx = math.exp(-axr * dt), 0.0
+            dzx_zy, dzy_zy = 0.0, math.exp(-ayr * dt)
+        else:
+            a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            dzx_zx, dzy_zx = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
+            a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
         a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
         dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
