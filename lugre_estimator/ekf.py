@@ -1153,7 +1153,7 @@ class LugreEstimator:
         # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
         # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
         Kg[_FREE_FIXED if free_roll else _TORQUE_FIXED, :] = 0.0
-        self._update(y, H, S, np.diag(rd), self._theta_weight(), self._stiffness_weights(), Kg)
+        self._update(y, H, S, np.diag(rd), *self._gain_weights(), Kg)
         self.counters.torque_updates += 1
         if free_roll:
             self._free_roll_speed(on)
@@ -1177,7 +1177,7 @@ class LugreEstimator:
         if not math.isfinite(nis) or nis > self.tu.gate_nis:
             return
         Kg[_LATERAL, :] = 0.0
-        self._update(y, H, S, np.diag(var), self._theta_weight(), self._stiffness_weights(), Kg)
+        self._update(y, H, S, np.diag(var), *self._gain_weights(), Kg)
 
     @property
     def driven_wheels(self) -> str:
@@ -1448,8 +1448,7 @@ class LugreEstimator:
             self._u[5:7] = u_try[5:7]
             self._u_prev[5:7] = u_try[5:7]
             self._u[7:9] = self._u_prev[7:9] = (ax, ay)    # the next interval holds it
-            self._update(y, H, S, self._R_imu, self._theta_weight(), self._stiffness_weights(),
-                         Kg)
+            self._update(y, H, S, self._R_imu, *self._gain_weights(), Kg)
             self.counters.imu_updates += 1
             self._torque_update()
         self._theta_lower_bound()
@@ -1580,7 +1579,7 @@ class LugreEstimator:
         H = np.zeros((1, N_STATE))
         H[0, VX] = 1.0
         self._update(np.array([dy]), H, np.array([[s]]), np.array([[std * std]]),
-                     self._theta_weight(), self._stiffness_weights())
+                     *self._gain_weights())
         self.counters.slip_constraint += 1
 
     def _braking_bound(self) -> None:
@@ -1627,7 +1626,12 @@ class LugreEstimator:
         # its static-friction regime, least like a tyre: the data do not move theta there.
         return w * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)
 
-    def _stiffness_weights(self):
+    def _gain_weights(self):
+        """(theta's weight, the stiffness scales' weights) for an update."""
+        tw = self._theta_weight()
+        return tw, self._stiffness_weights(tw)
+
+    def _stiffness_weights(self, theta_weight: float | None = None):
         """Shares of the gain the stiffness scales take, from the force the IMU shows in
         each direction: with little force, slip noise would bias a stiffness fitted to
         it low (regression dilution), so k moves only once |a|/g is well above it."""
@@ -1639,7 +1643,8 @@ class LugreEstimator:
         # force: while the fronts cycle in ABS, the rears at 2 % slip still tell it
         # (sport car, wet braking: the rears' Fx 5.7 -> 5.4 % of their load; own tyre
         # 4.4 -> 3.9 %).
-        lin = max(1.0 - self._theta_weight(), 1.0 - self.elasticity)
+        tw = self._theta_weight() if theta_weight is None else theta_weight
+        lin = max(1.0 - tw, 1.0 - self.elasticity)
         return min(max(wx, 0.0), 1.0) * lin, min(max(wy, 0.0), 1.0) * lin
 
     def _vx_weight(self) -> float:

@@ -236,10 +236,10 @@ def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
     tyres = (fitted_tyre(sim.SPORT_TYRE), None)
     rears = [[score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:] for tp in tyres]]
 
-    def control(self):
+    def control(self, theta_weight=None):
         lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
         w = [min(max((abs(a) / V.G - lo) / (hi - lo), 0.0), 1.0) for a in self._acc_f]
-        lin = 1.0 - self._theta_weight()
+        lin = 1.0 - (self._theta_weight() if theta_weight is None else theta_weight)
         return w[0] * lin, w[1] * lin
 
     monkeypatch.setattr(ekf.LugreEstimator, '_stiffness_weights', control)
