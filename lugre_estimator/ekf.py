@@ -384,7 +384,8 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         kx, ky = fzi * TP[K.S0X], fzi * TP[K.S0Y]
         rx = max(1.0 - dzx_zx, ELAST_RELAX_MIN)
         ry = max(1.0 - dzy_zy, ELAST_RELAX_MIN)
-        e_th = abs(th * kx * dzx_th) / rx + abs(th * ky * dzy_th) / ry
+        e_thx = abs(th * kx * dzx_th) / rx
+        e_th = e_thx + abs(th * ky * dzy_th) / ry
         e_f = abs(kx * zx1) + abs(ky * zy1)
         e_i, e_off = min(e_th / max(e_f, 1e-9), 1.0), TU[T_EOFF]
         qlim = 1.0 + TU[T_QLIM] * max(e_i - e_off, 0.0) / (1.0 - e_off)
@@ -416,7 +417,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         # with the IMU rate).
         e_num += e_th
         e_den += e_f
-        ex_num += abs(th * kx * dzx_th) / rx
+        ex_num += e_thx
         for col in range(17):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
@@ -1686,7 +1687,8 @@ class LugreEstimator:
     def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0), Kg=None):
         """EKF update in Joseph form (as filterpy writes it), valid for any gain: the rows
         of theta and of the stiffness scales are scaled by their weights (a Schmidt-style
-        consider update: their uncertainty still enters every other state's gain)."""
+        consider update: their uncertainty still enters every other state's gain). A
+        given gain Kg is scaled in place: every caller passes one made for this update."""
         kf = self.kf
         if Kg is None:
             Kg = np.linalg.solve(S, (kf.P @ H.T).T).T
@@ -1700,7 +1702,7 @@ class LugreEstimator:
         stale = self._steering_age() > 0.1 or (
             self._steer_recovered is not None and self._t_ns is not None
             and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
-        Kg = np.array(Kg, dtype=float, order='C')       # the caller's gain stays as it was
+        Kg = np.ascontiguousarray(Kg, dtype=float)       # scaled in place: a fresh gain
         y = np.asarray(y, dtype=float)
         _apply_update(kf.x, kf.P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm), y,
                       theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w, bx, by,

@@ -53,13 +53,14 @@ ENCODERS = {
 # ---- decoders -------------------------------------------------------------------------
 #
 # The estimator's inputs arrive at 350-500 messages a second; mcap_ros2's generic decoder
-# walks the definition for each (~100 us in pure Python, a third of a replay's time).
+# walks the definition for each (18 us a message on this machine, 7 us here: a replay
+# of braking in a turn 17-18x -> 19-20x real time, same runs).
 # These read the fixed layouts of the input types with struct.unpack_from, into plain
 # objects with the same attribute names (header.stamp.sec, name, velocity, ...), and
 # follow its reader's rules: little-endian CDR only (encapsulation 0x0001; anything else
 # is left to the generic decoder), alignment from the start of the payload, a string's
 # length counting its terminating NUL (0 or 1 for an empty string), a sequence of
-# doubles aligned to 8 only when it is not empty. ``test_bags.py`` checks them field for
+# doubles aligned to 8 only when it is not empty. ``test_bags_and_replay.py`` checks them field for
 # field against mcap_ros2's decoder, and a malformed message against it too: a decoder
 # here that cannot read a message raises, and bags.FastDecoderFactory then hands that
 # message to the generic decoder, so that what is accepted or rejected does not change.
