@@ -228,8 +228,8 @@ def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
     2 % slip. The stiffness scale learns in the share of the force its linear range
     carries (1 - elasticity), not only where theta does not: both rears' errors are at
     least 0.1 % of their load smaller than with the control (the stiffness weighted by
-    1 - theta's weight alone), with the car's own tyre (3.7 and 3.9 % against 3.8 and
-    4.1 %) and with Table 2's (4.5 and 4.7 % against 4.6 and 4.9 %). It was 0.5 % on the
+    1 - theta's weight alone), with the car's own tyre (3.8 and 4.0 % against 4.0 and
+    4.2 %) and with Table 2's (4.5 and 4.7 % against 4.6 and 4.9 %). It was 0.5 % on the
     own tyre's worst rear before the tyre states' model noise grew at the limit
     (force_model_limit_gain), which keeps the IMU's innovations off the rears too."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
