@@ -24,6 +24,7 @@ N_PACKED = 20
 U_SERIES = 0.5
 F3_C = np.array([(-1.0) ** j / math.factorial(j + 3) for j in range(14)])
 R_C = np.array([(m + 2) * (-1.0) ** m / math.factorial(m + 4) for m in range(14)])
+F3P_C = np.array([(-1.0) ** (j + 1) * (j + 1) / math.factorial(j + 4) for j in range(14)])
 
 
 def pack(tp, shape) -> np.ndarray:
@@ -54,6 +55,19 @@ def f3(u):
 
 
 @njit(cache=True)
+def f3p(u):
+    """f3'(u) = (u - 1 + e^-u) / u^3 - 3 f3(u) / u, u >= 0; f3'(0) = -1/24."""
+    if u < U_SERIES:
+        s = F3P_C[13]
+        for j in range(12, -1, -1):
+            s = s * u + F3P_C[j]
+        return s
+    iu = 1.0 / u
+    f = iu * (iu * (iu * (1.0 - math.exp(-u)) - 1.0) + 0.5)
+    return iu * iu * iu * (u - 1.0 + math.exp(-u)) - 3.0 * f * iu
+
+
+@njit(cache=True)
 def r_fun(u):
     """(f3(0) - f3(u)) / u - f3'(u), u >= 0; r(0) = 1/12, r(u) ~ 1/(6u)."""
     if u < U_SERIES:
@@ -74,6 +88,14 @@ def phi1(u):
     if u < 1e-8:
         return 1.0 - 0.5 * u
     return -math.expm1(-u) / u
+
+
+@njit(cache=True)
+def phi1p(u):
+    """phi1'(u) = (u e^-u - 1 + e^-u) / u^2, u >= 0; phi1'(0) = -1/2."""
+    if u < 1e-3:
+        return -0.5 + u * (1.0 / 3.0 + u * (-0.125 + u / 30.0))
+    return (u * math.exp(-u) + math.expm1(-u)) / (u * u)
 
 
 @njit(cache=True)
@@ -127,6 +149,52 @@ def rates(cx, cy, wr, P):
     xx, xy = cx / wr, cy / wr
     s3y = _s3(xy, P)
     return wr / _s3(xx, P), wr / s3y, wr * (P[G] + s3y) / _s4(xy, P)
+
+
+@njit(cache=True)
+def _s3p(x, P):
+    """d _s3 / d x."""
+    s = 0.0
+    for k in range(3):
+        p = P[P1 + k]
+        s += P[C1 + k] * p * p * p * p * f3p(x * p)
+    return s
+
+
+@njit(cache=True)
+def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
+    """Derivatives of :func:`step`'s (zbar_x, zbar_y) over h for frozen inputs:
+    (dzx1/dzx, dzy1/dzy, dzx1/dvrx, dzy1/dvrx, dzx1/dvry, dzy1/dvry, cx dzx1/dcx,
+    cy dzy1/dcy). The step is z1 = z e^(-a h) + v h phi1(a h), a_x a function of C0x alone
+    and a_y of C0y (rates); C0 is proportional to sigma_0 and to 1/theta (27), so the last
+    two give the derivatives in the stiffness scales (times 1/k) and in theta (times
+    -1/theta). C0's own derivatives in the relative velocity are central differences
+    (its Stribeck term has no simple closed form at all angles); the rest is exact.
+    Cross terms are nil: zbar_y does not depend on zbar_x, nor on C0x."""
+    cx, cy = c0(vrx, vry, theta, P)
+    ax, ay, _ = rates(cx, cy, wr, P)
+    cmax = cx if cx > cy else cy
+    if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
+        sx = sy = 1.0                               # a = C0 (rates)
+    else:
+        # a = |wr| / S3(C0 / |wr|): da/dC0 = -S3'(x) / S3(x)^2
+        xx, xy = cx / wr, cy / wr
+        s3x, s3y = _s3(xx, P), _s3(xy, P)
+        sx = -_s3p(xx, P) / (s3x * s3x)
+        sy = -_s3p(xy, P) / (s3y * s3y)
+    ux, uy = ax * h, ay * h
+    ex, ey = math.exp(-ux), math.exp(-uy)
+    gx = (-h * zx * ex + vrx * h * h * phi1p(ux)) * sx      # d zx1 / d C0x
+    gy = (-h * zy * ey + vry * h * h * phi1p(uy)) * sy
+    ev = 1e-5
+    cxp, cyp = c0(vrx + ev, vry, theta, P)
+    cxm, cym = c0(vrx - ev, vry, theta, P)
+    dcx_vx, dcy_vx = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
+    cxp, cyp = c0(vrx, vry + ev, theta, P)
+    cxm, cym = c0(vrx, vry - ev, theta, P)
+    dcx_vy, dcy_vy = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
+    return (ex, ey, gx * dcx_vx + h * phi1(ux), gy * dcy_vx, gx * dcx_vy,
+            gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy)
 
 
 @njit(cache=True)

@@ -286,8 +286,10 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     TPn = TP
     TP = _scaled(TPn, kxs, kys)
     ek = 1e-5
-    TPxp, TPxm = _scaled(TPn, kxs + ek, kys), _scaled(TPn, kxs - ek, kys)
-    TPyp, TPym = _scaled(TPn, kxs, kys + ek), _scaled(TPn, kxs, kys - ek)
+    TPxp = TPxm = TPyp = TPym = TP
+    if SA[0] > 0.5:                # romano2023: the stiffness derivatives are differences
+        TPxp, TPxm = _scaled(TPn, kxs + ek, kys), _scaled(TPn, kxs - ek, kys)
+        TPyp, TPym = _scaled(TPn, kxs, kys + ek), _scaled(TPn, kxs, kys - ek)
     V.k_normal_loads(u1[5], u1[6], VP, fz)
     vx, vy, r, th = x[0], x[1], x[2], x[11]
     m = VP[V.M]
@@ -317,18 +319,23 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
                                   SA, TN, TD, pg, yw)
         x_out[3 + i] = zx1
         x_out[7 + i] = zy1
-        # Central differences of the frozen-input step at the newest input.
+        # Derivatives of the frozen-input step at the newest input.
         ez = 1e-7
         ev = 1e-5
         et = 1e-5
+        dzx_r = dzy_r = 0.0
         if SA[0] < 0.5:
             # velenis2005: the step is linear in z with rates free of it, z1 = z e^(-a h)
-            # + ..., so these derivatives are exact (the central differences below gave
-            # them to rounding, at four steps' cost).
-            cxr, cyr = K.c0(vrx1, vry1, thi, TP)
-            axr, ayr, _ = K.rates(cxr, cyr, wr1, TP)
-            dzx_zx, dzy_zx = math.exp(-axr * dt), 0.0
-            dzx_zy, dzy_zy = 0.0, math.exp(-ayr * dt)
+            # + v h phi1(a h), a_x a function of C0x alone, and C0 is proportional to
+            # sigma_0 and to 1/theta: every derivative but C0's in the relative velocity
+            # is exact (K.step_jacobian). The central differences of the step below gave
+            # the same to 1e-6 at ten steps' cost (a sixth of the filter cycle).
+            (dzx_zx, dzy_zy, dzx_vx, dzy_vx, dzx_vy, dzy_vy, gcx,
+             gcy) = K.step_jacobian(zx, zy, vrx1, vry1, wr1, dt, thi, TP)
+            dzy_zx = dzx_zy = 0.0
+            dzx_th, dzy_th = -lf * gcx / thi, -lf * gcy / thi
+            dzx_kx, dzy_kx = gcx / kxs, 0.0
+            dzx_ky, dzy_ky = 0.0, gcy / kys
         else:
             a = SK.step(zx + ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
             b = SK.step(zx - ez, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
@@ -336,23 +343,21 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             a = SK.step(zx, zy + ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
             b = SK.step(zx, zy - ez, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
             dzx_zy, dzy_zy = (a[0] - b[0]) / (2 * ez), (a[1] - b[1]) / (2 * ez)
-        a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = SK.step(zx, zy, vrx1, vry1 + ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1 - ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
-        dzx_vy, dzy_vy = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi - et, TP, SA, TN, TD, pg, yw)
-        dzx_th, dzy_th = lf * (a[0] - b[0]) / (2 * et), lf * (a[1] - b[1]) / (2 * et)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxp, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxm, SA, TN, TD, pg, yw)
-        dzx_kx, dzy_kx = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
-        a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPyp, SA, TN, TD, pg, yw)
-        b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPym, SA, TN, TD, pg, yw)
-        dzx_ky, dzy_ky = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
-        dzx_r = dzy_r = 0.0
-        if SA[0] > 0.5:
+            a = SK.step(zx, zy, vrx1 + ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy, vrx1 - ev, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            dzx_vx, dzy_vx = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
+            a = SK.step(zx, zy, vrx1, vry1 + ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy, vrx1, vry1 - ev, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+            dzx_vy, dzy_vy = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
+            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi - et, TP, SA, TN, TD, pg, yw)
+            dzx_th, dzy_th = lf * (a[0] - b[0]) / (2 * et), lf * (a[1] - b[1]) / (2 * et)
+            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxp, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxm, SA, TN, TD, pg, yw)
+            dzx_kx, dzy_kx = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
+            a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPyp, SA, TN, TD, pg, yw)
+            b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPym, SA, TN, TD, pg, yw)
+            dzx_ky, dzy_ky = (a[0] - b[0]) / (2 * ek), (a[1] - b[1]) / (2 * ek)
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw + ev)
             b = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw - ev)
             dzx_r, dzy_r = (a[0] - b[0]) / (2 * ev), (a[1] - b[1]) / (2 * ev)
@@ -772,7 +777,7 @@ def _kalman_gain(P, H, S):
 
 @njit(cache=True)
 def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
-    """Rows of the free-rolling wheels' speed measurement (see _free_roll_speed)."""
+    """Rows of the free-rolling wheels' speed measurement (see _torque_update)."""
     v = abs(x[0])
     for row in range(on.size):
         i = on[row]
@@ -783,6 +788,55 @@ def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
         y[row] = u[i] * VP[V.RW] - vwx
         H[row, 0], H[row, 1], H[row, 2] = c, s, xw * s - yw * c
         var[row] = (TU[T_SWI + i] * VP[V.RW]) ** 2 + (rel * v) ** 2
+
+
+@njit(cache=True)
+def _ramp(v, v_full):
+    """_speed_ramp, compiled."""
+    if v_full <= 0:
+        return 1.0
+    return min(max((abs(v) - 0.5 * v_full) / (0.5 * v_full), 0.0), 1.0)
+
+
+@njit(cache=True)
+def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r, rel, abs_,
+                  wrel, gate, free_roll, fixed, free_rel, lateral, gate_speed, tw_e, v_theta,
+                  wkx, wky, elasticity, bx, by, stale, theta_min, theta_max, bias_max):
+    """The wheels' own force measurement and, when they roll free, their speeds, in one
+    call (see LugreEstimator._torque_update; the same arithmetic as two steps through
+    LugreEstimator._update). Returns (0 gated, 1 the force update, 2
+    the speed update too; y, S, K of the last update applied)."""
+    n = on.size
+    _imu_model(x, u, VP, TP, hx, Hi, fz, fw)
+    y, H, rd = np.empty(n), np.zeros((n, x.size)), np.empty(n)
+    _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, y, H, rd)
+    S, nis, Kg = _innovation_gain(P, H, rd, y)
+    if free_roll and math.isfinite(nis) and nis > gate:
+        # T = 0 is no sensor that can fail: a large innovation is lowered in weight (Huber).
+        rd = rd * (nis / gate)
+        S, _, Kg = _innovation_gain(P, H, rd, y)
+    elif not math.isfinite(nis) or nis > gate:
+        return 0, y, S, Kg
+    for k in fixed:
+        Kg[k, :] = 0.0
+    tw = tw_e * _ramp(x[0], v_theta)
+    lin = max(1.0 - tw, 1.0 - elasticity)
+    _apply_update(x, P, Kg, H, np.diag(rd), y, tw, wkx * lin, wky * lin, -1.0, bx, by,
+                  stale, theta_min, theta_max, bias_max)
+    if not free_roll or free_rel <= 0.0:
+        return 1, y, S, Kg
+    y2, H2, var = np.empty(n), np.zeros((n, x.size)), np.empty(n)
+    _free_roll_rows(x, u, VP, TU, on, free_rel, y2, H2, var)
+    S2, nis2, K2 = _innovation_gain(P, H2, var, y2)
+    if not math.isfinite(nis2) or nis2 > gate_speed:
+        return 1, y, S, Kg
+    for k in lateral:
+        K2[k, :] = 0.0
+    tw = tw_e * _ramp(x[0], v_theta)
+    lin = max(1.0 - tw, 1.0 - elasticity)
+    _apply_update(x, P, K2, H2, np.diag(var), y2, tw, wkx * lin, wky * lin, -1.0, bx, by,
+                  stale, theta_min, theta_max, bias_max)
+    return 2, y2, S2, K2
 
 
 @njit(cache=True)
@@ -1117,29 +1171,11 @@ class LugreEstimator:
             free_roll = True
         else:
             return
-        x = self.kf.x
         r, J = self.vp.wheel_radius, self.vp.wheel_inertia
         # Only turning wheels: on a stopped or locked wheel the brake holds with whatever
         # torque it takes, not the one it was asked for, and J w' = T - r Fx says nothing.
         on = [i for i in wheels if abs(self._u[i]) * r > self.tu.torque_min_speed]
         if not on:
-            return
-        _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
-        n = len(on)
-        y, H, rd = np.empty(n), np.zeros((n, N_STATE)), np.empty(n)
-        _wheel_force_rows(x, self.TP, self._fz, self._fw, self._w, self._wP,
-                          np.asarray(on, dtype=np.int64), np.asarray(torques, dtype=float),
-                          J, r, self.tu.torque_rel_std, self.tu.torque_abs_std,
-                          self.tu.torque_wdot_rel, y, H, rd)
-        P = np.ascontiguousarray(self.kf.P)
-        S, nis, Kg = _innovation_gain(P, H, rd, y)
-        if free_roll and math.isfinite(nis) and nis > self.tu.torque_gate_nis:
-            # T = 0 is no sensor that can fail: a large innovation is the tyre states'
-            # drift, to be pulled back, not rejected; only its weight is lowered (Huber).
-            rd = rd * (nis / self.tu.torque_gate_nis)
-            S, _, Kg = _innovation_gain(P, H, rd, y)
-        elif not math.isfinite(nis) or nis > self.tu.torque_gate_nis:
-            self.counters.torque_rejected_gate += 1
             return
         # The split between the wheels: the update moves their longitudinal tyre states
         # and the stiffness scale only. Through their correlations it also moved the
@@ -1153,32 +1189,30 @@ class LugreEstimator:
         # stiffness scale moved by it took the driven wheels' force with it (with the
         # free wheels' speeds measured, a rear-drive sport car on its own tyre: k_x at
         # its 0.4 floor, 8.8 % of Fz on the rears, 4.0 % without).
-        Kg[_FREE_FIXED if free_roll else _TORQUE_FIXED, :] = 0.0
-        self._update(y, H, S, np.diag(rd), *self._gain_weights(), Kg)
+        # The free-rolling wheels' speeds are a measurement of the body's motion too: each
+        # turns at the speed of its centre along its heading, v_wx(vx, vy, r, delta) =
+        # omega r, within its pre-filtered sensor noise and free_roll_speed_std of vx (its
+        # rolling radius, the slip of its rolling resistance); gated by gate_nis. It moves
+        # vx and the longitudinal states, not the lateral ones: what a speed along the car
+        # says about those, through their correlations with vx, is noise. Both updates run
+        # in one compiled call (_wheel_update).
+        wkx, wky = self._stiffness_accel()
+        bx, by = self._bias_weights()
+        tu = self.tu
+        status, y, S, Kg = _wheel_update(
+            self.kf.x, self.kf.P, self._u, self.VP, self.TP, self.TU, self._hx, self._H,
+            self._fz, self._fw, self._w, self._wP, np.asarray(on, dtype=np.int64),
+            np.asarray(torques, dtype=float), J, r, tu.torque_rel_std, tu.torque_abs_std,
+            tu.torque_wdot_rel, tu.torque_gate_nis, free_roll,
+            _FREE_FIXED if free_roll else _TORQUE_FIXED, tu.free_roll_speed_std, _LATERAL,
+            tu.gate_nis, self._theta_gate(), tu.theta_min_speed, wkx, wky,
+            float(self.elasticity), bx, by, self._learning_stale(), tu.theta_min,
+            tu.theta_max, tu.accel_bias_max)
+        if status == 0:
+            self.counters.torque_rejected_gate += 1
+            return
+        self.kf.y, self.kf.S, self.kf.K = y, S, Kg
         self.counters.torque_updates += 1
-        if free_roll:
-            self._free_roll_speed(on)
-
-    def _free_roll_speed(self, on) -> None:
-        """The free-rolling wheels' speeds as a measurement of the body's motion: each
-        turns at the speed of its centre along its heading, v_wx(vx, vy, r, delta) =
-        omega r, within its pre-filtered sensor noise and free_roll_speed_std of vx (its
-        rolling radius, the slip of its rolling resistance). Gated by gate_nis. It moves
-        vx and the longitudinal states, not the lateral ones: what a speed along the car
-        says about those, through their correlations with vx, is noise."""
-        rel = self.tu.free_roll_speed_std
-        if rel <= 0.0:
-            return
-        n = len(on)
-        y, H, var = np.empty(n), np.zeros((n, N_STATE)), np.empty(n)
-        _free_roll_rows(self.kf.x, self._u, self.VP, self.TU, np.asarray(on, dtype=np.int64),
-                        rel, y, H, var)
-        P = np.ascontiguousarray(self.kf.P)
-        S, nis, Kg = _innovation_gain(P, H, var, y)
-        if not math.isfinite(nis) or nis > self.tu.gate_nis:
-            return
-        Kg[_LATERAL, :] = 0.0
-        self._update(y, H, S, np.diag(var), *self._gain_weights(), Kg)
 
     @property
     def driven_wheels(self) -> str:
@@ -1618,14 +1652,18 @@ class LugreEstimator:
         lateral forces keep the generic gate: the fitted combined-slip lateral curve is
         further from the car's (a step steer's coverage fell to 0.35-0.62 when they did
         not)."""
+        # Below theta_min_speed the slips are mostly sensor noise and the model works in
+        # its static-friction regime, least like a tyre: the data do not move theta there.
+        return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)
+
+    def _theta_gate(self) -> float:
+        """_theta_weight before its speed ramp: the elasticity's part."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
         if not self.generic_tyre:
             f0, f1 = self.tu.theta_elasticity_off_fitted, self.tu.theta_elasticity_on_fitted
             w = max(w, min(max((self.elasticity_x - f0) / (f1 - f0), 0.0), 1.0))
-        # Below theta_min_speed the slips are mostly sensor noise and the model works in
-        # its static-friction regime, least like a tyre: the data do not move theta there.
-        return w * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)
+        return w
 
     def _gain_weights(self):
         """(theta's weight, the stiffness scales' weights) for an update."""
@@ -1636,9 +1674,7 @@ class LugreEstimator:
         """Shares of the gain the stiffness scales take, from the force the IMU shows in
         each direction: with little force, slip noise would bias a stiffness fitted to
         it low (regression dilution), so k moves only once |a|/g is well above it."""
-        lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
-        wx = (abs(self._acc_f[0]) / V.G - lo) / (hi - lo)
-        wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
+        wx, wy = self._stiffness_accel()
         # Stiffness is what the linear range tells; near the limit that is theta's role.
         # The wheels still in their linear range carry the share 1 - elasticity of the
         # force: while the fronts cycle in ABS, the rears at 2 % slip still tell it
@@ -1646,7 +1682,14 @@ class LugreEstimator:
         # 4.4 -> 3.9 %).
         tw = self._theta_weight() if theta_weight is None else theta_weight
         lin = max(1.0 - tw, 1.0 - self.elasticity)
-        return min(max(wx, 0.0), 1.0) * lin, min(max(wy, 0.0), 1.0) * lin
+        return wx * lin, wy * lin
+
+    def _stiffness_accel(self):
+        """The stiffness scales' weights from the force in each direction alone (0 to 1)."""
+        lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
+        wx = (abs(self._acc_f[0]) / V.G - lo) / (hi - lo)
+        wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
+        return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
 
     def _vx_weight(self) -> float:
         """Share of the IMU's force innovations vx may take. The tyre model ties vx to the
@@ -1699,15 +1742,19 @@ class LugreEstimator:
         # Steering stale, or back for less than a second: the slip angles are guesses or
         # still settling; learn nothing slow from them (k_y, the gyro and lateral
         # accelerometer biases, theta).
-        stale = self._steering_age() > 0.1 or (
-            self._steer_recovered is not None and self._t_ns is not None
-            and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
+        stale = self._learning_stale()
         Kg = np.ascontiguousarray(Kg, dtype=float)       # scaled in place: a fresh gain
         y = np.asarray(y, dtype=float)
         _apply_update(kf.x, kf.P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm), y,
                       theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w, bx, by,
                       stale, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
         kf.y, kf.S, kf.K = y, S, Kg
+
+    def _learning_stale(self) -> bool:
+        """Steering stale, or back for less than a second (see _update)."""
+        return self._steering_age() > 0.1 or (
+            self._steer_recovered is not None and self._t_ns is not None
+            and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
 
     def _clamp(self) -> None:
         _clamp_state(self.kf.x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)

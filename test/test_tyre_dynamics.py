@@ -210,3 +210,56 @@ def test_kappa_and_nu_are_the_papers_definitions(table2):
     nu = tyre.nu_ss(vrx, vry, wr, table2)
     expected = ((shape.G * vry / shape.L + wr * z[1] / shape.L) / z[2] - cy) / wr   # (63)
     np.testing.assert_allclose(nu, expected, rtol=1e-12)
+
+
+def _step_differences(zx, zy, vrx, vry, wr, h, theta, P):
+    """Central differences of K.step's (zbar_x, zbar_y) in z, v_r, theta and sigma_0
+    (relative steps; the reference for K.step_jacobian)."""
+    def f(zx_, zy_, vrx_, vry_, th_, P_):
+        return np.array(K.step(zx_, zy_, 0.0, vrx_, vry_, wr, h, th_, P_)[:2])
+
+    def d(k, base):
+        e = max(abs(base) * 1e-6, 1e-9)
+        args_p = [zx, zy, vrx, vry, theta]
+        args_m = list(args_p)
+        args_p[k] += e
+        args_m[k] -= e
+        return (f(*args_p, P) - f(*args_m, P)) / (2 * e)
+    out = {'zx': d(0, zx), 'zy': d(1, zy), 'vrx': d(2, vrx), 'vry': d(3, vry),
+           'theta': d(4, theta)}
+    for name, idx in (('s0x', K.S0X), ('s0y', K.S0Y)):
+        Pp, Pm = P.copy(), P.copy()
+        Pp[idx] *= 1 + 1e-6
+        Pm[idx] *= 1 - 1e-6
+        out[name] = (f(zx, zy, vrx, vry, theta, Pp) - f(zx, zy, vrx, vry, theta, Pm)) / 2e-6
+    return out
+
+
+def test_step_jacobian_matches_central_differences(table2):
+    """K.step_jacobian (exact, but for C0's slope in the relative velocity) against
+    central differences of the step itself: pure and combined slip, small and large
+    slips, a wheel near standstill and one locked, steps of 1 to 20 ms, theta 0.3-1.2.
+    The EKF's transition matrix takes its tyre rows from it."""
+    P = tyre.packed(table2)
+    rng = np.random.default_rng(11)
+    cases = [(-0.3, 0.0, 20.0), (-2.0, 0.5, 18.0), (0.05, -0.4, 25.0), (-6.0, 0.0, 0.0),
+             (0.2, 0.0, 0.3), (-1e-3, 2e-3, 30.0)]
+    cases += [(rng.normal(0, 2), rng.normal(0, 1), rng.uniform(0.5, 35.0)) for _ in range(30)]
+    for vrx, vry, wr in cases:
+        for h in (0.001, 0.005, 0.02):
+            theta = rng.uniform(0.3, 1.2)
+            cx, cy = K.c0(vrx, vry, theta, P)
+            ax, ay, _ = K.rates(cx, cy, wr, P)
+            # states between rest and twice the steady state
+            zx = vrx / ax * rng.uniform(0.0, 2.0)
+            zy = vry / ay * rng.uniform(0.0, 2.0)
+            j = K.step_jacobian(zx, zy, vrx, vry, wr, h, theta, P)
+            ref = _step_differences(zx, zy, vrx, vry, wr, h, theta, P)
+            got = {'zx': (j[0], 0.0), 'zy': (0.0, j[1]), 'vrx': (j[2], j[3]),
+                   'vry': (j[4], j[5]), 'theta': (-j[6] / theta, -j[7] / theta),
+                   's0x': (j[6], 0.0), 's0y': (0.0, j[7])}
+            for k, g in got.items():
+                # each column against the larger of its own and h (the step's scale)
+                np.testing.assert_allclose(g, ref[k], rtol=1e-5,
+                                           atol=1e-7 * max(np.abs(ref[k]).max(), h),
+                                           err_msg=f'{k} at {(vrx, vry, wr, h)}')
