@@ -103,6 +103,8 @@ VX_NIS = 9.0
 _TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
+#: the axle that rolls free (0 front, 1 rear) for a driven axle
+_FREE_AXLE = {'front': 1, 'rear': 0}
 #: the front/rear radius calibration takes samples above this speed, m/s
 AXLE_CAL_SPEED = 5.0
 #: a steady turn gives radius-against-load samples after this long, s
@@ -617,13 +619,46 @@ def _inv3(S):
 
 @njit(cache=True)
 def _joseph(x, P, Kg, H, Rm, y):
-    """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place)."""
-    n = x.size
-    x += Kg @ y
-    A = -Kg @ H
+    """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place).
+
+    The product in that order, with I - K H of rank-m correction (m rows of H): M = P -
+    K (H P), then M (I - K H)^T = M - (M H^T) K^T, O(n^2 m) instead of two dense n x n
+    products (those were most of an update's cost)."""
+    n, m = x.size, y.size
     for i in range(n):
-        A[i, i] += 1.0
-    Pn = A @ P @ A.T + Kg @ Rm @ Kg.T
+        acc = 0.0
+        for k in range(m):
+            acc += Kg[i, k] * y[k]
+        x[i] += acc
+    HP = np.empty((m, n))                 # H P
+    for k in range(m):
+        for j in range(n):
+            acc = 0.0
+            for q in range(n):
+                acc += H[k, q] * P[q, j]
+            HP[k, j] = acc
+    M = P.copy()                          # (I - K H) P
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += Kg[i, k] * HP[k, j]
+            M[i, j] -= acc
+    MH = np.empty((n, m))                 # M H^T
+    for i in range(n):
+        for k in range(m):
+            acc = 0.0
+            for q in range(n):
+                acc += M[i, q] * H[k, q]
+            MH[i, k] = acc
+    KR = Kg @ Rm                          # K R
+    Pn = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = M[i, j]
+            for k in range(m):
+                acc += -MH[i, k] * Kg[j, k] + KR[i, k] * Kg[j, k]
+            Pn[i, j] = acc
     for i in range(n):
         for j in range(n):
             P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
@@ -731,15 +766,6 @@ def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, 
 
 
 @njit(cache=True)
-def _innovation(P, H, rdiag, y):
-    """S = H P H^T + diag(rdiag) and the NIS y^T S^-1 y of a small measurement."""
-    S = H @ P @ H.T
-    for k in range(rdiag.size):
-        S[k, k] += rdiag[k]
-    return S, float(y @ np.linalg.solve(S, y))
-
-
-@njit(cache=True)
 def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
     """The gain's rows scaled by the states' weights (see LugreEstimator._update), in
     place: theta, the stiffness scales, vx's share of the two accelerations (w_vx < 0:
@@ -764,15 +790,68 @@ def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
 
 @njit(cache=True)
 def _innovation_gain(P, H, rdiag, y):
-    """_innovation and _kalman_gain in one call: S, the NIS and K = P H^T S^-1 (C order)."""
-    S, nis = _innovation(P, H, rdiag, y)
-    return S, nis, np.ascontiguousarray(_kalman_gain(P, H, S))
+    """S = H P H^T + diag(rdiag), the NIS y^T S^-1 y and the gain K = P H^T S^-1 (C order)
+    of a small measurement, by loops and a Cholesky factor of S (a few rows against 17
+    states: LAPACK's and BLAS's call overhead was most of the cost). An S that is not
+    positive definite gives an infinite NIS (gated) and a nil gain."""
+    n, m = P.shape[0], H.shape[0]
+    PHT = np.empty((n, m))
+    for i in range(n):
+        for k in range(m):
+            acc = 0.0
+            for j in range(n):
+                acc += P[i, j] * H[k, j]
+            PHT[i, k] = acc
+    S = np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            acc = 0.0
+            for j in range(n):
+                acc += H[a, j] * PHT[j, b]
+            S[a, b] = acc
+        S[a, a] += rdiag[a]
+    L = np.zeros((m, m))
+    K = np.zeros((n, m))
+    for a in range(m):
+        for b in range(a + 1):
+            acc = 0.5 * (S[a, b] + S[b, a])
+            for k in range(b):
+                acc -= L[a, k] * L[b, k]
+            if a == b:
+                if not acc > 0.0:
+                    return S, np.inf, K
+                L[a, a] = math.sqrt(acc)
+            else:
+                L[a, b] = acc / L[b, b]
+    w = _chol_solve(L, y.copy())
+    nis = 0.0
+    for a in range(m):
+        nis += y[a] * w[a]
+    v = np.empty(m)
+    for i in range(n):
+        for a in range(m):
+            v[a] = PHT[i, a]
+        _chol_solve(L, v)
+        for a in range(m):
+            K[i, a] = v[a]
+    return S, nis, K
 
 
 @njit(cache=True)
-def _kalman_gain(P, H, S):
-    """K = P H^T S^-1 of a small measurement."""
-    return np.linalg.solve(S, np.ascontiguousarray((P @ H.T).T)).T
+def _chol_solve(L, v):
+    """v = (L L^T)^-1 v in place (L lower triangular); returns v."""
+    m = v.size
+    for a in range(m):
+        acc = v[a]
+        for k in range(a):
+            acc -= L[a, k] * v[k]
+        v[a] = acc / L[a, a]
+    for a in range(m - 1, -1, -1):
+        acc = v[a]
+        for k in range(a + 1, m):
+            acc -= L[k, a] * v[k]
+        v[a] = acc / L[a, a]
+    return v
 
 
 @njit(cache=True)
@@ -859,6 +938,13 @@ def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx):
     hi = ((table[i + 1, j, k] * (1 - wv) + table[i + 1, j + 1, k] * wv) * (1 - wk)
           + (table[i + 1, j, k + 1] * (1 - wv) + table[i + 1, j + 1, k + 1] * wv) * wk)
     return lo * (1 - wt) + hi * wt, (hi - lo) / (thetas[i + 1] - thetas[i])
+
+
+@njit(cache=True)
+def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx):
+    """_interp_peak at ``speed`` (mu, d mu / d theta) and the peak at ``speed2``."""
+    mu, dmu = _interp_peak(thetas, speeds, kxs, table, theta, speed, kx)
+    return mu, dmu, _interp_peak(thetas, speeds, kxs, table, theta, speed2, kx)[0]
 
 
 @lru_cache(maxsize=16)
@@ -1164,10 +1250,10 @@ class LugreEstimator:
         if self._torque is not None and \
                 abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
             torques, wheels = self._torque, range(4)
-        elif self._free_axle() >= 0:
+        elif (free := self._free_axle()) >= 0:
             # Accelerating with one driven axle: the other's wheels roll free (T = 0).
             torques = np.zeros(4)
-            wheels = (2 * self._free_axle(), 2 * self._free_axle() + 1)
+            wheels = (2 * free, 2 * free + 1)
             free_roll = True
         else:
             return
@@ -1229,7 +1315,7 @@ class LugreEstimator:
         forward too; always with propelled False)."""
         if propelled and not (self._acc_f[0] > FREE_ROLL_ACCEL * V.G and self.kf.x[VX] > 0.5):
             return -1
-        return {'front': 1, 'rear': 0}.get(self.driven_wheels, -1)
+        return _FREE_AXLE.get(self.driven_wheels, -1)
 
     def _detect_drive(self, dt: float) -> None:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
@@ -2012,7 +2098,9 @@ class LugreEstimator:
         theta = float(x[TH])
         theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
         # The peak at the speed where the data told theta (see _track_theta_speed).
-        mu, dmu = _interp_peak(*self._peak_tab, theta, self._v_theta, self._peak_kx())
+        # (and at the current speed, for the vx trust below; one compiled call)
+        mu, dmu, mu_now = _interp_peak_two(*self._peak_tab, theta, self._v_theta,
+                                           abs(float(x[VX])), self._peak_kx())
         # From the reconciled forces: a utilisation from the model's alone (in a launch
         # whose tyre holds more force than the model's) trusted vx longer and made mu
         # err low beyond its sigma (sport car launch: truth within 2 sigma 67 % of the
@@ -2020,7 +2108,6 @@ class LugreEstimator:
         used = _largest_use(fx, fy, fz)
         util = used / max(mu, 1e-3)
         # The vx trust (_vx_weight) asks how close the model works to its own limit now.
-        mu_now = _interp_peak(*self._peak_tab, theta, abs(float(x[VX])), self._peak_kx())[0]
         self._util = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
         # sigma(mu): theta's variance through the peak function, plus the shape of the
         # assumed tyre curve, which matters less the closer the tyres work to the limit.

@@ -775,3 +775,35 @@ def test_inverse_of_the_innovation_covariance():
         A = rng.normal(size=(3, 3))
         S = A @ A.T + np.diag([0.01, 0.01, 1e-5])
         np.testing.assert_allclose(ekf._inv3(S) @ S, np.eye(3), atol=1e-8)
+
+
+def test_update_kernels_match_the_dense_formulas():
+    """The update's low-rank Joseph step and the small-measurement innovation kernel
+    against numpy's dense formulas: (I - K H) P (I - K H)^T + K R K^T for any gain (the
+    weights make it suboptimal), S = H P H^T + R, K = P H^T S^-1, y^T S^-1 y; an S that is
+    not positive definite is an infinite NIS (gated) with a nil gain, not an exception."""
+    rng = np.random.default_rng(5)
+    n = ekf.N_STATE
+    for m in (1, 2, 3, 4):
+        A = rng.normal(size=(n, n)) * np.logspace(-4, 0, n)     # states of mixed scales
+        P = A @ A.T + 1e-12 * np.eye(n)
+        H = rng.normal(size=(m, n))
+        rd = rng.uniform(0.1, 2.0, m)
+        y = rng.normal(size=m)
+        S, nis, K = ekf._innovation_gain(P, H, rd, y)
+        S_ref = H @ P @ H.T + np.diag(rd)
+        np.testing.assert_allclose(S, S_ref, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(K, P @ H.T @ np.linalg.inv(S_ref), rtol=1e-9, atol=1e-14)
+        assert nis == pytest.approx(y @ np.linalg.solve(S_ref, y), rel=1e-10)
+        Kw = K * rng.uniform(0.0, 1.5, (n, 1))                  # a weighted gain
+        x, Pj = np.zeros(n), P.copy()
+        ekf._joseph(x, Pj, Kw, H, np.diag(rd), y)
+        IKH = np.eye(n) - Kw @ H
+        ref = IKH @ P @ IKH.T + Kw @ np.diag(rd) @ Kw.T
+        np.testing.assert_allclose(Pj, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+        np.testing.assert_allclose(x, Kw @ y, rtol=1e-12)
+        assert np.array_equal(Pj, Pj.T)
+        assert np.linalg.eigvalsh(Pj).min() > 0.0
+    S, nis, K = ekf._innovation_gain(np.eye(n), np.zeros((2, n)), np.array([1.0, -1.0]),
+                                     np.ones(2))
+    assert nis == np.inf and not K.any()
