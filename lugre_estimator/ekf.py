@@ -245,6 +245,15 @@ def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s
 
 
 @njit(cache=True)
+def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s2, prior, p2):
+    """_split_prior (the wheels' speed sigmas from TU, their rates from the pre-filter
+    state w) and _noise_split in one call."""
+    _split_prior(fx, fz, TU[T_SWI:T_SWI + 4], k_slip, vx, r_w, inertia, w[:, 1], rel, floor,
+                 free, s2, prior, p2)
+    _noise_split(fx, prior, s2, p2)
+
+
+@njit(cache=True)
 def _largest_use(fx, fy, fz):
     """max over wheels of |F| / Fz."""
     out = 0.0
@@ -2064,11 +2073,9 @@ class LugreEstimator:
             return
         x = self.kf.x
         s2, prior, p2 = self._split_work
-        _split_prior(fx, fz, self.TU[T_SWI:T_SWI + 4], max(float(x[KX]), 0.1) *
-                     self._slip_stiffness, float(x[VX]), self.vp.wheel_radius,
-                     self.vp.wheel_inertia, self._w[:, 1], c, self.tu.split_prior_abs,
-                     free, s2, prior, p2)
-        _noise_split(fx, prior, s2, p2)
+        _split_by_noise(fx, fz, self.TU, max(float(x[KX]), 0.1) * self._slip_stiffness,
+                        float(x[VX]), self.vp.wheel_radius, self.vp.wheel_inertia, self._w, c,
+                        self.tu.split_prior_abs, free, s2, prior, p2)
 
     def estimate(self, t_ns: int) -> Estimate:
         kf = self.kf
