@@ -38,7 +38,7 @@ def bench(name, model):
     run = sim.simulate({**sim.scenarios(), **sim.extra_scenarios()}[name])
     run_estimator(run, tyre=tp)              # warm-up: compiled kernels, peak table
     walls = []
-    for _ in range(3):
+    for _ in range(6):                       # min of 6: this machine varies by 20-40 %
         est, ests, wall = run_estimator(run, tyre=tp)
         walls.append(wall)
     wall = min(walls)
