@@ -172,7 +172,7 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     (its Stribeck term has no simple closed form at all angles); the rest is exact.
     Cross terms are nil: zbar_y does not depend on zbar_x, nor on C0x."""
     cx, cy = c0(vrx, vry, theta, P)
-    ax, ay, _ = rates(cx, cy, wr, P)
+    ax, ay = rates_xy(cx, cy, wr, P)
     cmax = cx if cx > cy else cy
     if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
         sx = sy = 1.0                               # a = C0 (rates)
@@ -195,6 +195,37 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     dcx_vy, dcy_vy = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
     return (ex, ey, gx * dcx_vx + h * phi1(ux), gy * dcy_vx, gx * dcx_vy,
             gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy)
+
+
+@njit(cache=True)
+def rates_xy(cx, cy, wr, P):
+    """(a_x, a_y) of :func:`rates` alone (the aligning rate b needs S4, three more
+    exponentials, which the bristle states do not)."""
+    cmax = cx if cx > cy else cy
+    if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
+        return cx, cy
+    return wr / _s3(cx / wr, P), wr / _s3(cy / wr, P)
+
+
+@njit(cache=True)
+def step_xy(zx, zy, vrx, vry, wr, h, theta, P):
+    """(zbar_x, zbar_y) of :func:`step` alone, the same arithmetic without the aligning
+    state's."""
+    cx, cy = c0(vrx, vry, theta, P)
+    ax, ay = rates_xy(cx, cy, wr, P)
+    return (zx * math.exp(-ax * h) + vrx * h * phi1(ax * h),
+            zy * math.exp(-ay * h) + vry * h * phi1(ay * h))
+
+
+@njit(cache=True)
+def step_linear_xy(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
+    """:func:`step_linear` for (zbar_x, zbar_y) alone."""
+    hs = h / n
+    for k in range(n):
+        w = (k + 0.5) / n
+        zx, zy = step_xy(zx, zy, vrx0 + w * (vrx1 - vrx0), vry0 + w * (vry1 - vry0),
+                         wr0 + w * (wr1 - wr0), hs, theta, P)
+    return zx, zy
 
 
 @njit(cache=True)

@@ -91,7 +91,7 @@ def _kappa_rate(rate, wr, n, n0, TD, SA, pa, ga, ta, ch, sx, sy):
 def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     """(z_ss_x, z_ss_y, a_x, a_y, yaw_used) of the step (module docstring)."""
     cx, cy = K.c0(vrx, vry, theta, P)
-    ax, ay, _ = K.rates(cx, cy, wr, P)
+    ax, ay = K.rates_xy(cx, cy, wr, P)
     zx = vrx / ax if ax > 0.0 else 0.0
     zy = vry / ay if ay > 0.0 else 0.0
     if SA[ON] < 0.5 or wr < SA[WRMIN]:
@@ -139,8 +139,7 @@ def _expm_neg(ax, ay, w, h):
 def step(zx, zy, vrx, vry, wr, h, theta, P, SA, TN, TD, pg, yaw):
     """Exact step of the romano2023 mean states over h for frozen inputs; (zx, zy)."""
     if SA[ON] < 0.5 or wr < SA[WRMIN]:
-        z = K.step(zx, zy, 0.0, vrx, vry, wr, h, theta, P)
-        return z[0], z[1]
+        return K.step_xy(zx, zy, vrx, vry, wr, h, theta, P)
     sx, sy, ax, ay, w = terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw)
     e11, e12, e21, e22 = _expm_neg(ax, ay, w, h)
     dx, dy = zx - sx, zy - sy
@@ -152,8 +151,7 @@ def step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, SA, TN
                 yaw):
     """Linear hold of the inputs over h, n exact substeps (as _kernels.step_linear)."""
     if SA[ON] < 0.5:
-        z = K.step_linear(zx, zy, 0.0, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P)
-        return z[0], z[1]
+        return K.step_linear_xy(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P)
     hs = h / n
     for k in range(n):
         w = (k + 0.5) / n
