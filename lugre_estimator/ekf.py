@@ -905,11 +905,7 @@ def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r,
         S, _, Kg = _innovation_gain(P, H, rd, y)
     elif not math.isfinite(nis) or nis > gate:
         return 0, y, S, Kg
-    for k in fixed:
-        Kg[k, :] = 0.0
-    tw = tw_e * _ramp(x[0], v_theta)
-    lin = max(1.0 - tw, 1.0 - elasticity)
-    _apply_update(x, P, Kg, H, np.diag(rd), y, tw, wkx * lin, wky * lin, -1.0, bx, by,
+    _small_update(x, P, Kg, H, rd, y, fixed, tw_e, v_theta, wkx, wky, elasticity, bx, by,
                   stale, theta_min, theta_max, bias_max)
     if not free_roll or free_rel <= 0.0:
         return 1, y, S, Kg
@@ -918,13 +914,24 @@ def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r,
     S2, nis2, K2 = _innovation_gain(P, H2, var, y2)
     if not math.isfinite(nis2) or nis2 > gate_speed:
         return 1, y, S, Kg
-    for k in lateral:
-        K2[k, :] = 0.0
+    _small_update(x, P, K2, H2, var, y2, lateral, tw_e, v_theta, wkx, wky, elasticity, bx,
+                  by, stale, theta_min, theta_max, bias_max)
+    return 2, y2, S2, K2
+
+
+@njit(cache=True)
+def _small_update(x, P, Kg, H, rdiag, y, fixed, tw_e, v_theta, wkx, wky, elasticity, bx, by,
+                  stale, theta_min, theta_max, bias_max):
+    """One update of _wheel_update, as LugreEstimator._update makes it: the rows of the
+    states it leaves alone zeroed, theta's weight (its gate tw_e times the speed ramp at
+    the current vx) and the stiffness scales' (wkx, wky times the linear range's share,
+    _stiffness_weights) applied, then the Joseph step."""
+    for k in fixed:
+        Kg[k, :] = 0.0
     tw = tw_e * _ramp(x[0], v_theta)
     lin = max(1.0 - tw, 1.0 - elasticity)
-    _apply_update(x, P, K2, H2, np.diag(var), y2, tw, wkx * lin, wky * lin, -1.0, bx, by,
+    _apply_update(x, P, Kg, H, np.diag(rdiag), y, tw, wkx * lin, wky * lin, -1.0, bx, by,
                   stale, theta_min, theta_max, bias_max)
-    return 2, y2, S2, K2
 
 
 @njit(cache=True)
