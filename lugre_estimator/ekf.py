@@ -715,6 +715,21 @@ def _propagate(F, P, Q, theta_cap, out):
 
 
 @njit(cache=True)
+def _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P, theta_cap,
+                  zh, theta_min, theta_max, bias_max):
+    """_predict, the new state (a copy of x_out) clamped (_clamp_state), the covariance
+    propagated (_propagate) and the aligning states stepped (_aligning_step) in one call:
+    (x, P, elasticity, its longitudinal part)."""
+    e, e_x = _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG)
+    x1 = x_out.copy()
+    _clamp_state(x1, theta_min, theta_max, bias_max)
+    Pn = np.empty_like(P)
+    _propagate(F, P, Q, theta_cap, Pn)
+    _aligning_step(x1, u1, zh, dt, VP, TP, TU)
+    return x1, Pn, e, e_x
+
+
+@njit(cache=True)
 def _aligning_step(x, u, zh, dt, VP, TP, TU):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
     TPk = _scaled(TP, x[14], x[15])
@@ -1456,19 +1471,16 @@ class LugreEstimator:
             self._u[0:4] = self._w[:, 0] + rate * age
         if self.spin_table is not None:
             self._camber_spins()
-        self.elasticity, self.elasticity_x = _predict(
+        # The state's step (clamped to its ranges), P = F P F^T + Q with theta's variance
+        # capped at its prior (its random walk never makes it less known than at the
+        # start), symmetrised, and the aligning-moment states' open-loop step with the
+        # same exact tyre step: one compiled call.
+        x1, P, self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
-            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG)
-        kf.x = self._x1.copy()
-        self._clamp()
-        # P = F P F^T + Q, theta's variance capped at its prior (its random walk never
-        # makes it less known than at the start), symmetrised; compiled.
-        P = np.empty((N_STATE, N_STATE))
-        _propagate(self._F, np.ascontiguousarray(kf.P), self._Q, self.tu.theta_init_std ** 2,
-                   P)
-        kf.P = P
-        # The aligning-moment states follow with the same exact step (open loop).
-        _aligning_step(kf.x, self._u, self._zh, dt, self.VP, self.TP, self.TU)
+            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,
+            np.ascontiguousarray(kf.P), self.tu.theta_init_std ** 2, self._zh,
+            self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
+        kf.x, kf.P = x1, P
         self._t_ns = t_ns
         self._u_prev[:] = self._u
 
@@ -1857,9 +1869,6 @@ class LugreEstimator:
         return self._steering_age() > 0.1 or (
             self._steer_recovered is not None and self._t_ns is not None
             and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
-
-    def _clamp(self) -> None:
-        _clamp_state(self.kf.x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
 
     def _watch_innovation(self, y, S) -> None:
         """A persistent innovation while the tyres work near their limit means the road
