@@ -627,6 +627,35 @@ def _inv3(S):
 
 
 @njit(cache=True)
+def _mat_ab(A, B):
+    """A B by loops: for the update's thin products (a few rows against 17 states) BLAS's
+    call overhead is most of the cost."""
+    n, p, m = A.shape[0], A.shape[1], B.shape[1]
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(p):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
+def _mat_abt(A, B):
+    """A B^T by loops (see _mat_ab)."""
+    n, p, m = A.shape[0], A.shape[1], B.shape[0]
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(p):
+                acc += A[i, k] * B[j, k]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
 def _joseph(x, P, Kg, H, Rm, y):
     """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place).
 
@@ -639,27 +668,8 @@ def _joseph(x, P, Kg, H, Rm, y):
         for k in range(m):
             acc += Kg[i, k] * y[k]
         x[i] += acc
-    HP = np.empty((m, n))                 # H P
-    for k in range(m):
-        for j in range(n):
-            acc = 0.0
-            for q in range(n):
-                acc += H[k, q] * P[q, j]
-            HP[k, j] = acc
-    M = P.copy()                          # (I - K H) P
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(m):
-                acc += Kg[i, k] * HP[k, j]
-            M[i, j] -= acc
-    MH = np.empty((n, m))                 # M H^T
-    for i in range(n):
-        for k in range(m):
-            acc = 0.0
-            for q in range(n):
-                acc += M[i, q] * H[k, q]
-            MH[i, k] = acc
+    M = P - _mat_ab(Kg, _mat_ab(H, P))    # (I - K H) P
+    MH = _mat_abt(M, H)                   # M H^T
     KR = Kg @ Rm                          # K R
     Pn = np.empty((n, n))
     for i in range(n):
@@ -819,20 +829,9 @@ def _innovation_gain(P, H, rdiag, y):
     states: LAPACK's and BLAS's call overhead was most of the cost). An S that is not
     positive definite gives an infinite NIS (gated) and a nil gain."""
     n, m = P.shape[0], H.shape[0]
-    PHT = np.empty((n, m))
-    for i in range(n):
-        for k in range(m):
-            acc = 0.0
-            for j in range(n):
-                acc += P[i, j] * H[k, j]
-            PHT[i, k] = acc
-    S = np.empty((m, m))
+    PHT = _mat_abt(P, H)
+    S = _mat_ab(H, PHT)
     for a in range(m):
-        for b in range(m):
-            acc = 0.0
-            for j in range(n):
-                acc += H[a, j] * PHT[j, b]
-            S[a, b] = acc
         S[a, a] += rdiag[a]
     L = np.zeros((m, m))
     K = np.zeros((n, m))
