@@ -75,6 +75,9 @@ T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
+# The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
+# of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
+E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
 #: Held inputs u: four wheel spin rates, road-wheel angle, bias-corrected filtered specific
 #: forces (load transfer), raw specific forces (vx kinematics).
 N_INPUT = 9
@@ -124,6 +127,16 @@ def _pack_tuning(t: FilterTuning):
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
                     + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99)])
+
+
+def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
+    """The filter's tyre vector: the kernels' packed parameters, then the slip
+    stiffnesses' load sensitivities and their reference load (E_LKX, E_LKY, E_FZR)."""
+    out = np.concatenate([tyre_mod.packed(tp), [
+        tp.stiffness_load_sensitivity_x, tp.stiffness_load_sensitivity_y,
+        tp.stiffness_reference_load or vp.mass * V.G / 4.0]])
+    out.flags.writeable = False
+    return out
 
 
 def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
@@ -271,6 +284,25 @@ def _scaled(TP, kx, ky):
     return out
 
 
+@njit(cache=True)
+def _stiffness_load(TP, fz):
+    """A wheel's slip stiffness per unit load against the reference load's, (x, y):
+    1 + stiffness_load_sensitivity (Fz / Fz_ref - 1), no less than 0.3. Real tyres' slip
+    stiffness grows less than in proportion to their load (the Magic Formula's cornering
+    stiffness saturates, PKY1-PKY2: a lightly loaded inner wheel works at more force
+    per newton than the outer one at the same slip angle)."""
+    q = fz / TP[E_FZR] - 1.0
+    return max(1.0 + TP[E_LKX] * q, 0.3), max(1.0 + TP[E_LKY] * q, 0.3)
+
+
+@njit(cache=True)
+def _wheel_tp(TPn, kx, ky, fz):
+    """One wheel's tyre parameters: sigma_0 scaled by the stiffness states and by the
+    wheel's load (_stiffness_load); and the two load factors."""
+    lx, ly = _stiffness_load(TPn, fz)
+    return _scaled(TPn, kx * lx, ky * ly), lx, ly
+
+
 #: smallest relaxation share of one step used to take the steady state's sensitivity
 #: to theta from the step's (the elasticity); below it the tyre hardly slides
 ELAST_RELAX_MIN = 0.05
@@ -295,12 +327,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     ex_num = 0.0                   # the longitudinal forces' part of e_num
     kxs, kys = x[14], x[15]
     TPn = TP
-    TP = _scaled(TPn, kxs, kys)
     ek = 1e-5
-    TPxp = TPxm = TPyp = TPym = TP
-    if SA[0] > 0.5:                # romano2023: the stiffness derivatives are differences
-        TPxp, TPxm = _scaled(TPn, kxs + ek, kys), _scaled(TPn, kxs - ek, kys)
-        TPyp, TPym = _scaled(TPn, kxs, kys + ek), _scaled(TPn, kxs, kys - ek)
     V.k_normal_loads(u1[5], u1[6], VP, fz)
     vx, vy, r, th = x[0], x[1], x[2], x[11]
     m = VP[V.M]
@@ -323,6 +350,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         pg = PG[i]
         lf = _load_factor(fz[i], TU)
         thi = th * lf                                 # this wheel's friction scale
+        TP, lkx, lky = _wheel_tp(TPn, kxs, kys, fz[i])   # this wheel's stiffness
+        TPxp = TPxm = TPyp = TPym = TP
+        if SA[0] > 0.5:            # romano2023: the stiffness derivatives are differences
+            TPxp = _scaled(TPn, (kxs + ek) * lkx, kys * lky)
+            TPxm = _scaled(TPn, (kxs - ek) * lkx, kys * lky)
+            TPyp = _scaled(TPn, kxs * lkx, (kys + ek) * lky)
+            TPym = _scaled(TPn, kxs * lkx, (kys - ek) * lky)
         yw = r + (d1 - d0) / dt if i < 2 else r       # the wheel's yaw rate
         if u1[i] < 0.0:                               # rolling backwards: no spin model
             pg, yw = 0.0, 0.0
@@ -438,9 +472,9 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
             if col == 14:
-                dfx += fzi * TPn[K.S0X] * zx1       # F = Fz k sigma0 z: the direct term
+                dfx += fzi * TPn[K.S0X] * lkx * zx1   # F = Fz k sigma0 z: the direct term
             elif col == 15:
-                dfy += fzi * TPn[K.S0Y] * zy1
+                dfy += fzi * TPn[K.S0Y] * lky * zy1
             dbody[0, col] += dfx * c - dfy * s
             dbody[1, col] += dfx * s + dfy * c
             dbody[2, col] += xw * (dfx * s + dfy * c) - yw * (dfx * c - dfy * s)
@@ -496,13 +530,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
 def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     """hx = (a_x, a_y, r) predicted for the IMU; H = dh/dx; fz, fw (4x2) the forces."""
     TPn = TP
-    TP = _scaled(TPn, x[14], x[15])
     V.k_normal_loads(u[5], u[6], VP, fz)
     vx, vy, r = x[0], x[1], x[2]
     m = VP[V.M]
     H[:, :] = 0.0
     sfx, sfy = 0.0, 0.0
     for i in range(4):
+        TP, lkx, lky = _wheel_tp(TPn, x[14], x[15], fz[i])
         d = u[4] if i < 2 else 0.0
         c, s = math.cos(d), math.sin(d)
         vrx, vry, _ = V.k_relative_velocity(vx, vy, r, d, u[i], i, VP)
@@ -514,8 +548,8 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
         kx, ky = fz[i] * TP[K.S0X] / m, fz[i] * TP[K.S0Y] / m
         H[0, 3 + i], H[0, 7 + i] = kx * c, -ky * s
         H[1, 3 + i], H[1, 7 + i] = kx * s, ky * c
-        gkx = fz[i] * TPn[K.S0X] * x[3 + i] / m
-        gky = fz[i] * TPn[K.S0Y] * x[7 + i] / m
+        gkx = fz[i] * TPn[K.S0X] * lkx * x[3 + i] / m
+        gky = fz[i] * TPn[K.S0Y] * lky * x[7 + i] / m
         H[0, 14] += gkx * c
         H[0, 15] -= gky * s
         H[1, 14] += gkx * s
@@ -742,10 +776,10 @@ def _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P,
 @njit(cache=True)
 def _aligning_step(x, u, zh, dt, VP, TP, TU):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
-    TPk = _scaled(TP, x[14], x[15])
     fz = np.empty(4)
     V.k_normal_loads(u[5], u[6], VP, fz)
     for i in range(4):
+        TPk = _wheel_tp(TP, x[14], x[15], fz[i])[0]
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
         zh[i] = K.step(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, dt,
@@ -755,8 +789,8 @@ def _aligning_step(x, u, zh, dt, VP, TP, TU):
 @njit(cache=True)
 def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
     """Aligning moments (61) of the four wheels, N m."""
-    TPk = _scaled(TP, x[14], x[15])
     for i in range(4):
+        TPk = _wheel_tp(TP, x[14], x[15], fz[i])[0]
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
         mz[i] = K.forces(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, fz[i],
@@ -794,8 +828,9 @@ def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, 
         i = on[row]
         wdot, wvar, t = w[i, 1], wP[i, 1, 1], torques[i]
         y[row] = (t - J * wdot) / r - fw[i, 0]
-        H[row, 3 + i] = fz[i] * s0 * x[14]
-        H[row, 14] = fz[i] * s0 * x[3 + i]
+        lkx = _stiffness_load(TP, fz[i])[0]
+        H[row, 3 + i] = fz[i] * s0 * lkx * x[14]
+        H[row, 14] = fz[i] * s0 * lkx * x[3 + i]
         rd[row] = ((rel * t) ** 2 + abs_ ** 2 + J * J * wvar + (wrel * J * wdot) ** 2) / (r * r)
 
 
@@ -1075,7 +1110,7 @@ class LugreEstimator:
         self.tp = tyre or TyreParams()
         self.tu = tuning or FilterTuning()
         self.VP = V.pack(self.vp, self.tu.roll_front_share, self.tu.drag_coef)
-        self.TP = tyre_mod.packed(self.tp)
+        self.TP = packed_tyre(self.tp, self.vp)
         self.TU = _pack_tuning(self.tu)
         self.TU[T_LS] = self.tp.load_sensitivity
         self.TU[T_FZ0] = self.vp.mass * V.G / 4.0
@@ -1091,10 +1126,14 @@ class LugreEstimator:
             self._SA, self._TN, self._TD = self.spin_table.packed()
         self._PG = np.zeros(4)                   # camber spin of each wheel, 1/m
         self._roll = None                        # from the IMU orientation, when given
-        #: Table 2's defaults are a generic tyre: its shape is not the car's.
-        spin_fields = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber')
+        #: Table 2's defaults are a generic tyre: its shape is not the car's (whatever its
+        #: spin model and its load dependence: they do not change the curves' shape).
+        other = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber',
+                 'load_sensitivity', 'stiffness_load_sensitivity_x',
+                 'stiffness_load_sensitivity_y', 'stiffness_reference_load',
+                 'radius_load_slope')
         self.generic_tyre = dataclasses.replace(
-            self.tp, **{f: getattr(TyreParams(), f) for f in spin_fields}) == TyreParams()
+            self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
                              else self.tu.shape_uncertainty_limit)
         self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)

@@ -1,7 +1,7 @@
 """Run the estimator over a simulated scenario and score it against the truth.
 
-    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport|touring]
-                                       [--params FILE | --own] [--markdown]
+    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport|touring |
+                                       --tir FILE] [--params FILE | --own] [--markdown]
                                        [--model velenis2005|romano2023] [--torques]
                                        [--velocity] [--radius-scale S]
 
@@ -44,6 +44,18 @@ def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
                              '--output', out])
         if code != 0:
             raise RuntimeError('lugre-fit failed on the simulated tyre')
+        return load_tyre(out)
+
+
+def fitted_tir(path: str) -> TyreParams:
+    """lugre-fit --tir with default options (the file's FNOMIN and LONGVL)."""
+    from . import fit
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, 'own.yaml')
+        with contextlib.redirect_stdout(io.StringIO()):
+            code = fit.main(['--tir', path, '--output', out])
+        if code != 0:
+            raise RuntimeError(f'lugre-fit failed on {path}')
         return load_tyre(out)
 
 
@@ -157,6 +169,8 @@ def main(argv=None):
     ap.add_argument('--tyre', choices=('table1', 'sport', 'touring'), default='table1',
                     help='the simulated car\'s Magic Formula tyre (touring: a car brakes '
                          '60/40 on it, added after the tuning as a check on it)')
+    ap.add_argument('--tir', help='instead: the car rolls on this Magic Formula 5.2 / 6.1 '
+                    '.tir file\'s tyre (and --own fits it with lugre-fit --tir)')
     src = ap.add_mutually_exclusive_group()
     src.add_argument('--params', help='parameters file whose tyre block the estimator uses '
                      '(default Table 2), e.g. the output of lugre-fit')
@@ -184,7 +198,10 @@ def main(argv=None):
     elif args.tyre == 'touring':
         car = dataclasses.replace(car, tyre=sim.TOURING_TYRE,
                                   brake_front_share=sim.TOURING_BRAKE_SHARE)
-    tp = load_tyre(args.params) if args.params else fitted_tyre(car.tyre) if args.own else None
+    if args.tir:
+        car = sim.tir_car(args.tir, rolling_radius_scale=(args.radius_scale,) * 4)
+    own = (fitted_tir(args.tir) if args.tir else fitted_tyre(car.tyre)) if args.own else None
+    tp = load_tyre(args.params) if args.params else own
     if args.model:
         tp = dataclasses.replace(tp or TyreParams(), model=args.model)
     if args.markdown:

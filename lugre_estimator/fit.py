@@ -565,6 +565,22 @@ def tir_load_sensitivity(src: TirTyre, fz: float) -> float:
     return float(np.mean(out))
 
 
+def tir_stiffness_load_sensitivity(src: TirTyre, fz: float) -> tuple[float, float]:
+    """The file's load sensitivity of the slip stiffnesses about ``fz``, (x, y): the
+    relative change of the longitudinal slip stiffness per unit load, dFx0/dkappa / Fz,
+    and of the cornering stiffness per unit load, |dFy0/dalpha| / Fz, per relative change
+    of load, from the slopes at zero slip (central, so the file's shifts drop out) at 0.8
+    and 1.2 fz. Magic Formula 6.1 makes the first (PKX1-PKX3) nearly constant and the
+    second fall with load (PKY1-PKY2: the cornering stiffness saturates)."""
+    e = 1e-4
+    out = []
+    for curve in (src.fx0, src.fy0):
+        k = [abs(float(curve(e, f) - curve(-e, f))) / (2 * e) / f
+             for f in (0.8 * fz, fz, 1.2 * fz)]
+        out.append((k[2] - k[0]) / k[1] / 0.4)
+    return out[0], out[1]
+
+
 def tir_radius_load_slope(src: TirTyre, fz: float) -> float | None:
     """The file's effective rolling radius against load about ``fz``, m/N, from Magic
     Formula 6.1's R_e = R_omega - (Fz0 / Cz) (DREFF atan(BREFF rho) + FREFF rho) with
@@ -643,6 +659,14 @@ def run(args) -> FitResult:
         result.params = dataclasses.replace(result.params, load_sensitivity=round(ls, 4))
         extra.append(f'load sensitivity of friction from the file: {ls:+.4f} '
                      '(relative peak per relative load, mean of Fx and Fy)')
+        # So is that of the slip stiffnesses, about the load the fit holds at.
+        cx, cy = (min(max(c, -0.9), 0.9) for c in tir_stiffness_load_sensitivity(src, fz))
+        result.params = dataclasses.replace(
+            result.params, stiffness_load_sensitivity_x=round(cx, 4),
+            stiffness_load_sensitivity_y=round(cy, 4), stiffness_reference_load=float(fz))
+        extra.append(f'load sensitivity of the slip stiffness from the file: {cx:+.4f} '
+                     f'(longitudinal), {cy:+.4f} (cornering), per relative load about '
+                     f'{fz:g} N')
         slope = tir_radius_load_slope(src, fz)
         if slope is not None:
             slope = min(max(slope, -1e-5), 1e-5)

@@ -120,6 +120,31 @@ class TyreParams:
                                  'files in test/data have PDX2/PDX1 = -0.06 to -0.065 and '
                                  'PDY2/PDY1 = -0.12 to -0.14); lugre-fit --tir sets the '
                                  'file\'s own. 0: none (Velenis et al. 2005). -.', -0.5, 0.5)
+    stiffness_load_sensitivity_x: float = _f(0.0, 'Load sensitivity of the longitudinal '
+                                             'slip stiffness: a wheel carrying Fz has '
+                                             'sigma_0x times 1 + this (Fz / Fz_s - 1), Fz_s '
+                                             'the stiffness_reference_load. 0: the stiffness '
+                                             'is in proportion to the load (Velenis et al. '
+                                             '2005); lugre-fit --tir sets the file\'s own '
+                                             '(PKX1-PKX3). -.', -0.9, 0.9)
+    stiffness_load_sensitivity_y: float = _f(-0.15, 'Load sensitivity of the lateral slip '
+                                             '(cornering) stiffness, as for _x on sigma_0y. '
+                                             'A Magic Formula tyre\'s cornering stiffness '
+                                             'saturates with load (PKY1, PKY2: -0.4 to -0.5 '
+                                             'about FNOMIN for the files in test/data), so '
+                                             'that in a turn the lightly loaded inner wheels '
+                                             'work at more force per newton than the outer '
+                                             'ones. The default is generic: between such '
+                                             'tyres and simpler ones whose stiffness is '
+                                             'nearly in proportion to the load '
+                                             '(docs/estimator.md); lugre-fit --tir sets the '
+                                             'file\'s own. 0: in proportion (Velenis et al. '
+                                             '2005). -.', -0.9, 0.9)
+    stiffness_reference_load: float = _f(0.0, 'The load at which sigma_0x and sigma_0y '
+                                         'hold, N: Fz_s of the stiffness load '
+                                         'sensitivities. 0: the static load per wheel, m g / '
+                                         '4. lugre-fit --tir writes the load it fitted at.',
+                                         0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '
                                   'its static load). A Magic Formula 6.1 tyre shrinks by '

@@ -17,6 +17,7 @@ No ROS import; :mod:`lugre_estimator.bags` writes the results as MCAP.
 from __future__ import annotations
 
 import math
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,6 +53,13 @@ class MFTyre:
     relax_y: float = 0.35     # m, lateral relaxation length
     trail: float = 0.035      # m, pneumatic trail at small slip angles (for Mz truth)
 
+    def stiffness_load_sensitivity(self, fz_ref: float) -> float:
+        """Its slip stiffnesses' load sensitivity about ``fz_ref`` in the estimator's form
+        (tyre.stiffness_load_sensitivity_x, _y): B C D / Fz is proportional to 1 + d_mu dfz,
+        so K(Fz) / Fz = K(fz_ref) / fz_ref (1 + c (Fz / fz_ref - 1)) exactly, with
+        c = d_mu fz_ref / (fz0 + d_mu (fz_ref - fz0)), in both directions."""
+        return self.d_mu * fz_ref / (self.fz0 + self.d_mu * (fz_ref - self.fz0))
+
 
 #: A tyre of a different shape from Table 1: stiffer, higher and sharper peak, 68 % of the
 #: peak left when locked (Table 1's keeps 75 %; passenger tyres keep roughly 65-85 %), a
@@ -71,10 +79,31 @@ TOURING_BRAKE_SHARE = 0.6
 
 
 @dataclass(frozen=True)
+class TirTruthTyre:
+    """A tyre from a Magic Formula 5.2 / 6.1 ``.tir`` file: its own pure-slip curves
+    Fx0(kappa, Fz), Fy0(alpha, Fz) (:mod:`lugre_estimator.mf`, with the file's load
+    dependence of stiffness, friction and shape, its braking and driving branches apart),
+    tabulated over load and slip and combined by the same similarity method as
+    :class:`MFTyre`: at pure slip the car's curves are the file's, so that ``lugre-fit
+    --tir`` on the file gives the estimator the car's own tyre as a user would have it.
+    The road's friction scale lambda stretches each curve as for MFTyre,
+    F = lambda F0(sigma / lambda): the slip stiffness does not change with the road."""
+
+    path: str
+    relax_x: float = 0.12     # m
+    relax_y: float = 0.35     # m
+    trail: float = 0.035      # m, pneumatic trail at small slip angles (Mz truth)
+
+    @property
+    def fz0(self) -> float:
+        return _tir_tables(self.path)[0]
+
+
+@dataclass(frozen=True)
 class CarTruth:
     """Properties of the simulated car beyond INTERFACE.md's vehicle block."""
 
-    tyre: MFTyre = field(default_factory=MFTyre)
+    tyre: MFTyre | TirTruthTyre = field(default_factory=MFTyre)
     brake_front_share: float = 0.7
     drive_front: bool = True
     drag_coef: float = 0.42         # N / (m/s)^2: 0.5 rho Cd A
@@ -97,6 +126,15 @@ class CarTruth:
     # the tyre is pressed: about -5.7e-7 m/N for test/data/mf61_205_55R16.tir at 3.6 kN),
     # about the static load of each wheel. 0: the radius does not change.
     radius_load_slope: float = 0.0
+
+
+def tir_car(path: str, **kw) -> CarTruth:
+    """A car on the tyre of a Magic Formula .tir file (TirTruthTyre), rolling with the
+    file's effective radius against load as lugre-fit --tir computes it."""
+    from . import fit, mf
+    tir = mf.load_tir(path)
+    slope = fit.tir_radius_load_slope(tir, tir.fnomin) or 0.0
+    return CarTruth(**{'tyre': TirTruthTyre(path), 'radius_load_slope': slope, **kw})
 
 
 @dataclass
@@ -132,13 +170,66 @@ def _mf(x, b, c, d, e):
     return d * math.sin(c * math.atan(bx - e * (bx - math.atan(bx))))
 
 
+#: the .tir tables' grids: loads 0.1-3 FNOMIN, |kappa| 0-1 (braking) and 0-1.5
+#: (driving), alpha 0-1.5 rad
+_TAB_NF, _TAB_NK, _TAB_KB, _TAB_KD, _TAB_AMAX = 59, 601, 1.0, 1.5, 1.5
+
+
+@functools.lru_cache(maxsize=8)
+def _tir_tables(path: str):
+    """(FNOMIN, loads, |Fx0| braking, |Fx0| driving, |Fy0|) of a .tir file, each curve
+    less its value at zero slip (the file's small offsets, a rolling resistance the
+    simulated car does not have) and never negative."""
+    from . import mf
+    tir = mf.load_tir(path)
+    fzg = np.linspace(0.1, 3.0, _TAB_NF) * tir.fnomin
+    kb = np.linspace(0.0, _TAB_KB, _TAB_NK)
+    kd = np.linspace(0.0, _TAB_KD, _TAB_NK)
+    al = np.linspace(0.0, _TAB_AMAX, _TAB_NK)
+    xb = np.empty((_TAB_NF, _TAB_NK))
+    xd = np.empty((_TAB_NF, _TAB_NK))
+    ya = np.empty((_TAB_NF, _TAB_NK))
+    for j, fz in enumerate(fzg):
+        f0 = float(tir.fx0(0.0, fz))
+        xb[j] = np.maximum(f0 - tir.fx0(-kb, fz), 0.0)
+        xd[j] = np.maximum(tir.fx0(kd, fz) - f0, 0.0)
+        y0 = float(tir.fy0(0.0, fz))
+        # both senses averaged: the file's conicity and ply-steer shifts left out
+        ya[j] = np.maximum(0.5 * ((y0 - tir.fy0(al, fz)) + (tir.fy0(-al, fz) - y0)), 0.0)
+    return tir.fnomin, fzg, xb, xd, ya
+
+
+#: the table arguments of an MFTyre (T[10] = 0): unused
+_NO_TABLE = (np.zeros(2), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+
+
 @njit(cache=True)
-def _tyre_forces(kappa, tan_alpha, fz, lam, T):
+def _lookup(tab, fzg, fz, x, xmax):
+    """Bilinear interpolation of a (load, slip) table on uniform grids; below the
+    smallest load the force scales with the load, beyond the grids it is held."""
+    nf, nk = tab.shape
+    u = min(max(x, 0.0) / xmax, 1.0) * (nk - 1)
+    k = min(int(u), nk - 2)
+    fk = u - k
+    scale = 1.0
+    if fz < fzg[0]:
+        scale, fz = fz / fzg[0], fzg[0]
+    v = (min(fz, fzg[nf - 1]) - fzg[0]) / (fzg[nf - 1] - fzg[0]) * (nf - 1)
+    j = min(int(v), nf - 2)
+    fj = v - j
+    a = tab[j, k] + fk * (tab[j, k + 1] - tab[j, k])
+    b = tab[j + 1, k] + fk * (tab[j + 1, k + 1] - tab[j + 1, k])
+    return scale * (a + fj * (b - a))
+
+
+@njit(cache=True)
+def _tyre_forces(kappa, tan_alpha, fz, lam, T, fzg, xb, xd, ya):
     """Steady-state combined-slip forces (wheel frame, road on tyre) of the MF tyre.
 
     Theoretical slips sx = k/(1+k), sy = tan(a)/(1+k); each pure curve is evaluated at
     the combined magnitude and projected on the slip direction (Pacejka, combined slip
-    by the similarity method). T: the packed tyre coefficients.
+    by the similarity method). T: the packed tyre coefficients; with T[10] = 1 a
+    TirTruthTyre's tables (fzg, xb, xd, ya: _tir_tables) give the pure-slip curves.
     """
     if fz <= 0.0:
         return 0.0, 0.0
@@ -150,6 +241,17 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T):
     s = math.sqrt(sx * sx + sy * sy)
     if s < 1e-12:
         return 0.0, 0.0
+    if T[10] > 0.5:
+        # The file's curve at the practical slip whose theoretical slip is s / lam:
+        # |kappa| = s / (1 + s) braking, s / (1 - s) driving (pure slip: the file's own).
+        sl = s / lam
+        if kappa < 0.0:
+            fx0 = lam * _lookup(xb, fzg, fz, sl / (1.0 + sl), T[11])
+        else:
+            kd = sl / (1.0 - sl) if sl < 0.99 else 99.0
+            fx0 = lam * _lookup(xd, fzg, fz, kd, T[12])
+        fy0 = lam * _lookup(ya, fzg, fz, math.atan(s) / lam, T[13])
+        return fx0 * sx / s, -fy0 * sy / s
     dfz = (fz - T[9]) / T[9]
     scale = lam * fz * (1.0 + T[8] * dfz)
     # B scales with 1/lam: the slip stiffness does not depend on the road's friction.
@@ -162,7 +264,7 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T):
 
 @njit(cache=True)
 def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out,
-              wheel_mu):
+              wheel_mu, fzg, xb, xd, ya):
     """Integrate the car; write the truth at every step into ``out`` (n, N_COLS)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
     L = a + b
@@ -236,7 +338,8 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
             denom = max(abs(vwx), 0.5)
             kappa = (wr - vwx) / denom
             tan_a = vwy / denom
-            fxs, fys = _tyre_forces(kappa, tan_a, fz[i], lam[k] * wheel_mu[i], T)
+            fxs, fys = _tyre_forces(kappa, tan_a, fz[i], lam[k] * wheel_mu[i], T, fzg, xb, xd,
+                                    ya)
             # Relaxation: first-order lag with time constant relax / speed (the speed
             # floored at 2 m/s: tyres are damped at low speed, where the lag vanishes).
             spd = max(math.sqrt(vwx * vwx + vwy * vwy), 2.0)
@@ -278,7 +381,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
             out[k, 12 + i] = fz[i]
             out[k, 16 + i] = omega[i]
             # Aligning moment truth: pneumatic trail that collapses with the lateral slip.
-            out[k, 20 + i] = -fy[i] * T[12] * max(1.0 - abs(tan_a) / 0.15, -0.3)
+            out[k, 20 + i] = -fy[i] * T[14] * max(1.0 - abs(tan_a) / 0.15, -0.3)
             out[k, 24 + i] = kappa
             out[k, 28 + i] = math.atan(tan_a)
         drag = CP[2] * vx * abs(vx)
@@ -358,17 +461,23 @@ def _pack_car(car: CarTruth):
                      car.radius_load_slope])
 
 
-def _pack_tyre(t: MFTyre):
+def _pack_tyre(t: MFTyre | TirTruthTyre):
+    """(T, its tables): T[10] = 1 for a TirTruthTyre, T[11:14] its tables' slip ranges."""
+    if isinstance(t, TirTruthTyre):
+        fz0, fzg, xb, xd, ya = _tir_tables(t.path)
+        T = np.zeros(15)
+        T[9], T[10], T[11], T[12], T[13], T[14] = fz0, 1.0, _TAB_KB, _TAB_KD, _TAB_AMAX, t.trail
+        return T, (fzg, xb, xd, ya)
     return np.array([t.bx, t.cx, t.mux, t.ex, t.by, t.cy, t.muy, t.ey, t.d_mu, t.fz0,
-                     0.0, 0.0, t.trail])
+                     0.0, 0.0, 0.0, 0.0, t.trail]), _NO_TABLE
 
 
-def peak_mu(tyre: MFTyre, lam: float, fz: float | None = None) -> float:
+def peak_mu(tyre: MFTyre | TirTruthTyre, lam: float, fz: float | None = None) -> float:
     """The road's peak friction coefficient for this tyre: max |Fx| / Fz over slip."""
     fz = tyre.fz0 if fz is None else fz
     s = np.linspace(0.0, 1.0, 4001)
-    T = _pack_tyre(tyre)
-    return max(abs(_tyre_forces(k, 0.0, fz, lam, T)[0]) for k in -s) / fz
+    T, tab = _pack_tyre(tyre)
+    return max(abs(_tyre_forces(k, 0.0, fz, lam, T, *tab)[0]) for k in -s) / fz
 
 
 @dataclass
@@ -420,9 +529,10 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     tdrive = np.array([scn.drive_torque(x) for x in t])
     lam = np.array([scn.mu_scale(x) for x in t])
     out = np.zeros((n, N_COLS))
+    T, tab = _pack_tyre(car.tyre)
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
-              _pack_vehicle(vehicle), _pack_car(car), _pack_tyre(car.tyre), out,
-              np.asarray(scn.wheel_mu, dtype=float))
+              _pack_vehicle(vehicle), _pack_car(car), T, out,
+              np.asarray(scn.wheel_mu, dtype=float), *tab)
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
     mu_peak = np.array([peaks[v] for v in lam])
     run = Run(scn, vehicle, car, out, [], [], [], mu_peak, t0_ns)

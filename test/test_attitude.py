@@ -14,7 +14,7 @@ import pytest
 from lugre_estimator import sim
 from lugre_estimator.attitude import Attitude
 from lugre_estimator.evaluate import run_estimator, score
-from lugre_estimator.params import FilterTuning
+from lugre_estimator.params import FilterTuning, TyreParams
 
 C = sim.COLS
 
@@ -79,7 +79,11 @@ def _run(name, tilt, compensate=True, gyro_only=False):
             msgs.append((t, ax, ay, az, gx + p, gy + q, gz))
         run.imu_msgs = msgs
     tu = FilterTuning(imu_tilt_compensation=1.0 if compensate else 0.0)
-    est, ests, _ = run_estimator(run, tuning=tu)
+    # The tyre's own load dependence of its slip stiffness (not the generic default): the
+    # lateral forces' split then errs by the attitude alone.
+    c = car.tyre.stiffness_load_sensitivity(run.vehicle.mass * sim.G / 4)
+    tp = TyreParams(stiffness_load_sensitivity_x=c, stiffness_load_sensitivity_y=c)
+    est, ests, _ = run_estimator(run, tyre=tp, tuning=tu)
     return est, ests, score(run, ests)
 
 

@@ -46,23 +46,30 @@ def _spin_off():
     return (*_spin_kernels.off(), np.zeros(4))
 
 
-def _packed():
+def _packed(tp=None):
     tu = FilterTuning()
     return (V.pack(VehicleParams(), tu.roll_front_share, tu.drag_coef),
-            tyre.packed(TyreParams()), ekf._pack_tuning(tu))
+            ekf.packed_tyre(tp or TyreParams(), VehicleParams()), ekf._pack_tuning(tu))
 
 
+#: slip stiffnesses far from proportional to the load (the Jacobians carry the factors)
+LOAD_STIFF = TyreParams(stiffness_load_sensitivity_x=0.3, stiffness_load_sensitivity_y=-0.45,
+                        stiffness_reference_load=4000.0)
+
+
+@pytest.mark.parametrize('loads', [False, True], ids=['default', 'load_stiffness'])
 @pytest.mark.parametrize('model', ['velenis2005', 'romano2023'])
-def test_prediction_jacobian_matches_central_differences(model):
+def test_prediction_jacobian_matches_central_differences(model, loads):
     """Analytic kinematics and force sums with per-wheel central differences of the tyre
     step, against central differences of the whole prediction; with romano2023 the tyre
     states also depend on the yaw rate through the turn spin."""
-    VP, TP, TU = _packed()
+    VP, TP, TU = _packed(LOAD_STIFF if loads else None)
     x, u = _state()
     n = ekf.N_STATE
     sp = _spin_off()
     if model == 'romano2023':
-        est = ekf.LugreEstimator(tyre=TyreParams(model='romano2023', static_camber=-0.03))
+        est = ekf.LugreEstimator(tyre=dataclasses.replace(
+            LOAD_STIFF if loads else TyreParams(), model='romano2023', static_camber=-0.03))
         est._u[6] = 3.0
         est._camber_spins()
         sp = (est._SA, est._TN, est._TD, est._PG)
@@ -120,8 +127,9 @@ def test_elasticity_is_the_steady_state_s_and_not_one_step_s(v, slip):
         assert e_x == pytest.approx(e, rel=1e-6)      # straight: all of it longitudinal
 
 
-def test_imu_jacobian_matches_central_differences():
-    VP, TP, _ = _packed()
+@pytest.mark.parametrize('loads', [False, True], ids=['default', 'load_stiffness'])
+def test_imu_jacobian_matches_central_differences(loads):
+    VP, TP, _ = _packed(LOAD_STIFF if loads else None)
     x, u = _state()
     n = ekf.N_STATE
     hx, H, fz, fw = np.empty(3), np.empty((3, n)), np.empty(4), np.empty((4, 2))

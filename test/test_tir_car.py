@@ -1,0 +1,101 @@
+"""A car on a real tyre: the simulator driven by test/data/mf61_205_55R16.tir (MF 6.1).
+
+Its cornering stiffness saturates with load (PKY1, PKY2), which the LuGre model's forces,
+in proportion to the load, do not: in a turn the lightly loaded inner wheels work at more
+force per newton than the outer ones. lugre-fit --tir gives the estimator the file's load
+dependence (tyre.stiffness_load_sensitivity_x, _y, about the load it fits at).
+"""
+import dataclasses
+import functools
+import math
+import os
+
+import numpy as np
+import pytest
+
+from lugre_estimator import mf, sim
+from lugre_estimator.evaluate import fitted_tir, run_estimator, score
+from lugre_estimator.params import TyreParams
+
+TIR61 = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
+
+
+@functools.lru_cache(maxsize=None)
+def _run(name):
+    # with the file's own rolling radius against load, as lugre-fit --tir writes it
+    return sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR61))
+
+
+@functools.lru_cache(maxsize=None)
+def _own():
+    return fitted_tir(TIR61)
+
+
+def test_the_simulated_tyre_is_the_files_at_pure_slip():
+    """At pure slip the car's tyre is the file's Fx0(kappa, Fz), Fy0(alpha, Fz) (less their
+    small offsets at zero slip; Fy0 the mean of both senses, the file's ply-steer left out),
+    at any load, within the tables' interpolation."""
+    tir = mf.load_tir(TIR61)
+    T, tab = sim._pack_tyre(sim.TirTruthTyre(TIR61))
+    for fz in (1500.0, 3700.0, 6500.0):
+        for kappa in (-0.5, -0.12, -0.03, 0.02, 0.3):
+            got = sim._tyre_forces(kappa, 0.0, fz, 1.0, T, *tab)[0]
+            want = float(tir.fx0(kappa, fz) - tir.fx0(0.0, fz))
+            assert got == pytest.approx(want, rel=2e-3, abs=2.0)
+        for alpha in (0.01, 0.05, 0.2):
+            got = sim._tyre_forces(0.0, math.tan(alpha), fz, 1.0, T, *tab)[1]
+            want = 0.5 * float(tir.fy0(alpha, fz) - tir.fy0(-alpha, fz))
+            assert got == pytest.approx(want, rel=2e-3, abs=2.0)
+    # a wet road halves the peak and keeps the slip stiffness
+    k = -np.linspace(0.0, 1.0, 2001)
+    peak = [max(abs(sim._tyre_forces(x, 0.0, 4500.0, lam, T, *tab)[0]) for x in k)
+            for lam in (1.0, 0.5)]
+    assert peak[1] == pytest.approx(0.5 * peak[0], rel=2e-3)
+    stiff = [sim._tyre_forces(-1e-4, 0.0, 4500.0, lam, T, *tab)[0] for lam in (1.0, 0.5)]
+    assert stiff[1] == pytest.approx(stiff[0], rel=2e-3)
+
+
+def test_lugre_fit_writes_the_files_stiffness_load_sensitivity():
+    """Against the MF 6.1 formulas' own log-derivatives at FNOMIN (Pacejka (4.E15),
+    (4.E25)): K_x / Fz = (PKX1 + PKX2 dfz) e^(PKX3 dfz) gives PKX2 / PKX1 + PKX3;
+    K_y = PKY1 Fz0' sin(PKY4 atan(Fz / (PKY2' Fz0))) gives PKY4 x cot(PKY4 atan x) / (1 +
+    x^2) - 1 with x = 1 / PKY2' (the primes: the pressure terms PPY1, PPY2)."""
+    tir = mf.load_tir(TIR61)
+    v = tir.values
+    dpi = (tir.pressure - tir.nominal_pressure) / tir.nominal_pressure
+    cx = v['PKX2'] / v['PKX1'] + v['PKX3']
+    x = 1.0 / (v['PKY2'] * (1 + v['PPY2'] * dpi))
+    a = v['PKY4'] * math.atan(x)
+    cy = v['PKY4'] * x / math.tan(a) / (1 + x * x) - 1.0
+    own = _own()
+    # the fit takes the slopes at 0.8 and 1.2 FNOMIN: within their curvature of the tangent
+    assert own.stiffness_load_sensitivity_x == pytest.approx(cx, abs=0.01)
+    assert own.stiffness_load_sensitivity_y == pytest.approx(cy, abs=0.01)
+    assert cy < -0.4                      # the cornering stiffness saturates
+    assert own.stiffness_reference_load == tir.fnomin
+
+
+def test_the_inner_wheels_cornering_stiffness_is_the_tyres():
+    """Step steer at 0.58 g: told the file's load dependence (lugre-fit --tir), every
+    wheel's Fy within 2.5 % of its load (2.1 % measured); the same fit with the cornering
+    stiffness in proportion to the load errs by the inner/outer split, 6.6 % on the inner
+    rear, more than twice as much."""
+    run = _run('step_steer')
+    own = _own()
+    told = score(run, run_estimator(run, tyre=own)[1])
+    flat = dataclasses.replace(own, stiffness_load_sensitivity_x=0.0,
+                               stiffness_load_sensitivity_y=0.0, stiffness_reference_load=0.0)
+    prop = score(run, run_estimator(run, tyre=flat)[1])
+    assert np.all(told['fy_err'] < 0.025), told['fy_err']
+    assert np.max(prop['fy_err']) > 2.0 * np.max(told['fy_err']), prop['fy_err']
+
+
+def test_braking_in_a_turn_on_table2_defaults_keeps_fy_within_3_percent():
+    """The generic default (stiffness_load_sensitivity_y -0.15) on this car with Table 2's
+    tyre: braking in a turn, every wheel's Fy within the acceptance's 3 % of its load (2.8 %
+    measured); with the stiffness in proportion to the load the inner rear is at 4.0 %."""
+    run = _run('brake_in_turn')
+    s = score(run, run_estimator(run)[1])
+    s0 = score(run, run_estimator(run, tyre=TyreParams(stiffness_load_sensitivity_y=0.0))[1])
+    assert np.all(s['fy_err'] < 0.03), s['fy_err']
+    assert np.max(s0['fy_err']) > 0.035, s0['fy_err']
