@@ -17,8 +17,8 @@ from numba import njit
 
 # Packed parameter vector layout.
 S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
-    P1, P2, P3, C1, C2, C3 = range(20)
-N_PACKED = 20
+    P1, P2, P3, C1, C2, C3, VST = range(21)
+N_PACKED = 21
 
 # Series below u = 0.5: 14 terms (0.5^14 / 17! ~ 2e-19); closed forms above.
 U_SERIES = 0.5
@@ -36,6 +36,7 @@ def pack(tp, shape) -> np.ndarray:
     out[MKX], out[MKY] = tp.mu_k_x, tp.mu_k_y
     out[MSX], out[MSY] = tp.mu_s_x, tp.mu_s_y
     out[VS], out[GAM] = tp.stribeck_velocity, tp.stribeck_exponent
+    out[VST] = tp.stribeck_road_scaling
     out[L], out[G] = shape.L, shape.G
     out[P1:P3 + 1] = shape.p
     out[C1:C3 + 1] = shape.c
@@ -99,21 +100,36 @@ def phi1p(u):
 
 
 @njit(cache=True)
-def c0(vrx, vry, theta, P):
-    """(C0x, C0y) of eq. (27) with lambda (18) and g (23); friction scaled by theta."""
+def c0_log_theta(vrx, vry, theta, P):
+    """(C0x, C0y) of eq. (27) with lambda (18) and g (23), friction scaled by theta and
+    the Stribeck velocity by theta ** p (p = P[VST], stribeck_road_scaling); and their
+    common logarithmic derivative in theta, d ln C0 / d ln theta. C0 is proportional to
+    1 / (theta ghat), ghat = g / theta, which depends on theta through the Stribeck
+    term alone: -(1 + p gamma u (r_s - r_k) e^-u / g), u = (|v_r| / (v_s theta^p))^gamma
+    (-1 for p = 0, or at rest)."""
     mkx, mky = theta * P[MKX], theta * P[MKY]
     msx, msy = theta * P[MSX], theta * P[MSY]
     nk1 = math.sqrt((mkx * vrx) ** 2 + (mky * vry) ** 2)
     if nk1 == 0.0:
-        return 0.0, 0.0
+        return 0.0, 0.0, -1.0
     nk2 = math.sqrt((mkx * mkx * vrx) ** 2 + (mky * mky * vry) ** 2)
     ns1 = math.sqrt((msx * vrx) ** 2 + (msy * vry) ** 2)
     ns2 = math.sqrt((msx * msx * vrx) ** 2 + (msy * msy * vry) ** 2)
     speed = math.sqrt(vrx * vrx + vry * vry)
     rk = nk2 / nk1
-    g = rk + (ns2 / ns1 - rk) * math.exp(-(speed / P[VS]) ** P[GAM])
+    u = (speed / (P[VS] * theta ** P[VST])) ** P[GAM]
+    de = (ns2 / ns1 - rk) * math.exp(-u)
+    g = rk + de
     lam = nk2 / g
-    return lam * P[S0X] / (mkx * mkx), lam * P[S0Y] / (mky * mky)
+    return (lam * P[S0X] / (mkx * mkx), lam * P[S0Y] / (mky * mky),
+            -1.0 - P[VST] * P[GAM] * u * de / g)
+
+
+@njit(cache=True)
+def c0(vrx, vry, theta, P):
+    """(C0x, C0y) of :func:`c0_log_theta`."""
+    cx, cy, _ = c0_log_theta(vrx, vry, theta, P)
+    return cx, cy
 
 
 @njit(cache=True)
@@ -165,13 +181,14 @@ def _s3p(x, P):
 def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     """Derivatives of :func:`step`'s (zbar_x, zbar_y) over h for frozen inputs:
     (dzx1/dzx, dzy1/dzy, dzx1/dvrx, dzy1/dvrx, dzx1/dvry, dzy1/dvry, cx dzx1/dcx,
-    cy dzy1/dcy). The step is z1 = z e^(-a h) + v h phi1(a h), a_x a function of C0x alone
-    and a_y of C0y (rates); C0 is proportional to sigma_0 and to 1/theta (27), so the last
-    two give the derivatives in the stiffness scales (times 1/k) and in theta (times
-    -1/theta). C0's own derivatives in the relative velocity are central differences
-    (its Stribeck term has no simple closed form at all angles); the rest is exact.
-    Cross terms are nil: zbar_y does not depend on zbar_x, nor on C0x."""
-    cx, cy = c0(vrx, vry, theta, P)
+    cy dzy1/dcy, d ln C0 / d ln theta). The step is z1 = z e^(-a h) + v h phi1(a h), a_x a
+    function of C0x alone and a_y of C0y (rates); C0 is proportional to sigma_0 (27), so
+    the seventh and eighth give the derivatives in the stiffness scales (times 1/k), and
+    times the ninth (c0_log_theta) over theta those in theta. C0's own derivatives in the
+    relative velocity are central differences (its Stribeck term has no simple closed
+    form at all angles); the rest is exact. Cross terms are nil: zbar_y does not depend on
+    zbar_x, nor on C0x."""
+    cx, cy, dlt = c0_log_theta(vrx, vry, theta, P)
     ax, ay = rates_xy(cx, cy, wr, P)
     cmax = cx if cx > cy else cy
     if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
@@ -194,7 +211,7 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     cxm, cym = c0(vrx, vry - ev, theta, P)
     dcx_vy, dcy_vy = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
     return (ex, ey, gx * dcx_vx + h * phi1(ux), gy * dcy_vx, gx * dcx_vy,
-            gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy)
+            gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy, dlt)
 
 
 @njit(cache=True)

@@ -372,13 +372,14 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         if SA[0] < 0.5:
             # velenis2005: the step is linear in z with rates free of it, z1 = z e^(-a h)
             # + v h phi1(a h), a_x a function of C0x alone, and C0 is proportional to
-            # sigma_0 and to 1/theta: every derivative but C0's in the relative velocity
-            # is exact (K.step_jacobian). The central differences of the step below gave
-            # the same to 1e-6 at ten steps' cost (a sixth of the filter cycle).
+            # sigma_0, its logarithmic derivative in theta known: every derivative but
+            # C0's in the relative velocity is exact (K.step_jacobian). The central
+            # differences of the step below gave the same to 1e-6 at ten steps' cost (a
+            # sixth of the filter cycle).
             (dzx_zx, dzy_zy, dzx_vx, dzy_vx, dzx_vy, dzy_vy, gcx,
-             gcy) = K.step_jacobian(zx, zy, vrx1, vry1, wr1, dt, thi, TP)
+             gcy, dlt) = K.step_jacobian(zx, zy, vrx1, vry1, wr1, dt, thi, TP)
             dzy_zx = dzx_zy = 0.0
-            dzx_th, dzy_th = -lf * gcx / thi, -lf * gcy / thi
+            dzx_th, dzy_th = lf * gcx * dlt / thi, lf * gcy * dlt / thi
             dzx_kx, dzy_kx = gcx / kxs, 0.0
             dzx_ky, dzy_ky = 0.0, gcy / kys
         else:
@@ -1129,7 +1130,7 @@ class LugreEstimator:
         #: Table 2's defaults are a generic tyre: its shape is not the car's (whatever its
         #: spin model and its load dependence: they do not change the curves' shape).
         other = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber',
-                 'load_sensitivity', 'stiffness_load_sensitivity_x',
+                 'stribeck_road_scaling', 'load_sensitivity', 'stiffness_load_sensitivity_x',
                  'stiffness_load_sensitivity_y', 'stiffness_reference_load',
                  'radius_load_slope')
         self.generic_tyre = dataclasses.replace(

@@ -78,6 +78,17 @@ class TyreParams:
                                   lo_open=True)
     stribeck_exponent: float = _f(1.0, 'Stribeck exponent gamma of eq. (23), - (Table 2).', 0.0,
                                   lo_open=True)
+    stribeck_road_scaling: float = _f(0.0, 'How the road\'s friction scale theta acts. 0 '
+                                      '(Velenis et al. 2005): on the friction levels alone, '
+                                      'so a wet road\'s curve peaks at a lower sliding '
+                                      'speed, where the Stribeck curve is higher. 1: on the '
+                                      'Stribeck velocity too, so that the steady-state curve '
+                                      'on a road theta is theta times the curve at theta = '
+                                      '1 over slip / theta, as a Magic Formula tyre\'s '
+                                      'friction scaling at constant slip stiffness (MF 6.1 '
+                                      'LMUX) makes it (measured, not the default: '
+                                      'docs/estimator.md). Between: theta to this power. -.',
+                                      0.0, 1.0)
     patch_length: float = _f(0.15, 'Contact patch length L, m (Table 2).', 0.0, lo_open=True)
     zeta_l_over_l: float = _f(0.02, 'End of the rising edge of the trapezoidal load, zeta_L/L, - '
                               '(eq. (37), Table 2). 0 < zeta_L/L < zeta_R/L < 1.', 0.0, 1.0,

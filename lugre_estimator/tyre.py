@@ -189,7 +189,8 @@ def g_function(vrx, vry, tp: TyreParams, theta=1.0):
         rk = np.where(moving, nk2 / nk1, tp.mu_k_x)
         rs = np.where(moving, ns2 / ns1, tp.mu_s_x)
     speed = np.sqrt(vrx * vrx + vry * vry)
-    stribeck = np.exp(-(speed / tp.stribeck_velocity) ** tp.stribeck_exponent)
+    vs = tp.stribeck_velocity * theta ** tp.stribeck_road_scaling
+    stribeck = np.exp(-(speed / vs) ** tp.stribeck_exponent)
     return theta * (rk + (rs - rk) * stribeck)
 
 

@@ -58,6 +58,26 @@ def test_peak_friction_grows_with_theta_but_not_proportionally():
     assert np.all(thetas * tp.mu_k_x < mus) and np.all(mus < thetas * tp.mu_s_x)
 
 
+def test_road_scaling_of_the_stribeck_velocity_makes_the_curve_similar():
+    """tyre.stribeck_road_scaling = 1: theta scales the Stribeck velocity with the
+    friction levels, and the steady state at small slips obeys the Magic Formula's
+    similarity under its friction scale, F(s; theta) = theta F(s / theta; 1) (exact but
+    for the wheel speed's own share of the slip, |omega r| = v (1 + s)): within 1.3 % of the
+    peak for theta 0.3-1, so the peak is in proportion to theta within 2 %, where the
+    default's is 18 % above it at theta = 0.2."""
+    import dataclasses
+    tp = dataclasses.replace(TyreParams(), stribeck_road_scaling=1.0)
+    v = 20.0
+    s1 = -np.linspace(0.0, 0.3, 61)
+    dry = tyre.steady_state_slip(s1, 0.0, v, 1.0, tp, 1.0).fx
+    for theta in (0.3, 0.6, 1.0):
+        wet = tyre.steady_state_slip(s1 * theta, 0.0, v, 1.0, tp, theta).fx
+        np.testing.assert_allclose(wet, theta * dry, atol=0.015 * theta * np.abs(dry).max())
+    thetas = np.array([0.2, 0.5, 1.0])
+    mus = np.array([tyre.peak_friction(tp, th, v)[0] for th in thetas])
+    np.testing.assert_allclose(mus / (thetas * mus[-1]), 1.0, atol=0.02)
+
+
 def test_peak_table_follows_the_stiffness_scale():
     """The filter's peak table has the longitudinal stiffness scale k_x as a third axis:
     interpolated between its nodes, it agrees with the golden-section peak of the tyre

@@ -1,6 +1,9 @@
 """Exact step vs a 1 us reference integration; explicit Euler diverges at IMU rate;
 limits at standstill, locked wheel, pure spin and reversing."""
+import dataclasses
+
 import numpy as np
+import pytest
 from numba import njit
 
 from lugre_estimator import _kernels as K
@@ -235,12 +238,14 @@ def _step_differences(zx, zy, vrx, vry, wr, h, theta, P):
     return out
 
 
-def test_step_jacobian_matches_central_differences(table2):
+@pytest.mark.parametrize('road_scaling', [0.0, 1.0])
+def test_step_jacobian_matches_central_differences(table2, road_scaling):
     """K.step_jacobian (exact, but for C0's slope in the relative velocity) against
     central differences of the step itself: pure and combined slip, small and large
     slips, a wheel near standstill and one locked, steps of 1 to 20 ms, theta 0.3-1.2.
-    The EKF's transition matrix takes its tyre rows from it."""
-    P = tyre.packed(table2)
+    The EKF's transition matrix takes its tyre rows from it. With stribeck_road_scaling
+    theta also moves the Stribeck velocity, which its derivative in theta carries."""
+    P = tyre.packed(dataclasses.replace(table2, stribeck_road_scaling=road_scaling))
     rng = np.random.default_rng(11)
     cases = [(-0.3, 0.0, 20.0), (-2.0, 0.5, 18.0), (0.05, -0.4, 25.0), (-6.0, 0.0, 0.0),
              (0.2, 0.0, 0.3), (-1e-3, 2e-3, 30.0)]
@@ -256,7 +261,8 @@ def test_step_jacobian_matches_central_differences(table2):
             j = K.step_jacobian(zx, zy, vrx, vry, wr, h, theta, P)
             ref = _step_differences(zx, zy, vrx, vry, wr, h, theta, P)
             got = {'zx': (j[0], 0.0), 'zy': (0.0, j[1]), 'vrx': (j[2], j[3]),
-                   'vry': (j[4], j[5]), 'theta': (-j[6] / theta, -j[7] / theta),
+                   'vry': (j[4], j[5]),
+                   'theta': (j[6] * j[8] / theta, j[7] * j[8] / theta),
                    's0x': (j[6], 0.0), 's0y': (0.0, j[7])}
             for k, g in got.items():
                 # each column against the larger of its own and h (the step's scale)
