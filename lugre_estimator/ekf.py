@@ -139,6 +139,7 @@ def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
     return out
 
 
+@njit(cache=True)
 def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
     """Sigma of N(mean, sigma^2) once told that the value is at least ``bound`` (the
     standard deviation of the normal truncated below at the bound). The car's use of the
@@ -235,7 +236,7 @@ def _noise_split(f, prior, s2, p2):
 @njit(cache=True)
 def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s2, prior, p2):
     """The sensor-noise variances s2, the prior split and its variances p2 of
-    LugreEstimator._noise_weighted_split (free: the free-rolling axle, -1 none)."""
+    LugreEstimator._split_inputs (free: the free-rolling axle, -1 none)."""
     v = max(abs(vx), 0.1)
     total = 0.0
     for i in range(4):
@@ -1013,6 +1014,72 @@ def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx):
     return mu, dmu, _interp_peak(thetas, speeds, kxs, table, theta, speed2, kx)[0]
 
 
+@njit(cache=True)
+def _fx_share(fz, free):
+    """How the longitudinal sum splits where the slips cannot tell (below split_speed):
+    by load, except that a propelled car with a known driven axle (free: the other axle,
+    0 front, 1 rear, -1 none) drives on that axle's wheels alone."""
+    share = fz.copy()
+    if free >= 0:
+        share[2 * free] = share[2 * free + 1] = 0.0
+    return share / share.sum()
+
+
+@njit(cache=True)
+def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec_ax, rec_f,
+             mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
+             split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
+             peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
+             sigma_cap):
+    """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
+    forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
+    residual (rec_*, _reconcile), the split weighed against the sensors' noise
+    (_split_by_noise), the load split below split_speed, the aligning moments, the peak
+    and its sigma. Returns (fx, fy, fz, mz, the residual's low-passed value, the filter's
+    own utilisation, mu, mu_sigma, the published utilisation, theta's sigma)."""
+    _imu_model(x, u, VP, TP, hx, H, fzb, fwb)
+    fz = fzb.copy()
+    fx = fwb[:, 0].copy()
+    fy = fwb[:, 1].copy()
+    if rec_on:
+        a = min(max(rec_dt, 0.0) / RECONCILE_TIME, 1.0)
+        rec_f += a * (rec_ax - hx[0] - rec_f)
+        noise2 = (mass * noise_accel) ** 2 * max(rec_dt, 1e-3) / (2.0 * RECONCILE_TIME)
+        _reconcile(fx, fz, mass * rec_f, rec_rel, free, noise2)
+    # The filter's own view of how hard the tyres work is taken before the published
+    # split is weighed against the sensors' noise.
+    fx_filter = fx.copy()
+    if split_on:
+        _split_by_noise(fx, fz, TU, k_slip, x[0], r_w, inertia, w, split_rel, split_abs,
+                        free, s2, prior, p2)
+    ws = _ramp(x[0], split_speed)
+    if ws < 1.0:
+        fxs = _fx_share(fz, free)
+        sfz, sfx, sff, sfy = fz.sum(), fx.sum(), fx_filter.sum(), fy.sum()
+        for i in range(4):
+            fx[i] = ws * fx[i] + (1.0 - ws) * sfx * fxs[i]
+            fx_filter[i] = ws * fx_filter[i] + (1.0 - ws) * sff * fxs[i]
+            fy[i] = ws * fy[i] + (1.0 - ws) * sfy * (fz[i] / sfz)
+    mz = np.empty(4)
+    _aligning_moments(x, u, zh, fz, VP, TP, TU, mz)
+    theta_sigma = math.sqrt(max(p_theta, 0.0))
+    mu, dmu, mu_now = _interp_peak_two(thetas, speeds, kxs, table, x[11], v_theta,
+                                       abs(x[0]), peak_kx)
+    used = _largest_use(fx, fy, fz)
+    util = used / max(mu, 1e-3)
+    util_filter = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
+    uu = min(util, 1.0)
+    if generic:
+        shape = mu * math.hypot(generic_slope * (1.0 - u_theta), shape_limit)
+    else:
+        shape = mu * max(shape_rel * (1.0 - uu), shape_limit)
+    s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
+    mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
+    mu = max(mu + mu_z * mu_sigma, need, 0.0)
+    return (fx, fy, fz, mz, rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0),
+            theta_sigma)
+
+
 @lru_cache(maxsize=16)
 def peak_table(tp: TyreParams):
     """Peak friction coefficient on a (theta, speed, k_x) grid: (thetas, speeds, kxs,
@@ -1165,7 +1232,7 @@ class LugreEstimator:
         self._rec_ax = None
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
-        self._split_work = np.empty((3, 4))      # _noise_weighted_split's scratch
+        self._split_work = np.empty((3, 4))      # the noise-weighted split's scratch
         self._lt = None                          # load-transfer lag state (value, rate) x 2
         self._torque = None                      # newest wheel torques (N m) and stamp
         self._torque_t = None
@@ -2070,42 +2137,27 @@ class LugreEstimator:
 
     # ---- outputs ---------------------------------------------------------------------
 
-    def _fx_share(self, fz):
-        """How the longitudinal sum splits where the slips cannot tell (below
-        split_speed): by load, except that a propelled car with a known driven axle
-        (driven_wheels, told or found) drives on that axle's wheels alone."""
-        share = fz.copy()
-        free = self._free_axle()
-        if free >= 0:
-            share[2 * free:2 * free + 2] = 0.0
-        return share / share.sum()
-
-    def _reconciled(self, t_ns: int, fx, fz):
-        """The published Fx reconciled with the IMU's longitudinal sum. Where the tyre
-        curve's shape is not the model's (a traction-controlled launch whose real tyre
-        holds its force at a slip where the model's falls), the states cannot follow and
-        the update leaves a persistent residual a_x - h_x. Its low-passed value
-        (RECONCILE_TIME) times the mass is shared among the wheels as a Kalman update
-        would share it if their modelled forces erred by force_reconcile_rel of
-        themselves (at least 5 % of their load): the wheels that work most take most, a
-        wheel known to roll free (driven_wheels) takes none, and the accelerometer
-        noise, low-passed, is the measurement's. A gated IMU update's a_x counts too,
-        its innovation clipped at the gate. Where the model fits, the residual is
-        noise and nothing moves (the braking grid within 0.3 % of Fz)."""
-        rel = self.tu.force_reconcile_rel
+    def _reconcile_inputs(self, t_ns: int):
+        """(on, dt, the newest a_x) of the published Fx's reconciliation with the IMU's
+        longitudinal sum (in _publish). Where the tyre curve's shape is not the model's (a
+        traction-controlled launch whose real tyre holds its force at a slip where the
+        model's falls), the states cannot follow and the update leaves a persistent
+        residual a_x - h_x. Its low-passed value (RECONCILE_TIME) times the mass is shared
+        among the wheels as a Kalman update would share it if their modelled forces erred
+        by force_reconcile_rel of themselves (at least 5 % of their load): the wheels
+        that work most take most, a wheel known to roll free (driven_wheels) takes none,
+        and the accelerometer noise, low-passed, is the measurement's. A gated IMU
+        update's a_x counts too, its innovation clipped at the gate. Where the model
+        fits, the residual is noise and nothing moves (the braking grid within 0.3 % of
+        Fz)."""
         dt = (t_ns - self._rec_t) * 1e-9 if self._rec_t is not None else 0.0
         self._rec_t = t_ns
-        if not rel > 0.0 or self._rec_ax is None:
-            return fx
-        a = min(max(dt, 0.0) / RECONCILE_TIME, 1.0)
-        self._rec_f += a * (self._rec_ax - self._hx[0] - self._rec_f)
-        m = self.vp.mass
-        noise2 = (m * self.noise_std['accel']) ** 2 * max(dt, 1e-3) / (2.0 * RECONCILE_TIME)
-        _reconcile(fx, fz, m * self._rec_f, rel, self._free_axle(), noise2)
-        return fx
+        on = self.tu.force_reconcile_rel > 0.0 and self._rec_ax is not None
+        return on, dt, (self._rec_ax if on else 0.0)
 
-    def _noise_weighted_split(self, fx, fz) -> None:
-        """The published Fx split, weighed against the sensors' noise, in place.
+    def _split_inputs(self, free: int):
+        """(on, the model's linear slip stiffness) of the published Fx split weighed
+        against the sensors' noise (in _publish).
 
         A wheel's modelled force follows its slip, and at low speed a slip is mostly the
         wheel-speed sensor's noise: sigma_F = k_i sigma_w r / vx, with k_i the model's
@@ -2122,78 +2174,57 @@ class LugreEstimator:
         nothing much moves; in the slow tail of a braking, where the wheels coast with no
         force, most of the per-wheel error went (61 % of the mean square of the Table 1
         car's wet braking, front left)."""
-        c = self.tu.split_prior_rel
-        free = self._free_axle()
-        if not c > 0.0 or (free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G):
-            return
-        x = self.kf.x
-        s2, prior, p2 = self._split_work
-        _split_by_noise(fx, fz, self.TU, max(float(x[KX]), 0.1) * self._slip_stiffness,
-                        float(x[VX]), self.vp.wheel_radius, self.vp.wheel_inertia, self._w, c,
-                        self.tu.split_prior_abs, free, s2, prior, p2)
+        on = self.tu.split_prior_rel > 0.0 and not (
+            free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G)
+        return on, max(float(self.kf.x[KX]), 0.1) * self._slip_stiffness
 
     def estimate(self, t_ns: int) -> Estimate:
+        """The published estimate (_publish's arithmetic, in one compiled call): the
+        model's forces reconciled with the IMU (_reconcile_inputs), their split weighed
+        against the sensors' noise (_split_inputs) and, below split_speed, falling back
+        towards the load split of the IMU-anchored sums (the wheels' slips are then
+        mostly sensor noise: 0.01 rad/s is 1 % slip at 0.3 m/s), fully at half that
+        speed, a propelled car with a known driven axle driving on that axle alone.
+
+        mu is the model's peak at the speed where the data told theta
+        (_track_theta_speed), and the vx trust (_vx_weight) asks how close the model
+        works to its own limit at the current speed, from the forces before the
+        published split is weighed against the sensors' noise (a publication step that
+        fed back into the vx trust took a wheel spinning on ice for a rolling one).
+        The utilisation is the reconciled forces' (a utilisation from the model's alone,
+        in a launch whose tyre holds more force than the model's, trusted vx longer and
+        made mu err low beyond its sigma: sport car launch, truth within 2 sigma 67 % of
+        the time, against 100 %).
+
+        sigma(mu): theta's variance through the peak function, told that mu is at least
+        what the car uses (_mu_need, _bounded_sigma), plus the shape of the assumed tyre
+        curve, which matters less the closer the tyres work to the limit. For a generic
+        curve the peak inferred from forces below it depends on the shape the further
+        below it is (a dry launch at 62 % of the grip read as 85 % by Table 2: mu -0.32,
+        within 2 sigma 61 % of the time with the floor alone); the utilisation is the one
+        at which the forces taught theta (information-weighted, _track_theta_speed), not
+        the present one: a car stopped after an anti-lock braking still knows its road to
+        the floor's width. Published: a lower quantile of what the data say about mu
+        (mu_quantile), not its mean: erring high is the dangerous direction. Never below
+        what the car uses. The published utilisation is against the published mu
+        (INTERFACE.md)."""
         kf = self.kf
         x = kf.x
-        _imu_model(x, self._u, self.VP, self.TP, self._hx, self._H, self._fz, self._fw)
-        fz = self._fz.copy()
-        fx = self._fw[:, 0].copy()
-        fy = self._fw[:, 1].copy()
-        fx = self._reconciled(t_ns, fx, fz)
-        # The filter's own view of how hard the tyres work (below) is taken before the
-        # published split is weighed against the sensors' noise: a publication step
-        # that fed back into the vx trust took a wheel spinning on ice for a rolling one.
-        fx_filter = fx.copy()
-        self._noise_weighted_split(fx, fz)
-        # Below split_speed the wheels' slips are mostly sensor noise (0.01 rad/s is 1 %
-        # slip at 0.3 m/s): the split between the wheels falls back towards the load split
-        # of the IMU-anchored sums, fully at half that speed.
-        w = _speed_ramp(float(x[VX]), self.tu.split_speed)
-        if w < 1.0:
-            share = fz / np.sum(fz)
-            fxs = self._fx_share(fz)
-            fx = w * fx + (1.0 - w) * np.sum(fx) * fxs
-            fx_filter = w * fx_filter + (1.0 - w) * np.sum(fx_filter) * fxs
-            fy = w * fy + (1.0 - w) * np.sum(fy) * share
-        mz = np.empty(4)
-        _aligning_moments(x, self._u, self._zh, fz, self.VP, self.TP, self.TU, mz)
-        theta = float(x[TH])
-        theta_sigma = float(math.sqrt(max(kf.P[TH, TH], 0.0)))
-        # The peak at the speed where the data told theta (see _track_theta_speed).
-        # (and at the current speed, for the vx trust below; one compiled call)
-        mu, dmu, mu_now = _interp_peak_two(*self._peak_tab, theta, self._v_theta,
-                                           abs(float(x[VX])), self._peak_kx())
-        # From the reconciled forces: a utilisation from the model's alone (in a launch
-        # whose tyre holds more force than the model's) trusted vx longer and made mu
-        # err low beyond its sigma (sport car launch: truth within 2 sigma 67 % of the
-        # time, against 100 %).
-        used = _largest_use(fx, fy, fz)
-        util = used / max(mu, 1e-3)
-        # The vx trust (_vx_weight) asks how close the model works to its own limit now.
-        self._util = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
-        # sigma(mu): theta's variance through the peak function, plus the shape of the
-        # assumed tyre curve, which matters less the closer the tyres work to the limit.
-        u = min(util, 1.0)
-        if self.generic_tyre:
-            # A generic curve's peak inferred from forces below it: the further below, the
-            # more it depends on the curve's shape (a dry launch at 62 % of the grip read
-            # as 85 % by Table 2: mu -0.32, within 2 sigma 61 % of the time with the floor
-            # alone). The utilisation is the one at which the forces taught theta
-            # (information-weighted, _track_theta_speed), not the present one: a car
-            # stopped after an anti-lock braking still knows its road to the floor's width.
-            shape = mu * math.hypot(
-                self.tu.shape_uncertainty_generic_slope * (1.0 - self._u_theta),
-                self._shape_limit)
-        else:
-            shape = mu * max(self.tu.shape_uncertainty * (1.0 - u), self._shape_limit)
-        need = self._mu_need()
-        s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
-        mu_sigma = min(math.hypot(s_theta, shape), self.tu.mu_sigma_cap)
-        # Published: a lower quantile of what the data say about mu (mu_quantile), not its
-        # mean: erring high is the dangerous direction. Never below what the car uses.
-        mu = max(mu + self._mu_z * mu_sigma, need, 0.0)
+        tu = self.tu
+        free = self._free_axle()
+        rec_on, rec_dt, rec_ax = self._reconcile_inputs(t_ns)
+        split_on, k_slip = self._split_inputs(free)
+        s2, prior, p2 = self._split_work
+        (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util,
+         theta_sigma) = _publish(
+            x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
+            self._zh, float(kf.P[TH, TH]), rec_on, rec_dt, rec_ax, self._rec_f,
+            self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
+            k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
+            tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
+            self._v_theta, self._peak_kx(), self.generic_tyre,
+            tu.shape_uncertainty_generic_slope, self._u_theta, self._shape_limit,
+            tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
-        # The published utilisation is against the published mu (INTERFACE.md).
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
-                        mu, mu_sigma, min(used / max(mu, 1e-3), 1.0), theta, theta_sigma,
-                        self.last_nis)
+                        mu, mu_sigma, util, float(x[TH]), theta_sigma, self.last_nis)
