@@ -644,6 +644,27 @@ def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
 
 
 @njit(cache=True)
+def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
+                           yaw_rate, hx, H, fz, fw):
+    """The IMU update's load-transfer inputs and its innovation in one call: the
+    bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
+    through the body's second-order lag (lt_new, from lt), the held inputs with the
+    loads' accelerations replaced (u_try), then _imu_innovation on them. Returns
+    (acc_new, lt_new, u_try, S, y, K, NIS); acc_f, lt and u are left as they are."""
+    acc_new = np.empty(2)
+    acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
+    acc_new[1] = acc_f[1] + 0.5 * ((ay - x[13]) - acc_f[1])
+    lt_new = lt.copy()
+    if share > 0.0:
+        _second_order_lag(lt_new, acc_new, max(dt, 0.0), w, zeta)
+    u_try = u.copy()
+    u_try[5] = share * lt_new[0, 0] + (1.0 - share) * acc_new[0]
+    u_try[6] = share * lt_new[1, 0] + (1.0 - share) * acc_new[1]
+    S, y, Kg, nis = _imu_innovation(x, u_try, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw)
+    return acc_new, lt_new, u_try, S, y, Kg, nis
+
+
+@njit(cache=True)
 def _inv3(S):
     """Inverse of a 3x3 matrix (the IMU innovation covariance), by cofactors."""
     a, b, c = S[0, 0], S[0, 1], S[0, 2]
@@ -1651,23 +1672,20 @@ class LugreEstimator:
         p_theta = float(kf.P[TH, TH])
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
         # measurement that passes the gate may move them (and the |a|/g bound on mu).
-        acc = np.array([ax - kf.x[BAX], ay - kf.x[BAY]])
-        acc_new = self._acc_f + 0.5 * (acc - self._acc_f)
-        u_try = self._u.copy()
         # The loads follow the body's pitch and roll, which lag the acceleration: the
         # elastic share of the transfer passes a second-order lag (load_transfer_*).
         if self._lt is None:
-            self._lt = np.array([[acc_new[0], 0.0], [acc_new[1], 0.0]])
-        lt_new = self._lt.copy()
+            self._lt = np.array([[self._acc_f[0] + 0.5 * ((ax - kf.x[BAX]) - self._acc_f[0]),
+                                  0.0],
+                                 [self._acc_f[1] + 0.5 * ((ay - kf.x[BAY]) - self._acc_f[1]),
+                                  0.0]])
         share = self.tu.load_transfer_lag_share
-        if share > 0.0:
-            _second_order_lag(lt_new, acc_new, max(dt_imu, 0.0),
-                              2.0 * math.pi * self.tu.load_transfer_freq,
-                              self.tu.load_transfer_damping)
-        u_try[5:7] = share * lt_new[:, 0] + (1.0 - share) * acc_new
         H, hx = self._H, self._hx
-        S, y, Kg, nis = _imu_innovation(kf.x, u_try, self.VP, self.TP, np.ascontiguousarray(
-            kf.P), self._R_imu, ax, ay, yaw_rate, hx, H, self._fz, self._fw)
+        acc_new, lt_new, u_try, S, y, Kg, nis = _imu_inputs_innovation(
+            kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
+            2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
+            self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
+            H, self._fz, self._fw)
         self.last_nis = nis
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
