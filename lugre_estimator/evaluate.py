@@ -31,32 +31,31 @@ from .ekf import LugreEstimator
 from .params import DRIVEN_WHEELS, FilterTuning, TyreParams, VehicleParams, load_tyre
 
 
-def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
-    """lugre-fit (default options) on a simulated Magic Formula tyre's pure-slip curves at
-    its nominal load and 60 km/h, in Table 1's form (slip in %, slip angle in deg)."""
+def _lugre_fit(args, what: str) -> TyreParams:
+    """lugre-fit with these source arguments (default options otherwise), quietly: the
+    fitted tyre block."""
     from . import fit
-    args = (f'{mf.bx / 100},{mf.cx},{mf.mux * mf.fz0},{mf.ex};'
-            f'{mf.by * math.pi / 180},{mf.cy},{mf.muy * mf.fz0},{mf.ey}')
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, 'own.yaml')
         with contextlib.redirect_stdout(io.StringIO()):
-            code = fit.main(['--mf', args, '--fz', str(mf.fz0), '--speed', '16.67',
-                             '--output', out])
+            code = fit.main(list(args) + ['--output', out])
         if code != 0:
-            raise RuntimeError('lugre-fit failed on the simulated tyre')
+            raise RuntimeError(f'lugre-fit failed on {what}')
         return load_tyre(out)
+
+
+def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
+    """lugre-fit (default options) on a simulated Magic Formula tyre's pure-slip curves at
+    its nominal load and 60 km/h, in Table 1's form (slip in %, slip angle in deg)."""
+    args = (f'{mf.bx / 100},{mf.cx},{mf.mux * mf.fz0},{mf.ex};'
+            f'{mf.by * math.pi / 180},{mf.cy},{mf.muy * mf.fz0},{mf.ey}')
+    return _lugre_fit(['--mf', args, '--fz', str(mf.fz0), '--speed', '16.67'],
+                      'the simulated tyre')
 
 
 def fitted_tir(path: str) -> TyreParams:
     """lugre-fit --tir with default options (the file's FNOMIN and LONGVL)."""
-    from . import fit
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, 'own.yaml')
-        with contextlib.redirect_stdout(io.StringIO()):
-            code = fit.main(['--tir', path, '--output', out])
-        if code != 0:
-            raise RuntimeError(f'lugre-fit failed on {path}')
-        return load_tyre(out)
+    return _lugre_fit(['--tir', path], path)
 
 
 _ORDER = {f'wheel_{w}': i for i, w in enumerate(sim.WHEELS)}
