@@ -17,8 +17,8 @@ from numba import njit
 
 # Packed parameter vector layout.
 S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
-    P1, P2, P3, C1, C2, C3, VST = range(21)
-N_PACKED = 21
+    P1, P2, P3, C1, C2, C3, VST, VSR = range(22)
+N_PACKED = 22
 
 # Series below u = 0.5: 14 terms (0.5^14 / 17! ~ 2e-19); closed forms above.
 U_SERIES = 0.5
@@ -37,6 +37,7 @@ def pack(tp, shape) -> np.ndarray:
     out[MSX], out[MSY] = tp.mu_s_x, tp.mu_s_y
     out[VS], out[GAM] = tp.stribeck_velocity, tp.stribeck_exponent
     out[VST] = tp.stribeck_road_scaling
+    out[VSR] = tp.stribeck_reference_speed
     out[L], out[G] = shape.L, shape.G
     out[P1:P3 + 1] = shape.p
     out[C1:C3 + 1] = shape.c
@@ -100,12 +101,30 @@ def phi1p(u):
 
 
 @njit(cache=True)
-def c0_log_theta(vrx, vry, theta, P):
+def stribeck_velocity(vrx, vry, wr, theta, P):
+    """The Stribeck velocity v_s of (23), m/s: P[VS] theta ** p (p = P[VST],
+    stribeck_road_scaling); below the reference speed v_ref = P[VSR]
+    (stribeck_reference_speed, 0 = none) in proportion to the wheel's travel speed
+    v = |(|wr| - v_rx, v_ry)| (28), taken as at least 1 m/s, over v_ref. Then below v_ref
+    the steady state is a function of the slip (40) and the slip angle alone: the curve
+    it has at v_ref."""
+    vs = P[VS] * theta ** P[VST]
+    if P[VSR] > 0.0:
+        w = math.sqrt((wr - vrx) ** 2 + vry * vry)
+        if w < 1.0:
+            w = 1.0
+        if w < P[VSR]:
+            vs *= w / P[VSR]
+    return vs
+
+
+@njit(cache=True)
+def c0_log_theta(vrx, vry, wr, theta, P):
     """(C0x, C0y) of eq. (27) with lambda (18) and g (23), friction scaled by theta and
-    the Stribeck velocity by theta ** p (p = P[VST], stribeck_road_scaling); and their
-    common logarithmic derivative in theta, d ln C0 / d ln theta. C0 is proportional to
+    the Stribeck velocity that of :func:`stribeck_velocity` (|wr| = |omega r|); and their common
+    logarithmic derivative in theta, d ln C0 / d ln theta. C0 is proportional to
     1 / (theta ghat), ghat = g / theta, which depends on theta through the Stribeck
-    term alone: -(1 + p gamma u (r_s - r_k) e^-u / g), u = (|v_r| / (v_s theta^p))^gamma
+    term alone: -(1 + p gamma u (r_s - r_k) e^-u / g), u = (|v_r| / v_s) ** gamma
     (-1 for p = 0, or at rest)."""
     mkx, mky = theta * P[MKX], theta * P[MKY]
     msx, msy = theta * P[MSX], theta * P[MSY]
@@ -117,7 +136,7 @@ def c0_log_theta(vrx, vry, theta, P):
     ns2 = math.sqrt((msx * msx * vrx) ** 2 + (msy * msy * vry) ** 2)
     speed = math.sqrt(vrx * vrx + vry * vry)
     rk = nk2 / nk1
-    u = (speed / (P[VS] * theta ** P[VST])) ** P[GAM]
+    u = (speed / stribeck_velocity(vrx, vry, wr, theta, P)) ** P[GAM]
     de = (ns2 / ns1 - rk) * math.exp(-u)
     g = rk + de
     lam = nk2 / g
@@ -126,9 +145,9 @@ def c0_log_theta(vrx, vry, theta, P):
 
 
 @njit(cache=True)
-def c0(vrx, vry, theta, P):
+def c0(vrx, vry, wr, theta, P):
     """(C0x, C0y) of :func:`c0_log_theta`."""
-    cx, cy, _ = c0_log_theta(vrx, vry, theta, P)
+    cx, cy, _ = c0_log_theta(vrx, vry, wr, theta, P)
     return cx, cy
 
 
@@ -188,7 +207,7 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     relative velocity are central differences (its Stribeck term has no simple closed
     form at all angles); the rest is exact. Cross terms are nil: zbar_y does not depend on
     zbar_x, nor on C0x."""
-    cx, cy, dlt = c0_log_theta(vrx, vry, theta, P)
+    cx, cy, dlt = c0_log_theta(vrx, vry, wr, theta, P)
     ax, ay = rates_xy(cx, cy, wr, P)
     cmax = cx if cx > cy else cy
     if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
@@ -204,11 +223,11 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     gx = (-h * zx * ex + vrx * h * h * phi1p(ux)) * sx      # d zx1 / d C0x
     gy = (-h * zy * ey + vry * h * h * phi1p(uy)) * sy
     ev = 1e-5
-    cxp, cyp = c0(vrx + ev, vry, theta, P)
-    cxm, cym = c0(vrx - ev, vry, theta, P)
+    cxp, cyp = c0(vrx + ev, vry, wr, theta, P)
+    cxm, cym = c0(vrx - ev, vry, wr, theta, P)
     dcx_vx, dcy_vx = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
-    cxp, cyp = c0(vrx, vry + ev, theta, P)
-    cxm, cym = c0(vrx, vry - ev, theta, P)
+    cxp, cyp = c0(vrx, vry + ev, wr, theta, P)
+    cxm, cym = c0(vrx, vry - ev, wr, theta, P)
     dcx_vy, dcy_vy = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
     return (ex, ey, gx * dcx_vx + h * phi1(ux), gy * dcy_vx, gx * dcx_vy,
             gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy, dlt)
@@ -228,7 +247,7 @@ def rates_xy(cx, cy, wr, P):
 def step_xy(zx, zy, vrx, vry, wr, h, theta, P):
     """(zbar_x, zbar_y) of :func:`step` alone, the same arithmetic without the aligning
     state's."""
-    cx, cy = c0(vrx, vry, theta, P)
+    cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay = rates_xy(cx, cy, wr, P)
     return (zx * math.exp(-ax * h) + vrx * h * phi1(ax * h),
             zy * math.exp(-ay * h) + vry * h * phi1(ay * h))
@@ -248,7 +267,7 @@ def step_linear_xy(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
 @njit(cache=True)
 def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
     """Exact solution of (46), (60) over h seconds for frozen (vrx, vry, |wr|, theta)."""
-    cx, cy = c0(vrx, vry, theta, P)
+    cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay, b = rates(cx, cy, wr, P)
     zx1 = zx * math.exp(-ax * h) + vrx * h * phi1(ax * h)
     zy1 = zy * math.exp(-ay * h) + vry * h * phi1(ay * h)
@@ -276,7 +295,7 @@ def step_linear(zx, zy, zh, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
 @njit(cache=True)
 def derivative(zx, zy, zh, vrx, vry, wr, theta, P):
     """Right-hand side of (46) and (60)."""
-    cx, cy = c0(vrx, vry, theta, P)
+    cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay, b = rates(cx, cy, wr, P)
     return (vrx - ax * zx, vry - ay * zy,
             P[G] / P[L] * vry - b * zh + wr * zy / P[L])
@@ -300,7 +319,7 @@ def forces(zx, zy, zh, vrx, vry, wr, fz, theta, P):
 @njit(cache=True)
 def steady_states(vrx, vry, wr, theta, P):
     """(zbar_x, zbar_y, zhat_y) at steady state, (48), (50), (62)."""
-    cx, cy = c0(vrx, vry, theta, P)
+    cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay, b = rates(cx, cy, wr, P)
     zx = vrx / ax if ax > 0.0 else 0.0
     zy = vry / ay if ay > 0.0 else 0.0
@@ -348,6 +367,6 @@ def steady_many(vrx, vry, wr, theta, P, out):
 @njit(cache=True)
 def rates_many(vrx, vry, wr, theta, P, out):
     for i in range(vrx.shape[0]):
-        cx, cy = c0(vrx[i], vry[i], theta[i], P)
+        cx, cy = c0(vrx[i], vry[i], wr[i], theta[i], P)
         out[i, 0], out[i, 1], out[i, 2] = rates(cx, cy, wr[i], P)
         out[i, 3], out[i, 4] = cx, cy

@@ -90,7 +90,7 @@ def _kappa_rate(rate, wr, n, n0, TD, SA, pa, ga, ta, ch, sx, sy):
 @njit(cache=True)
 def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     """(z_ss_x, z_ss_y, a_x, a_y, yaw_used) of the step (module docstring)."""
-    cx, cy = K.c0(vrx, vry, theta, P)
+    cx, cy = K.c0(vrx, vry, wr, theta, P)
     ax, ay = K.rates_xy(cx, cy, wr, P)
     zx = vrx / ax if ax > 0.0 else 0.0
     zy = vry / ay if ay > 0.0 else 0.0

@@ -634,6 +634,14 @@ def run(args) -> FitResult:
     for c in curves:
         if c.component == 'mz':
             c.weight *= args.mz_weight
+    # Below the lowest speed fitted (the band aside) nothing tells how the curve moves, and
+    # a Magic Formula tyre's does not: the LuGre curve keeps there the shape in slip it has
+    # at that speed (band speeds below it then see that curve too).
+    main = [float(np.min(c.speed)) for c in curves if not c.label.endswith('(band)')]
+    vref = float(f'{min(main):.4g}')
+    base = dataclasses.replace(base, stribeck_reference_speed=vref)
+    extra.append(f'below {vref:.4g} m/s, the lowest speed fitted, the curve keeps its shape '
+                 'in slip (stribeck_reference_speed)')
     if args.mz_weight == 0:
         fitted_curves = [c for c in curves if c.component != 'mz']
     else:

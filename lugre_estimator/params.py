@@ -89,6 +89,17 @@ class TyreParams:
                                       'LMUX) makes it (measured, not the default: '
                                       'docs/estimator.md). Between: theta to this power. -.',
                                       0.0, 1.0)
+    stribeck_reference_speed: float = _f(0.0, 'Below this travel speed of a wheel, m/s, the '
+                                         'Stribeck velocity shrinks in proportion to it '
+                                         '(down to 1 m/s), so that the steady-state curve '
+                                         'against slip keeps the shape it has at this '
+                                         'speed, as a Magic Formula tyre\'s does at every '
+                                         'speed. With a fixed v_s the LuGre curve stays '
+                                         'near the static friction up to ever larger slips '
+                                         'as the car slows, and in a launch from low speed '
+                                         'reads a tyre at its limit as far from it. '
+                                         'lugre-fit writes the lowest speed it fitted at; '
+                                         '0: none (Table 2, identified on its own).', 0.0)
     patch_length: float = _f(0.15, 'Contact patch length L, m (Table 2).', 0.0, lo_open=True)
     zeta_l_over_l: float = _f(0.02, 'End of the rising edge of the trapezoidal load, zeta_L/L, - '
                               '(eq. (37), Table 2). 0 < zeta_L/L < zeta_R/L < 1.', 0.0, 1.0,

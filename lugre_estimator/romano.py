@@ -215,7 +215,7 @@ def operating_point_lugre(vrx, vry, wr_abs, sp: Spin, tp, theta=1.0) -> Operatin
     distributed steady state (test_romano).
     """
     from . import tyre as _tyre
-    cx, cy = (float(c) for c in _tyre.c0(vrx, vry, tp, theta))
+    cx, cy = (float(c) for c in _tyre.c0(vrx, vry, tp, theta, wr_abs))
     return Operating(float(vrx) / wr_abs, float(vry) / wr_abs, float(sp.phi_gamma),
                      float(sp.phi_psi), cx / wr_abs, cy / wr_abs)
 

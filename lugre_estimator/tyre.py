@@ -173,8 +173,26 @@ def _norms(vrx, vry, mx, my):
     return n1, n2
 
 
-def g_function(vrx, vry, tp: TyreParams, theta=1.0):
-    """g(v_r) of eq. (23), the steady-state friction level, - (scaled by theta).
+def stribeck_velocity(tp: TyreParams, theta=1.0, vrx=0.0, vry=0.0, wr_abs=None):
+    """The Stribeck velocity v_s of eq. (23), m/s: ``tp.stribeck_velocity`` times
+    theta ** stribeck_road_scaling; and below ``tp.stribeck_reference_speed`` (when > 0)
+    in proportion to the wheel's travel speed |(|omega r| - v_rx, v_ry)| (at least 1 m/s)
+    over it, ``wr_abs`` = |omega r| in m/s (None: at or above it). Then below that speed
+    the steady state depends on the slip and the slip angle alone, as a Magic Formula
+    tyre's does at every speed."""
+    theta = np.asarray(theta, dtype=float)
+    vs = tp.stribeck_velocity * theta ** tp.stribeck_road_scaling
+    vref = tp.stribeck_reference_speed
+    if vref > 0.0 and wr_abs is not None:
+        w = np.hypot(np.abs(np.asarray(wr_abs, dtype=float)) - vrx, vry)
+        w = np.maximum(w, 1.0)
+        vs = vs * np.where(w < vref, w / vref, 1.0)
+    return vs
+
+
+def g_function(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
+    """g(v_r) of eq. (23), the steady-state friction level, - (scaled by theta), with the
+    Stribeck velocity of :func:`stribeck_velocity`.
 
     At v_r = 0 the direction-dependent ratios ||M^2 v|| / ||M v|| are taken in the x
     direction (the limit along the x axis); g stays finite and positive.
@@ -189,23 +207,26 @@ def g_function(vrx, vry, tp: TyreParams, theta=1.0):
         rk = np.where(moving, nk2 / nk1, tp.mu_k_x)
         rs = np.where(moving, ns2 / ns1, tp.mu_s_x)
     speed = np.sqrt(vrx * vrx + vry * vry)
-    vs = tp.stribeck_velocity * theta ** tp.stribeck_road_scaling
+    vs = stribeck_velocity(tp, theta, vrx, vry, wr_abs)
     stribeck = np.exp(-(speed / vs) ** tp.stribeck_exponent)
     return theta * (rk + (rs - rk) * stribeck)
 
 
-def lambda_function(vrx, vry, tp: TyreParams, theta=1.0):
+def lambda_function(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
     """lambda(v_r) = ||M_k^2 v_r|| / g(v_r), eq. (18), m/s; theta scales M_k and M_s."""
     theta = np.asarray(theta, dtype=float)
     _, nk2 = _norms(np.asarray(vrx, float), np.asarray(vry, float), tp.mu_k_x, tp.mu_k_y)
-    return theta * theta * nk2 / g_function(vrx, vry, tp, theta)
+    return theta * theta * nk2 / g_function(vrx, vry, tp, theta, wr_abs)
 
 
-def c0(vrx, vry, tp: TyreParams, theta=1.0):
-    """C_0i(v_r) = lambda sigma_0i / mu_ki^2 of eq. (27), 1/s, for i = x, y."""
-    shp, (vx, vy, th) = _flat(vrx, vry, theta)
+def c0(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
+    """C_0i(v_r) = lambda sigma_0i / mu_ki^2 of eq. (27), 1/s, for i = x, y; ``wr_abs``
+    (|omega r|, m/s) matters only below ``tp.stribeck_reference_speed``
+    (:func:`stribeck_velocity`; None: at or above it)."""
+    wr = np.inf if wr_abs is None else np.abs(np.asarray(wr_abs, dtype=float))
+    shp, (vx, vy, th, w) = _flat(vrx, vry, theta, wr)
     out = np.empty((vx.size, 5))
-    _k.rates_many(vx, vy, np.zeros_like(vx), th, packed(tp), out)
+    _k.rates_many(vx, vy, w, th, packed(tp), out)
     return out[:, 3].reshape(shp), out[:, 4].reshape(shp)
 
 
@@ -245,7 +266,7 @@ def kappa_ss(vrx, vry, wr_abs, tp: TyreParams, theta=1.0):
     """kappa_i^ss of eq. (51), 1/m, i = x, y; its limit 0 at omega = 0."""
     wr = np.abs(np.asarray(wr_abs, dtype=float))
     r = rates(vrx, vry, wr, tp, theta)
-    cx, cy = c0(vrx, vry, tp, theta)
+    cx, cy = c0(vrx, vry, tp, theta, wr)
     with np.errstate(all='ignore'):
         kx = np.where(wr > 0, (r.ax - cx) / wr, 0.0)
         ky = np.where(wr > 0, (r.ay - cy) / wr, 0.0)
@@ -256,7 +277,7 @@ def nu_ss(vrx, vry, wr_abs, tp: TyreParams, theta=1.0):
     """nu^ss of eq. (63), 1/m; its limit 0 at omega = 0."""
     wr = np.abs(np.asarray(wr_abs, dtype=float))
     r = rates(vrx, vry, wr, tp, theta)
-    _, cy = c0(vrx, vry, tp, theta)
+    _, cy = c0(vrx, vry, tp, theta, wr)
     with np.errstate(all='ignore'):
         return np.where(wr > 0, (r.b - cy) / wr, 0.0)
 
@@ -346,7 +367,7 @@ def steady_state_appendix(vrx, vry, wr_abs, fz, tp: TyreParams, theta=1.0):
     a1 = fmax / zl
     a2 = -fmax / (L - zr)
     b2 = L * fmax / (L - zr)
-    cx0, cy0 = c0(vrx, vry, tp, theta)
+    cx0, cy0 = c0(vrx, vry, tp, theta, wr_abs)
     out = []
     for vr, c0i, s0, s2 in ((vrx, cx0, tp.sigma0_x, tp.sigma2_x),
                             (vry, cy0, tp.sigma0_y, tp.sigma2_y)):

@@ -573,24 +573,18 @@ def test_mu_is_honest(name, own):
     assert np.mean(np.abs(mu - mu_t[keep]) <= 2 * sg) >= 0.9
 
 
-_COMBINED_BLANKET = pytest.mark.xfail(strict=True, reason=(
-    'known limitation (docs/estimator.md): braking in a turn at 50-70 % of the grip leaves '
-    'theta near its prior; with the own tyre (whose prior is wider in absolute terms) '
-    'sigma is 0.31 mu'))
-
-
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
 @pytest.mark.parametrize('name', ['brake_dry', 'brake_wet', 'brake_snow', 'mu_drop_brake',
                                   'traction_low_speed', 'step_steer', 'sine_dwell',
                                   'brake_in_turn'])
-def test_sigma_is_no_blanket_when_working_hard(name, own, request):
+def test_sigma_is_no_blanket_when_working_hard(name, own):
     """Where the tyres work hard (true utilisation > 0.5) the median sigma is <= 0.3 mu.
     In the turns at 50-70 % of the grip theta stays near its prior (a generic tyre shape
     does not make it observable there); what the car uses bounds mu below, and that
     bound brought sigma from 0.34 mu to 0.27-0.30 mu (0.31-0.32 with the own tyre); with
-    theta's prior at 0.9 it is 0.26-0.30 mu, but 0.31 braking in a turn (own tyre)."""
-    if name == 'brake_in_turn' and own:
-        request.applymarker(_COMBINED_BLANKET)
+    theta's prior at 0.9 it is 0.26-0.30 mu, and braking in a turn with the own tyre, at
+    0.31 mu while its curve lost its shape as the car slowed, is at 0.30 mu since it keeps
+    it (tyre.stribeck_reference_speed)."""
     run, est, ests, t, tr, mu_t = scenario(name, own)
     sg = np.array([e.mu_sigma for e in ests])
     hard = _util_true(tr, mu_t) > 0.5

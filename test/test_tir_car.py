@@ -99,3 +99,29 @@ def test_braking_in_a_turn_on_table2_defaults_keeps_fy_within_3_percent():
     s0 = score(run, run_estimator(run, tyre=TyreParams(stiffness_load_sensitivity_y=0.0))[1])
     assert np.all(s['fy_err'] < 0.03), s['fy_err']
     assert np.max(s0['fy_err']) > 0.035, s0['fy_err']
+
+
+TIR52 = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
+
+
+def test_a_launch_at_the_limit_is_not_read_as_far_from_it():
+    """Traction from 2 m/s with the rear wheels held at 0.97 of the file's grip, the car's
+    own fitted tyre (the hidden set's path). The fit saw braking at LONGVL; with a fixed
+    Stribeck velocity the LuGre curve at a few m/s stays near its static friction to
+    large slips, reads the tyres at 0.77-0.86 of their limit and mu errs high (+0.16 while
+    they work hard, the truth within 2 sigma 47 % of the time). lugre-fit's
+    stribeck_reference_speed keeps the fitted shape below LONGVL: the truth is within
+    2 sigma at least 90 % of the time (1.00) and the error is below +0.11 (+0.093; not
+    yet the issue's +0.05 on this rear-drive car, see docs/estimator.md). On the PAC2002
+    file's front-drive car it meets +0.05 (+0.018, against +0.092 before)."""
+    name = 'traction_low_speed'
+    run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR61, drive_front=False))
+    own = _own()
+    kept = score(run, run_estimator(run, tyre=own)[1])
+    fixed = score(run, run_estimator(
+        run, tyre=dataclasses.replace(own, stribeck_reference_speed=0.0))[1])
+    assert kept['mu_cover'] >= 0.9 and kept['mu_err_hard'] < 0.11, kept
+    assert fixed['mu_cover'] < 0.6 and fixed['mu_err_hard'] > 0.14, fixed
+    run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR52))
+    front = score(run, run_estimator(run, tyre=fitted_tir(TIR52))[1])
+    assert front['mu_cover'] >= 0.9 and front['mu_err_hard'] <= 0.05, front

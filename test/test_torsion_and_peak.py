@@ -1,5 +1,6 @@
 """Steering-rate torsional model (64)-(76) and the peak friction coefficient."""
 import numpy as np
+import pytest
 
 from lugre_estimator import tyre
 from lugre_estimator.params import TyreParams
@@ -76,6 +77,34 @@ def test_road_scaling_of_the_stribeck_velocity_makes_the_curve_similar():
     thetas = np.array([0.2, 0.5, 1.0])
     mus = np.array([tyre.peak_friction(tp, th, v)[0] for th in thetas])
     np.testing.assert_allclose(mus / (thetas * mus[-1]), 1.0, atol=0.02)
+
+
+def test_below_the_reference_speed_the_curve_keeps_its_shape_in_slip():
+    """tyre.stribeck_reference_speed v_ref: below it the Stribeck velocity is in proportion
+    to the wheel's travel speed, which makes the steady state (sigma_2 = 0) a function of
+    the slip and the slip angle alone - (18), (27) and (50) are then homogeneous in the
+    speed - so that at 3 and 8 m/s the combined-slip forces are those at v_ref, for any
+    theta; at and above v_ref they are the fixed-v_s model's. With a fixed v_s the curve
+    at 3 m/s stays near the static friction (its braking force at 30 % slip 32 % above
+    that at 16.67 m/s), and so does its peak (19 % higher), which the filter publishes."""
+    import dataclasses
+    base = dataclasses.replace(TyreParams(), sigma2_x=0.0, sigma2_y=0.0)
+    tp = dataclasses.replace(base, stribeck_reference_speed=16.67)
+    s, a = -np.linspace(0.0, 0.6, 31), 0.04
+    for theta in (0.4, 1.0):
+        ref = tyre.steady_state_slip(s, a, 16.67, 1.0, base, theta)
+        for v in (3.0, 8.0):
+            got = tyre.steady_state_slip(s, a, v, 1.0, tp, theta)
+            np.testing.assert_allclose(got.fx, ref.fx, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(got.fy, ref.fy, rtol=1e-9, atol=1e-12)
+        for v in (16.67, 25.0):
+            np.testing.assert_array_equal(tyre.steady_state_slip(s, a, v, 1.0, tp, theta).fx,
+                                          tyre.steady_state_slip(s, a, v, 1.0, base, theta).fx)
+    fixed = tyre.steady_state_slip(-0.3, 0.0, 3.0, 1.0, base).fx
+    assert fixed < 1.3 * tyre.steady_state_slip(-0.3, 0.0, 16.67, 1.0, base).fx
+    assert tyre.peak_friction(tp, 1.0, 3.0)[0] == pytest.approx(
+        tyre.peak_friction(tp, 1.0, 16.67)[0], rel=1e-3)
+    assert tyre.peak_friction(base, 1.0, 3.0)[0] > 1.15 * tyre.peak_friction(base, 1.0, 16.67)[0]
 
 
 def test_peak_table_follows_the_stiffness_scale():
