@@ -1216,11 +1216,12 @@ class LugreEstimator:
         self._PG = np.zeros(4)                   # camber spin of each wheel, 1/m
         self._roll = None                        # from the IMU orientation, when given
         #: Table 2's defaults are a generic tyre: its shape is not the car's (whatever its
-        #: spin model and its load dependence: they do not change the curves' shape).
+        #: spin model and its load dependence, nor how it follows the road and the speed:
+        #: they do not make the curves' shape the car's).
         other = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber',
-                 'stribeck_road_scaling', 'load_sensitivity', 'stiffness_load_sensitivity_x',
-                 'stiffness_load_sensitivity_y', 'stiffness_reference_load',
-                 'radius_load_slope')
+                 'stribeck_road_scaling', 'stribeck_reference_speed', 'load_sensitivity',
+                 'stiffness_load_sensitivity_x', 'stiffness_load_sensitivity_y',
+                 'stiffness_reference_load', 'radius_load_slope')
         self.generic_tyre = dataclasses.replace(
             self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
