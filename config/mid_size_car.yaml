@@ -177,6 +177,13 @@ lugre_estimator:
       accel_bias_max: 0.8
       # [ADVANCED] Accelerometer bias random walk, m/s^2 per sqrt(s).
       accel_bias_walk_std: 0.01
+      # 1: with a fitted tyre (tyre.stribeck_reference_speed > 0), in calm straight driving
+      # the longitudinal accelerometer bias is also measured against the wheels' mean spin
+      # acceleration times the radius, the body's acceleration whatever the tyres do; vx
+      # then stays right through a braking (a .tir car's wet ABS braking: vx RMS 0.065 ->
+      # 0.016 m/s). Not with Table 2: its curve's rise at low speed needs the vx drift this
+      # removes. 0: off.
+      accel_bias_from_wheels: 1.0
       # One-sigma initial yaw-rate (gyro) bias, rad/s.
       gyro_bias_init_std: 0.005
       # [ADVANCED] Gyro bias random walk, rad/s per sqrt(s).

@@ -1224,6 +1224,9 @@ class LugreEstimator:
                  'stiffness_reference_load', 'radius_load_slope')
         self.generic_tyre = dataclasses.replace(
             self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
+        #: the wheels' bias measurement needs the model's curve right at low speed too
+        self._bias_from_wheels = (self.tu.accel_bias_from_wheels > 0.5
+                                  and self.tp.stribeck_reference_speed > 0.0)
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
                              else self.tu.shape_uncertainty_limit)
         self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)
@@ -1723,6 +1726,8 @@ class LugreEstimator:
             self._u_prev[5:7] = u_try[5:7]
             self._u[7:9] = self._u_prev[7:9] = (ax, ay)    # the next interval holds it
             self._update(y, H, S, self._R_imu, *self._gain_weights(), Kg)
+            if self._bias_from_wheels:
+                self._wheel_bias_update(ax)
             self.counters.imu_updates += 1
             self._torque_update()
         self._theta_lower_bound()
@@ -2079,6 +2084,40 @@ class LugreEstimator:
         car's (k_x's excursions in anti-lock cycles are transients, 0.53-0.75 across the
         sport car's friction drop, and cost coverage 0.90 -> 0.72)."""
         return min(float(self.kf.x[KX]), 1.0) if self.generic_tyre else 1.0
+
+    #: calm straight driving for the wheels' bias measurement: speed, |a_x|, |a_y| (in g),
+    #: road-wheel angle, yaw rate; and the multiple of the pre-filters' spin-acceleration
+    #: variance counted as its noise (the filters lag a changing acceleration)
+    WHEEL_BIAS_CALM = (3.0, 0.1, 0.05, 0.02, 0.05)
+    WHEEL_BIAS_NOISE = 20.0
+
+    def _wheel_bias_update(self, ax: float) -> None:
+        """The longitudinal accelerometer bias from the wheels (accel_bias_from_wheels): in
+        calm straight driving, without a wheel in a manoeuvre (its pre-filter's fading NIS
+        at most 2), the body's acceleration is the wheels' mean spin acceleration times
+        the radius, and the accelerometer's excess over it is its bias (grade included).
+        A scalar update of that state alone, with the accelerometer's noise plus
+        WHEEL_BIAS_NOISE times the pre-filters' variance of the spin acceleration."""
+        x = self.kf.x
+        v_min, ax_max, ay_max, steer_max, r_max = self.WHEEL_BIAS_CALM
+        if (not self._have_wheels or float(np.max(self._w_eps)) > 2.0 or x[VX] < v_min
+                or abs(self._acc_f[0]) > ax_max * V.G or abs(self._acc_f[1]) > ay_max * V.G
+                or abs(self._u[4]) > steer_max or abs(x[R]) > r_max):
+            return
+        rw = self.vp.wheel_radius
+        wdot = float(np.mean(self._w[:, 1])) * rw
+        var_w = float(np.mean(self._wP[:, 1, 1])) * rw * rw
+        rv = self.noise_std['accel'] ** 2 + self.WHEEL_BIAS_NOISE * var_w
+        P = self.kf.P
+        kg = np.zeros((N_STATE, 1))
+        kg[BAX, 0] = P[BAX, BAX] / (P[BAX, BAX] + rv)
+        H = np.zeros((1, N_STATE))
+        H[0, BAX] = 1.0
+        xx = self.kf.x.copy()
+        PP = np.ascontiguousarray(P)
+        _joseph(xx, PP, kg, H, np.array([[rv]]), np.array([ax - wdot - x[BAX]]))
+        _clamp_state(xx, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
+        self.kf.x, self.kf.P = xx, PP
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at

@@ -370,6 +370,16 @@ class FilterTuning:
                                'grade), m/s^2.', 0.0, lo_open=True)
     accel_bias_walk_std: float = _f(0.01, '[ADVANCED] Accelerometer bias random walk, m/s^2 '
                                     'per sqrt(s).', 0.0, lo_open=True)
+    accel_bias_from_wheels: float = _f(1.0, '1: with a fitted tyre (tyre.'
+                                       'stribeck_reference_speed > 0), in calm straight '
+                                       'driving the longitudinal accelerometer bias is also '
+                                       'measured against the wheels\' mean spin acceleration '
+                                       'times the radius, the body\'s acceleration whatever '
+                                       'the tyres do; vx then stays right through a braking '
+                                       '(a .tir car\'s wet ABS braking: vx RMS 0.065 -> '
+                                       '0.016 m/s). Not with Table 2: its curve\'s rise at '
+                                       'low speed needs the vx drift this removes. 0: off.',
+                                       0.0, 1.0)
     gyro_bias_init_std: float = _f(0.005, 'One-sigma initial yaw-rate (gyro) bias, rad/s.', 0.0,
                                    lo_open=True)
     gyro_bias_walk_std: float = _f(1e-4, '[ADVANCED] Gyro bias random walk, rad/s per sqrt(s).',

@@ -15,7 +15,7 @@ import pytest
 
 from lugre_estimator import mf, sim
 from lugre_estimator.evaluate import fitted_tir, run_estimator, score
-from lugre_estimator.params import TyreParams
+from lugre_estimator.params import FilterTuning, TyreParams
 
 TIR61 = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
 
@@ -125,3 +125,19 @@ def test_a_launch_at_the_limit_is_not_read_as_far_from_it():
     run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR52))
     front = score(run, run_estimator(run, tyre=fitted_tir(TIR52))[1])
     assert front['mu_cover'] >= 0.9 and front['mu_err_hard'] <= 0.05, front
+
+
+def test_the_wheels_keep_vx_right_through_a_braking():
+    """Wet ABS braking on the PAC2002 file's car, its own fitted tyre. All four wheels
+    slip, and vx follows the accelerometer, whose bias (0.12 m/s^2 in the simulator) was
+    learned only through the tyre model before: vx RMS 0.065 m/s, 0.1 m/s high at 8 m/s,
+    where 1.2 % of slip moves the split between the axles (worst wheel 2.4 %). With the
+    bias also measured against the wheels' spin acceleration in the calm driving before
+    (accel_bias_from_wheels) vx is at 0.016 m/s and the worst wheel at 1.6 %."""
+    run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.tir_car(TIR52))
+    own = fitted_tir(TIR52)
+    on = score(run, run_estimator(run, tyre=own)[1])
+    off = score(run, run_estimator(run, tyre=own,
+                                   tuning=FilterTuning(accel_bias_from_wheels=0.0))[1])
+    assert on['vx_err'] < 0.03 and on['vx_err'] < 0.5 * off['vx_err'], (on, off)
+    assert np.max(on['fx_err']) < 0.02 and np.max(off['fx_err']) > 0.022, (on, off)
