@@ -2108,16 +2108,16 @@ class LugreEstimator:
         wdot = float(np.mean(self._w[:, 1])) * rw
         var_w = float(np.mean(self._wP[:, 1, 1])) * rw * rw
         rv = self.noise_std['accel'] ** 2 + self.WHEEL_BIAS_NOISE * var_w
+        # Joseph form with the gain on bias_ax alone (k e_b): row and column b of P scale
+        # by 1 - k, and P_bb becomes (1 - k)^2 P_bb + k^2 rv
         P = self.kf.P
-        kg = np.zeros((N_STATE, 1))
-        kg[BAX, 0] = P[BAX, BAX] / (P[BAX, BAX] + rv)
-        H = np.zeros((1, N_STATE))
-        H[0, BAX] = 1.0
-        xx = self.kf.x.copy()
-        PP = np.ascontiguousarray(P)
-        _joseph(xx, PP, kg, H, np.array([[rv]]), np.array([ax - wdot - x[BAX]]))
-        _clamp_state(xx, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
-        self.kf.x, self.kf.P = xx, PP
+        pbb = P[BAX, BAX]
+        k = pbb / (pbb + rv)
+        x[BAX] += k * (ax - wdot - x[BAX])
+        P[BAX, :] *= 1.0 - k
+        P[:, BAX] = P[BAX, :]
+        P[BAX, BAX] = (1.0 - k) ** 2 * pbb + k * k * rv
+        _clamp_state(x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at
