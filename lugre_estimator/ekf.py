@@ -182,6 +182,47 @@ def _clamp_state(x, theta_min, theta_max, bias_max):
     x[BAY] = min(max(x[BAY], -bias_max), bias_max)
 
 
+#: calm straight driving for the wheels' bias measurement: speed (m/s), |a_x|, |a_y| (in
+#: g), road-wheel angle (rad), yaw rate (rad/s); and the multiple of the pre-filters'
+#: spin-acceleration variance counted as its noise (the filters lag a changing one)
+WHEEL_BIAS_CALM = (3.0, 0.1, 0.05, 0.02, 0.05)
+WHEEL_BIAS_NOISE = 20.0
+
+
+@njit(cache=True)
+def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, theta_max,
+                bias_max):
+    """The longitudinal accelerometer bias from the wheels (in place): in calm straight
+    driving, without a wheel in a manoeuvre (its pre-filter's fading NIS at most 2), the
+    body's acceleration is the wheels' mean spin acceleration times the radius, and the
+    accelerometer's excess over it is its bias (grade included). A scalar update of that
+    state alone, with noise noise2 (the accelerometer's variance) plus WHEEL_BIAS_NOISE
+    times the pre-filters' variance of the spin acceleration: the Joseph step of the gain
+    k e_b scales row and column b of P by 1 - k, and P_bb becomes (1 - k)^2 P_bb +
+    k^2 rv."""
+    v_min, ax_max, ay_max, steer_max, r_max = WHEEL_BIAS_CALM
+    if (x[VX] < v_min or abs(acc_f[0]) > ax_max * V.G or abs(acc_f[1]) > ay_max * V.G
+            or abs(steer) > steer_max or abs(x[R]) > r_max):
+        return
+    wdot = 0.0
+    var_w = 0.0
+    for i in range(4):
+        if w_eps[i] > 2.0:
+            return
+        wdot += w[i, 1]
+        var_w += wP[i, 1, 1]
+    wdot *= 0.25 * rw
+    rv = noise2 + WHEEL_BIAS_NOISE * 0.25 * var_w * rw * rw
+    pbb = P[BAX, BAX]
+    k = pbb / (pbb + rv)
+    x[BAX] += k * (ax - wdot - x[BAX])
+    for j in range(P.shape[0]):
+        P[BAX, j] *= 1.0 - k
+        P[j, BAX] = P[BAX, j]
+    P[BAX, BAX] = (1.0 - k) ** 2 * pbb + k * k * rv
+    _clamp_state(x, theta_min, theta_max, bias_max)
+
+
 @njit(cache=True)
 def _all_finite(x, P):
     """Whether the state and its covariance are all finite (compiled: every cycle)."""
@@ -2085,39 +2126,13 @@ class LugreEstimator:
         sport car's friction drop, and cost coverage 0.90 -> 0.72)."""
         return min(float(self.kf.x[KX]), 1.0) if self.generic_tyre else 1.0
 
-    #: calm straight driving for the wheels' bias measurement: speed, |a_x|, |a_y| (in g),
-    #: road-wheel angle, yaw rate; and the multiple of the pre-filters' spin-acceleration
-    #: variance counted as its noise (the filters lag a changing acceleration)
-    WHEEL_BIAS_CALM = (3.0, 0.1, 0.05, 0.02, 0.05)
-    WHEEL_BIAS_NOISE = 20.0
-
     def _wheel_bias_update(self, ax: float) -> None:
-        """The longitudinal accelerometer bias from the wheels (accel_bias_from_wheels): in
-        calm straight driving, without a wheel in a manoeuvre (its pre-filter's fading NIS
-        at most 2), the body's acceleration is the wheels' mean spin acceleration times
-        the radius, and the accelerometer's excess over it is its bias (grade included).
-        A scalar update of that state alone, with the accelerometer's noise plus
-        WHEEL_BIAS_NOISE times the pre-filters' variance of the spin acceleration."""
-        x = self.kf.x
-        v_min, ax_max, ay_max, steer_max, r_max = self.WHEEL_BIAS_CALM
-        if (not self._have_wheels or float(np.max(self._w_eps)) > 2.0 or x[VX] < v_min
-                or abs(self._acc_f[0]) > ax_max * V.G or abs(self._acc_f[1]) > ay_max * V.G
-                or abs(self._u[4]) > steer_max or abs(x[R]) > r_max):
-            return
-        rw = self.vp.wheel_radius
-        wdot = float(np.mean(self._w[:, 1])) * rw
-        var_w = float(np.mean(self._wP[:, 1, 1])) * rw * rw
-        rv = self.noise_std['accel'] ** 2 + self.WHEEL_BIAS_NOISE * var_w
-        # Joseph form with the gain on bias_ax alone (k e_b): row and column b of P scale
-        # by 1 - k, and P_bb becomes (1 - k)^2 P_bb + k^2 rv
-        P = self.kf.P
-        pbb = P[BAX, BAX]
-        k = pbb / (pbb + rv)
-        x[BAX] += k * (ax - wdot - x[BAX])
-        P[BAX, :] *= 1.0 - k
-        P[:, BAX] = P[BAX, :]
-        P[BAX, BAX] = (1.0 - k) ** 2 * pbb + k * k * rv
-        _clamp_state(x, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
+        """The longitudinal accelerometer bias from the wheels (accel_bias_from_wheels,
+        :func:`_wheel_bias`)."""
+        if self._have_wheels:
+            _wheel_bias(self.kf.x, self.kf.P, ax, self._w, self._wP, self._w_eps, self._acc_f,
+                        self._u[4], self.vp.wheel_radius, self.noise_std['accel'] ** 2,
+                        self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at
