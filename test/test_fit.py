@@ -298,23 +298,26 @@ def test_a_file_without_units_section_is_read_as_si(tmp_path):
     assert mf.load_tir(str(kn)).fnomin == 5000.0
 
 
+def _pac_braking_error(tp, v):
+    """RMS over peak of the LuGre pure-braking curve at speed v against the PAC2002 file's
+    Fx0 (which does not depend on speed), slip 0 to -1."""
+    t = mf.load_tir(TIR52)
+    s = np.linspace(0.0, 1.0, 201)
+    return rms_over_peak(tyre.steady_state_slip(-s, 0.0, v, t.fnomin, tp).fx, t.fx0(-s))
+
+
 def test_below_its_speed_the_fitted_curve_keeps_the_files_shape(tmp_path):
     """A Magic Formula curve does not depend on speed; a LuGre curve with a fixed Stribeck
     velocity does (at 5 m/s it stays near the static friction to large slips: more than
     20 % of the peak off the file). lugre-fit writes its fit speed as the tyre's
     stribeck_reference_speed, below which the curve keeps its shape in slip: at 3-10 m/s
     it is then the file's as closely as at the fit speed."""
-    t = mf.load_tir(TIR52)
-    s = np.linspace(0.0, 1.0, 201)
-    ref = t.fx0(-s)
-
-    def err(tp, v):
-        return rms_over_peak(tyre.steady_state_slip(-s, 0.0, v, t.fnomin, tp).fx, ref)
-
+    err = _pac_braking_error
+    longvl = mf.load_tir(TIR52).longvl
     _, out = run_fit(tmp_path, '--tir', TIR52, name='plain.yaml')
     tp = load_tyre(str(out))
-    assert tp.stribeck_reference_speed == pytest.approx(t.longvl)
-    at_fit = err(tp, t.longvl)
+    assert tp.stribeck_reference_speed == pytest.approx(longvl)
+    at_fit = err(tp, longvl)
     assert at_fit <= fit_cli.MAIN_TARGETS['fx']
     for v in (3.0, 5.0, 10.0):
         assert err(tp, v) == pytest.approx(at_fit, rel=1e-6)
@@ -322,13 +325,7 @@ def test_below_its_speed_the_fitted_curve_keeps_the_files_shape(tmp_path):
 
 
 def test_speed_band_trades_some_accuracy_for_less_drift(tmp_path):
-    t = mf.load_tir(TIR52)
-    s = np.linspace(0.0, 1.0, 201)
-    ref = t.fx0(-s)
-
-    def err(tp, v):
-        return rms_over_peak(tyre.steady_state_slip(-s, 0.0, v, t.fnomin, tp).fx, ref)
-
+    err = _pac_braking_error
     _, plain = run_fit(tmp_path, '--tir', TIR52, name='plain.yaml')
     _, band = run_fit(tmp_path, '--tir', TIR52, '--band', '5,30', name='band.yaml')
     plain, band = load_tyre(str(plain)), load_tyre(str(band))
