@@ -345,6 +345,10 @@ def _wheel_tp(TPn, kx, ky, fz):
     return _scaled(TPn, kx * lx, ky * ly), lx, ly
 
 
+#: the car's longitudinal acceleration above which theta's information counts as from
+#: driving tyres, m/s^2 (0.05 g)
+DRIVE_ACCEL = 0.05 * V.G
+
 #: smallest relaxation share of one step used to take the steady state's sensitivity
 #: to theta from the step's (the elasticity); below it the tyre hardly slides
 ELAST_RELAX_MIN = 0.05
@@ -1048,9 +1052,10 @@ def _small_update(x, P, Kg, H, rdiag, y, fixed, tw_e, v_theta, wkx, wky, elastic
 
 
 @njit(cache=True)
-def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx):
+def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive):
     """Trilinear interpolation of the peak table (in theta, speed and the logarithm of
-    the longitudinal stiffness scale): (mu, d mu / d theta)."""
+    the longitudinal stiffness scale): (mu, d mu / d theta); ``drive`` (0..1) weighs the
+    driving peak against the braking one (peak_table)."""
     th = min(max(theta, thetas[0]), thetas[-1])
     v = min(max(abs(speed), speeds[0]), speeds[-1])
     kc = min(max(kx, kxs[0]), kxs[-1])
@@ -1062,18 +1067,24 @@ def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx):
     wv = (v - speeds[j]) / (speeds[j + 1] - speeds[j])
     lk0, lk1 = math.log(kxs[k]), math.log(kxs[k + 1])
     wk = (lk - lk0) / (lk1 - lk0)
-    lo = ((table[i, j, k] * (1 - wv) + table[i, j + 1, k] * wv) * (1 - wk)
-          + (table[i, j, k + 1] * (1 - wv) + table[i, j + 1, k + 1] * wv) * wk)
-    hi = ((table[i + 1, j, k] * (1 - wv) + table[i + 1, j + 1, k] * wv) * (1 - wk)
-          + (table[i + 1, j, k + 1] * (1 - wv) + table[i + 1, j + 1, k + 1] * wv) * wk)
+    lo = hi = 0.0
+    for b in range(2):
+        wb = drive if b == 1 else 1.0 - drive
+        if wb == 0.0:
+            continue
+        lo += wb * ((table[i, j, k, b] * (1 - wv) + table[i, j + 1, k, b] * wv) * (1 - wk)
+                    + (table[i, j, k + 1, b] * (1 - wv) + table[i, j + 1, k + 1, b] * wv) * wk)
+        hi += wb * ((table[i + 1, j, k, b] * (1 - wv) + table[i + 1, j + 1, k, b] * wv)
+                    * (1 - wk) + (table[i + 1, j, k + 1, b] * (1 - wv)
+                                  + table[i + 1, j + 1, k + 1, b] * wv) * wk)
     return lo * (1 - wt) + hi * wt, (hi - lo) / (thetas[i + 1] - thetas[i])
 
 
 @njit(cache=True)
-def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx):
+def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx, drive):
     """_interp_peak at ``speed`` (mu, d mu / d theta) and the peak at ``speed2``."""
-    mu, dmu = _interp_peak(thetas, speeds, kxs, table, theta, speed, kx)
-    return mu, dmu, _interp_peak(thetas, speeds, kxs, table, theta, speed2, kx)[0]
+    mu, dmu = _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive)
+    return mu, dmu, _interp_peak(thetas, speeds, kxs, table, theta, speed2, kx, drive)[0]
 
 
 @njit(cache=True)
@@ -1091,7 +1102,7 @@ def _fx_share(fz, free):
 def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec_ax, rec_f,
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
-             peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
+             drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
              sigma_cap):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
@@ -1126,7 +1137,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
     _aligning_moments(x, u, zh, fz, VP, TP, TU, mz)
     theta_sigma = math.sqrt(max(p_theta, 0.0))
     mu, dmu, mu_now = _interp_peak_two(thetas, speeds, kxs, table, x[11], v_theta,
-                                       abs(x[0]), peak_kx)
+                                       abs(x[0]), peak_kx, drive)
     used = _largest_use(fx, fy, fz)
     util = used / max(mu, 1e-3)
     util_filter = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
@@ -1155,6 +1166,14 @@ def peak_table(tp: TyreParams):
     One vectorised sweep of the steady state over braking and driving slip for each
     k_x, then a parabola through the best point and its neighbours (in log |slip|) for
     the maximum: agrees with :func:`lugre_estimator.tyre.peak_friction` to ~1e-4.
+
+    The last axis: 0 the peak over both senses (the braking one), 1 over driving slip
+    alone. At the same practical slip a driving wheel slides faster (v_r = kappa |omega
+    r|, |omega r| > v), so the model's Stribeck curve has fallen further and its driving
+    peak is lower (Table 2 at 16.67 m/s: 1-3.4 % for theta 0.3-1; 5.4 % for the MF 6.1
+    fixture's fit); a Magic Formula tyre has no such
+    difference. A theta learned while the tyres drive is read against the driving peak
+    (_interp_peak's ``drive``).
     """
     thetas = np.linspace(0.05, 1.7, 34)
     speeds = np.array([1.0, 3.0, 6.0, 10.0, 15.0, 20.0, 28.0, 40.0])
@@ -1162,19 +1181,26 @@ def peak_table(tp: TyreParams):
     mag = np.geomspace(2e-4, 0.999, 220)
     slips = np.concatenate([-mag[::-1], mag])
     th, v, s = np.meshgrid(thetas, speeds, slips, indexing='ij')
-    table = np.empty((thetas.size, speeds.size, kxs.size))
+    table = np.empty((thetas.size, speeds.size, kxs.size, 2))
     for k, kx in enumerate(kxs):
         tk = dataclasses.replace(tp, sigma0_x=tp.sigma0_x * kx)
         f = np.abs(tyre_mod.steady_state_slip(s, 0.0, v, 1.0, tk, th).fx)
-        i = np.clip(np.argmax(f, axis=-1), 1, slips.size - 2)
-        f0 = np.take_along_axis(f, i[..., None] - 1, -1)[..., 0]
-        f1 = np.take_along_axis(f, i[..., None], -1)[..., 0]
-        f2 = np.take_along_axis(f, i[..., None] + 1, -1)[..., 0]
-        den = f0 - 2 * f1 + f2
-        with np.errstate(all='ignore'):
-            peak = np.where(den < 0, f1 - 0.125 * (f2 - f0) ** 2 / den, f1)
-        table[..., k] = np.maximum(peak, np.max(f, axis=-1))
+        table[..., k, 0] = _sweep_peak(f)
+        table[..., k, 1] = _sweep_peak(f[..., mag.size:])
     return thetas, speeds, kxs, table
+
+
+def _sweep_peak(f):
+    """The largest |F| along the last axis of a slip sweep: a parabola through the best
+    point and its neighbours (peak_table)."""
+    i = np.clip(np.argmax(f, axis=-1), 1, f.shape[-1] - 2)
+    f0 = np.take_along_axis(f, i[..., None] - 1, -1)[..., 0]
+    f1 = np.take_along_axis(f, i[..., None], -1)[..., 0]
+    f2 = np.take_along_axis(f, i[..., None] + 1, -1)[..., 0]
+    den = f0 - 2 * f1 + f2
+    with np.errstate(all='ignore'):
+        peak = np.where(den < 0, f1 - 0.125 * (f2 - f0) ** 2 / den, f1)
+    return np.maximum(peak, np.max(f, axis=-1))
 
 
 @dataclass
@@ -1334,6 +1360,7 @@ class LugreEstimator:
         self.elasticity = 0.0
         self.elasticity_x = 0.0          # its longitudinal forces' part
         self._v_theta = self.tu.mu_reference_speed
+        self._d_theta = 0.0           # the share of theta's information from driving
         self._u_theta = 1.0
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._innov_f = np.zeros(2)
@@ -1846,6 +1873,14 @@ class LugreEstimator:
             return
         gain = 1.0 / p_after - 1.0 / p_before
         self._v_theta += gain * p_after * (abs(float(self.kf.x[VX])) - self._v_theta)
+        # and whether the tyres drove or braked then: with a fitted tyre a theta learned
+        # while they drive is read against the model's driving peak (peak_table), the
+        # prior as braking. (Table 2's generic shape keeps the braking peak: its shape
+        # uncertainty, shape_uncertainty_generic_slope, is measured against that; a dry
+        # rear-drive launch's coverage fell 0.9+ -> 0.70 with the driving peak.)
+        if not self.generic_tyre:
+            drive = 1.0 if self._acc_f[0] > DRIVE_ACCEL else 0.0
+            self._d_theta += gain * p_after * (drive - self._d_theta)
         # Likewise the filter's utilisation (its own model's) where theta was told, for
         # the generic shape's extrapolation (the prior counts as at the limit: no
         # extrapolation, its own sigma carries its uncertainty).
@@ -2142,7 +2177,8 @@ class LugreEstimator:
         if need <= 0.05:
             return
         th = self.kf.x[TH]
-        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]), self._peak_kx())
+        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]), self._peak_kx(),
+                               self._d_theta)
         if mu < need and dmu > 0:
             self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
 
@@ -2295,7 +2331,7 @@ class LugreEstimator:
             self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
             k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
             tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
-            self._v_theta, self._peak_kx(), self.generic_tyre,
+            self._v_theta, self._d_theta, self._peak_kx(), self.generic_tyre,
             tu.shape_uncertainty_generic_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()

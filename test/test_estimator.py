@@ -726,6 +726,26 @@ def test_theta_speed_is_the_information_weighted_speed_of_its_updates():
     assert est._v_theta == pytest.approx(expect, rel=1e-12)
 
 
+def test_theta_branch_is_the_information_weighted_share_of_driving_updates():
+    """With a fitted tyre the published peak weighs the model's driving peak by the share
+    of theta's information that came while the car accelerated (above 0.05 g): the
+    prior counts as braking. Table 2's generic tyre keeps the braking peak."""
+    fitted = dataclasses.replace(TyreParams(), sigma0_x=500.0)
+    for tp, share in ((fitted, True), (None, False)):
+        est = ekf.LugreEstimator(tyre=tp)
+        est.wheel_speeds(0, np.full(4, 60.0))
+        est.imu(5_000_000, 0.0, 0.0, 0.0)
+        p = [0.16, 0.04, 0.01]
+        est._d_theta = 0.0
+        for k, a in enumerate((3.0, -6.0)):           # a launch, then a braking
+            est._acc_f[0] = a
+            est.kf.P[ekf.TH, ekf.TH] = p[k + 1]
+            est._track_theta_speed(p[k])
+        info = [1 / p[0], 1 / p[1] - 1 / p[0], 1 / p[2] - 1 / p[1]]
+        expect = info[1] / sum(info) if share else 0.0
+        assert est._d_theta == pytest.approx(expect, rel=1e-12)
+
+
 def test_mu_does_not_climb_as_the_car_slows():
     """The LuGre peak rises at low speed (static friction); the published mu is the
     model's peak at the speed where the data told theta (not the current one), so a stop

@@ -110,18 +110,21 @@ def test_a_launch_at_the_limit_is_not_read_as_far_from_it():
     Stribeck velocity the LuGre curve at a few m/s stays near its static friction to
     large slips, reads the tyres at 0.77-0.86 of their limit and mu errs high (+0.16 while
     they work hard, the truth within 2 sigma 47 % of the time). lugre-fit's
-    stribeck_reference_speed keeps the fitted shape below LONGVL: the truth is within
-    2 sigma at least 90 % of the time (1.00) and the error is below +0.11 (+0.093; not
-    yet the issue's +0.05 on this rear-drive car, see docs/estimator.md). On the PAC2002
-    file's front-drive car it meets +0.05 (+0.018, against +0.092 before)."""
+    stribeck_reference_speed keeps the fitted shape below LONGVL, and a theta learned
+    while the tyres drive is read against the model's driving peak (3-6 % below its
+    braking one, which a Magic Formula tyre does not have): the truth is within 2 sigma
+    at least 90 % of the time (1.00) and the error is below +0.08 (+0.064; not yet the
+    issue's +0.05 on this rear-drive car, see docs/estimator.md), against +0.126 with the
+    fixed Stribeck velocity. On the PAC2002 file's front-drive car it meets +0.05
+    (-0.014, against +0.092 before)."""
     name = 'traction_low_speed'
     run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR61, drive_front=False))
     own = _own()
     kept = score(run, run_estimator(run, tyre=own)[1])
     fixed = score(run, run_estimator(
         run, tyre=dataclasses.replace(own, stribeck_reference_speed=0.0))[1])
-    assert kept['mu_cover'] >= 0.9 and kept['mu_err_hard'] < 0.11, kept
-    assert fixed['mu_cover'] < 0.6 and fixed['mu_err_hard'] > 0.14, fixed
+    assert kept['mu_cover'] >= 0.9 and kept['mu_err_hard'] < 0.08, kept
+    assert fixed['mu_err_hard'] > 0.11, fixed
     run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(TIR52))
     front = score(run, run_estimator(run, tyre=fitted_tir(TIR52))[1])
     assert front['mu_cover'] >= 0.9 and front['mu_err_hard'] <= 0.05, front

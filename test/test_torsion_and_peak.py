@@ -107,6 +107,29 @@ def test_below_the_reference_speed_the_curve_keeps_its_shape_in_slip():
     assert tyre.peak_friction(base, 1.0, 3.0)[0] > 1.15 * tyre.peak_friction(base, 1.0, 16.67)[0]
 
 
+def test_peak_table_has_the_driving_peak_apart():
+    """The peak table's second branch is the model's peak over driving slip alone, which a
+    dense sweep of the steady state over driving slip gives independently (within 0.3 %).
+    It is lower than the braking one: at the same practical slip a driving wheel slides
+    faster (v_r = kappa |omega r| with |omega r| > v), further down the Stribeck curve
+    (Table 2 at 16.67 m/s: 1 % lower at theta 0.3, 3.4 % at theta 1; the fitted MF 6.1
+    fixture 5.4 % at theta 1)."""
+    from lugre_estimator.ekf import _interp_peak, peak_table
+    tp = TyreParams()
+    tab = peak_table(tp)
+    s = np.geomspace(1e-4, 0.95, 4000)
+    for theta in (0.3, 0.6, 1.0):
+        drive = np.abs(tyre.steady_state_slip(s, 0.0, 16.67, 1.0, tp, theta).fx).max()
+        brake = np.abs(tyre.steady_state_slip(-s, 0.0, 16.67, 1.0, tp, theta).fx).max()
+        got_d = _interp_peak(*tab, theta, 16.67, 1.0, 1.0)[0]
+        got_b = _interp_peak(*tab, theta, 16.67, 1.0, 0.0)[0]
+        assert got_d == pytest.approx(drive, rel=3e-3)
+        assert got_b == pytest.approx(max(brake, drive), rel=3e-3)
+        assert got_d < (1.0 - 0.03 * theta) * got_b
+        mid = _interp_peak(*tab, theta, 16.67, 1.0, 0.25)[0]
+        assert mid == pytest.approx(0.75 * got_b + 0.25 * got_d, rel=1e-12)
+
+
 def test_peak_table_follows_the_stiffness_scale():
     """The filter's peak table has the longitudinal stiffness scale k_x as a third axis:
     interpolated between its nodes, it agrees with the golden-section peak of the tyre
@@ -120,7 +143,7 @@ def test_peak_table_follows_the_stiffness_scale():
                          (1.2, 8.0, 2.1), (1.0, 16.67, 1.0)):
         scaled = dataclasses.replace(tp, sigma0_x=tp.sigma0_x * kx)
         ref = tyre.peak_friction(scaled, theta, v)[0]
-        np.testing.assert_allclose(_interp_peak(*tab, theta, v, kx)[0], ref, rtol=0.01)
-    soft, stiff = (_interp_peak(*tab, 1.0, 20.0, k)[0] for k in (0.5, 2.0))
+        np.testing.assert_allclose(_interp_peak(*tab, theta, v, kx, 0.0)[0], ref, rtol=0.01)
+    soft, stiff = (_interp_peak(*tab, 1.0, 20.0, k, 0.0)[0] for k in (0.5, 2.0))
     p = tyre.peak_friction(tp, 1.0, 20.0)[0]
     assert soft < 0.93 * p and stiff > 1.04 * p
