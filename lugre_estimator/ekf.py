@@ -1171,9 +1171,8 @@ def peak_table(tp: TyreParams):
     alone. At the same practical slip a driving wheel slides faster (v_r = kappa |omega
     r|, |omega r| > v), so the model's Stribeck curve has fallen further and its driving
     peak is lower (Table 2 at 16.67 m/s: 1-3.4 % for theta 0.3-1; 5.4 % for the MF 6.1
-    fixture's fit); a Magic Formula tyre has no such
-    difference. A theta learned while the tyres drive is read against the driving peak
-    (_interp_peak's ``drive``).
+    fixture's fit); a Magic Formula tyre has no such difference. A theta learned while
+    the tyres drive is read against the driving peak (_interp_peak's ``drive``).
     """
     thetas = np.linspace(0.05, 1.7, 34)
     speeds = np.array([1.0, 3.0, 6.0, 10.0, 15.0, 20.0, 28.0, 40.0])
