@@ -139,7 +139,8 @@ lugre_estimator:
       # [ADVANCED] Below this friction utilisation the IMU innovations may correct vx fully
       # (through the slips). -.
       vx_trust_util_on: 0.5
-      # [ADVANCED] Above this utilisation they do not correct vx at all. -.
+      # [ADVANCED] Above this utilisation they do not correct vx at all (with a fitted tyre
+      # they do while a free-rolling axle's wheel speeds measure vx). -.
       vx_trust_util_off: 0.8
       # [ADVANCED] While the car brakes (a_x below -0.1 g) and turns harder than this, g, vx
       # takes none of the IMU's force innovations and follows the measured acceleration (its

@@ -2022,7 +2022,7 @@ class LugreEstimator:
         combined slip (vy 0.1 m/s off in the Table 1 car's turn), and vx had taken them
         (0.038 against 0.014 m/s RMS there), the outer wheels given too much of an equal
         brake pressure's force."""
-        if not self.tu.vx_from_imu:
+        if not self.tu.vx_from_imu or (not self.generic_tyre and self._free_roll_measured()):
             return 1.0
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
         w = min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
@@ -2030,6 +2030,29 @@ class LugreEstimator:
         if turn > 0.0 and self._acc_f[0] < -0.1 * V.G:
             w *= min(max(2.0 * (turn - abs(self._acc_f[1])) / turn, 0.0), 1.0)
         return w
+
+    def _free_roll_measured(self) -> bool:
+        """Whether the free-rolling axle's wheel speeds measure vx this cycle
+        (_torque_update: accelerating with one driven axle, no fresh wheel torques).
+
+        With a fitted tyre vx then takes the IMU's force innovations in full near the
+        limit too (_vx_weight): the free wheels hold it, and the car's own curve is no
+        generic shape whose error there would pull it. Following the accelerometer
+        alone instead, a traction-control cycle's recovery (slip 0.19 -> 0.02 in 20 ms;
+        the front-drive sport car from 2 m/s, own tyre) left vx 0.05 m/s high for
+        0.15 s while the force innovations said the opposite: the driven wheels' slip
+        read 0.004 low, their force 20 % low, NIS 25-35, and k_x, learned in those
+        low-slip spells, walked from 1 to 0.60 (0.70 now). Worst wheel 5.1 -> 4.3 % of
+        Fz, mean NIS 4.8 -> 1.7. Table 2's generic curve keeps the fade: there the
+        same rule took that launch 5.5 -> 4.4 %, but the dry rear-drive Table 1 launch
+        that the generic shape reads at 85 % of the grip instead of 62 % lost coverage
+        (0.94 -> 0.78), vx taking that shape's error."""
+        if self.tu.free_roll_speed_std <= 0.0 or self._t_ns is None:
+            return False
+        if self._torque is not None and \
+                abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
+            return False
+        return self._free_axle() >= 0
 
     def _bias_weights(self):
         """Shares of the gain the accelerometer biases take: a bias is told apart from the

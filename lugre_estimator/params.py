@@ -329,7 +329,9 @@ class FilterTuning:
                                  'innovations may correct vx fully (through the slips). -.',
                                  0.0, 1.0)
     vx_trust_util_off: float = _f(0.8, '[ADVANCED] Above this utilisation they do not '
-                                  'correct vx at all. -.', 0.0, 1.0, lo_open=True)
+                                  'correct vx at all (with a fitted tyre they do while a '
+                                  'free-rolling axle\'s wheel speeds measure vx). -.',
+                                  0.0, 1.0, lo_open=True)
     vx_trust_turn_accel: float = _f(0.1, '[ADVANCED] While the car brakes (a_x below '
                                     '-0.1 g) and turns harder than this, g, vx takes none '
                                     'of the IMU\'s force innovations and follows the '

@@ -216,6 +216,43 @@ def _own_tyre(sport):
     return fitted_tyre(sim.SPORT_TYRE if sport else sim.MFTyre())
 
 
+def _own_launch(follow_accelerometer=False):
+    """The front-drive sport car's wet launch from 2 m/s on its own fitted tyre; with
+    ``follow_accelerometer`` vx keeps the near-limit fade of the IMU's share while the
+    free axle's speeds measure it (the behaviour before it took that share in full)."""
+    run = sim.simulate(sim.scenarios()['traction_low_speed'],
+                       car=dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE))
+    from lugre_estimator import ekf
+    cls = ekf.LugreEstimator
+    if not follow_accelerometer:
+        est, ests, _ = run_estimator(run, tyre=_own_tyre(True))
+        return est, score(run, ests)
+    keep = cls._free_roll_measured
+    try:
+        cls._free_roll_measured = lambda self: False
+        est, ests, _ = run_estimator(run, tyre=_own_tyre(True))
+    finally:
+        cls._free_roll_measured = keep
+    return est, score(run, ests)
+
+
+def test_with_a_free_axle_vx_takes_the_force_innovations_at_the_limit():
+    """Traction control cycles the sport car's driven fronts between 0.19 and 0.02 slip.
+    With the free rears' speeds measuring vx and the car's own curve, vx takes the IMU's
+    force innovations in full near the limit: the mean NIS of the IMU updates is then
+    within its expectation for 3 degrees of freedom (1.7 measured), and k_x stays within
+    0.35 of its fitted 1 (0.70). Following the accelerometer alone there, vx ran 0.05 m/s
+    high after each torque cut, the fronts' force 20 % low: NIS 4.8, k_x 0.60, the worst
+    wheel 5.1 % of its load (4.3 % now)."""
+    est, s = _own_launch()
+    est0, s0 = _own_launch(follow_accelerometer=True)
+    assert est.driven_wheels == est0.driven_wheels == 'front'
+    assert s['nis'] <= 3.0 < s0['nis']
+    assert abs(est.kf.x[14] - 1.0) < 0.35 < abs(est0.kf.x[14] - 1.0)
+    assert np.max(s['fx_err']) < np.max(s0['fx_err']) - 0.005
+    assert s['mu_cover'] >= 0.9 and s['vx_err'] < s0['vx_err']
+
+
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
 @pytest.mark.parametrize('sport', [False, True], ids=['table1_tyre', 'sport_tyre'])
 @pytest.mark.parametrize('own, err_max, sigma_max', [(True, 0.05, 0.05), (False, 0.2, None)],
