@@ -1146,6 +1146,11 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
         shape = mu * math.hypot(generic_slope * (1.0 - u_theta), shape_limit)
     else:
         shape = mu * max(shape_rel * (1.0 - uu), shape_limit)
+        if drive > 0.0:
+            # A theta learned while the tyres drive: lugre-fit fitted the braking branch
+            # only, so the driving branch's shape is the model's, as a generic one's is.
+            far = mu * math.hypot(generic_slope * (1.0 - u_theta), shape_limit)
+            shape += drive * max(far - shape, 0.0)
     s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
     mu = max(mu + mu_z * mu_sigma, need, 0.0)

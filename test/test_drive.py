@@ -8,6 +8,7 @@ driven axle plainly: its wheels spin, the other's roll. The truth is the simulat
 (``CarTruth.drive_front``); its tyres are Magic Formula, not the estimator's LuGre."""
 import dataclasses
 import functools
+import os
 
 import numpy as np
 import pytest
@@ -281,3 +282,44 @@ def test_mu_is_sharp_within_a_second_of_the_limit_in_a_launch(front, sport, own,
     assert abs(ests[j].mu - mu_t[j]) <= err_max
     if sigma_max is not None:
         assert ests[j].mu_sigma <= sigma_max
+
+
+_TIR61 = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
+
+
+@functools.lru_cache(maxsize=None)
+def _own_tir61():
+    from lugre_estimator.evaluate import fitted_tir
+    return fitted_tir(_TIR61)
+
+
+@pytest.mark.parametrize('car', ['table1', 'touring', 'mf61'])
+def test_a_dry_launch_below_the_limit_is_honest_with_the_own_tyre(car):
+    """Full throttle from 2 m/s on a dry road, rear drive: the tyres work at 60-65 % of
+    their grip (the engine, not the road, limits), and theta is told from there. lugre-fit
+    fitted the braking branch only, and the model's driving branch at the launch's slip
+    is weaker than the car's (MF 6.1 file: 6 % at 3.7 % slip), which theta and k_x trade
+    (k_x 1.24, theta 0.80 on the front-drive car). A theta learned while driving so
+    carries the generic shape's extrapolation in sigma: the truth within 2 sigma at least
+    90 % of the time, as issue 3 asks (100 % measured on all three; it was 53 %, 62 % and
+    85 %), and the error low, not high."""
+    if car == 'mf61':
+        truth, tyre = sim.tir_car(_TIR61, drive_front=False), _own_tir61()
+    else:
+        truth = dataclasses.replace(sim.CarTruth(), drive_front=False)
+        if car == 'touring':
+            truth = dataclasses.replace(truth, tyre=sim.TOURING_TYRE,
+                                        brake_front_share=sim.TOURING_BRAKE_SHARE)
+        tyre = _own_tyre_of(truth.tyre)
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], mu_scale=lambda t: 1.0)
+    run = sim.simulate(scn, car=truth)
+    est, ests, _ = run_estimator(run, tyre=tyre)
+    s = score(run, ests)
+    assert est.driven_wheels == 'rear' and not est.generic_tyre
+    assert s['mu_cover'] >= 0.9
+    assert s['mu_err_hard'] <= 0.05
+
+
+def _own_tyre_of(mf_tyre):
+    from lugre_estimator.evaluate import fitted_tyre
+    return fitted_tyre(mf_tyre)
