@@ -1481,8 +1481,7 @@ class LugreEstimator:
         if self._t_ns is None:
             return
         free_roll = False
-        if self._torque is not None and \
-                abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
+        if self._torques_fresh():
             torques, wheels = self._torque, range(4)
         elif (free := self._free_axle()) >= 0:
             # Accelerating with one driven axle: the other's wheels roll free (T = 0).
@@ -2052,12 +2051,15 @@ class LugreEstimator:
         same rule took that launch 5.5 -> 4.4 %, but the dry rear-drive Table 1 launch
         that the generic shape reads at 85 % of the grip instead of 62 % lost coverage
         (0.94 -> 0.78), vx taking that shape's error."""
-        if self.tu.free_roll_speed_std <= 0.0 or self._t_ns is None:
-            return False
-        if self._torque is not None and \
-                abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age:
+        if self.tu.free_roll_speed_std <= 0.0 or self._t_ns is None or self._torques_fresh():
             return False
         return self._free_axle() >= 0
+
+    def _torques_fresh(self) -> bool:
+        """Wheel torques younger than torque_max_age (their own update replaces the free
+        axle's)."""
+        return self._torque is not None and \
+            abs(self._t_ns - self._torque_t) * 1e-9 <= self.tu.torque_max_age
 
     def _bias_weights(self):
         """Shares of the gain the accelerometer biases take: a bias is told apart from the

@@ -212,32 +212,25 @@ def test_the_free_wheels_roll_at_the_speed_of_the_ground(front):
 
 
 @functools.lru_cache(maxsize=None)
-def _own_tyre(sport):
+def _own_tyre_of(mf_tyre):
+    """lugre-fit on a simulated car's Magic Formula tyre (cached)."""
     from lugre_estimator.evaluate import fitted_tyre
-    return fitted_tyre(sim.SPORT_TYRE if sport else sim.MFTyre())
+    return fitted_tyre(mf_tyre)
 
 
-def _own_launch(follow_accelerometer=False):
-    """The front-drive sport car's wet launch from 2 m/s on its own fitted tyre; with
-    ``follow_accelerometer`` vx keeps the near-limit fade of the IMU's share while the
-    free axle's speeds measure it (the behaviour before it took that share in full)."""
+def _own_tyre(sport):
+    return _own_tyre_of(sim.SPORT_TYRE if sport else sim.MFTyre())
+
+
+def _own_launch():
+    """The front-drive sport car's wet launch from 2 m/s on its own fitted tyre."""
     run = sim.simulate(sim.scenarios()['traction_low_speed'],
                        car=dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE))
-    from lugre_estimator import ekf
-    cls = ekf.LugreEstimator
-    if not follow_accelerometer:
-        est, ests, _ = run_estimator(run, tyre=_own_tyre(True))
-        return est, score(run, ests)
-    keep = cls._free_roll_measured
-    try:
-        cls._free_roll_measured = lambda self: False
-        est, ests, _ = run_estimator(run, tyre=_own_tyre(True))
-    finally:
-        cls._free_roll_measured = keep
+    est, ests, _ = run_estimator(run, tyre=_own_tyre(True))
     return est, score(run, ests)
 
 
-def test_with_a_free_axle_vx_takes_the_force_innovations_at_the_limit():
+def test_with_a_free_axle_vx_takes_the_force_innovations_at_the_limit(monkeypatch):
     """Traction control cycles the sport car's driven fronts between 0.19 and 0.02 slip.
     With the free rears' speeds measuring vx and the car's own curve, vx takes the IMU's
     force innovations in full near the limit: the mean NIS of the IMU updates is then
@@ -246,7 +239,11 @@ def test_with_a_free_axle_vx_takes_the_force_innovations_at_the_limit():
     high after each torque cut, the fronts' force 20 % low: NIS 4.8, k_x 0.60, the worst
     wheel 5.1 % of its load (4.3 % now)."""
     est, s = _own_launch()
-    est0, s0 = _own_launch(follow_accelerometer=True)
+    # The control: vx keeps the near-limit fade of the IMU's share while the free axle's
+    # speeds measure it (the behaviour before it took that share in full).
+    from lugre_estimator import ekf
+    monkeypatch.setattr(ekf.LugreEstimator, '_free_roll_measured', lambda self: False)
+    est0, s0 = _own_launch()
     assert est.driven_wheels == est0.driven_wheels == 'front'
     assert s['nis'] <= 3.0 < s0['nis']
     assert abs(est.kf.x[14] - 1.0) < 0.35 < abs(est0.kf.x[14] - 1.0)
@@ -318,8 +315,3 @@ def test_a_dry_launch_below_the_limit_is_honest_with_the_own_tyre(car):
     assert est.driven_wheels == 'rear' and not est.generic_tyre
     assert s['mu_cover'] >= 0.9
     assert s['mu_err_hard'] <= 0.05
-
-
-def _own_tyre_of(mf_tyre):
-    from lugre_estimator.evaluate import fitted_tyre
-    return fitted_tyre(mf_tyre)
