@@ -53,7 +53,7 @@ def main(argv=None):
         print('| scenario | Fx error velenis2005 → romano2023, % Fz (fl / fr / rl / rr) | '
               'Fy error velenis2005 → romano2023 | change Fx | change Fy |')
         print('| --- | --- | --- | --- | --- |')
-    for name in sim.extra_scenarios():
+    for name in ('tight_turn', 'parking_turn'):
         c = compare(name)
         if args.markdown:
             print(f'| {name} | {fmt(c["err_v"][0])} → {fmt(c["err_r"][0])} | '

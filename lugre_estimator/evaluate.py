@@ -185,9 +185,11 @@ def main(argv=None):
     ap.add_argument('--radius-scale', type=float, default=1.0,
                     help='the simulated car\'s effective rolling radius over '
                          'vehicle.wheel_radius, all four wheels (default 1)')
+    ap.add_argument('--rear-drive', action='store_true',
+                    help='the simulated car drives its rear wheels (default: its fronts)')
     ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='auto',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
-                         'drives its front wheels)')
+                         'drives its front wheels, or its rears with --rear-drive)')
     args = ap.parse_args(argv)
     everything = {**sim.scenarios(), **sim.extra_scenarios()}
     names = args.scenarios or list(sim.scenarios())
@@ -199,6 +201,8 @@ def main(argv=None):
                                   brake_front_share=sim.TOURING_BRAKE_SHARE)
     if args.tir:
         car = sim.tir_car(args.tir, rolling_radius_scale=(args.radius_scale,) * 4)
+    if args.rear_drive:
+        car = dataclasses.replace(car, drive_front=False)
     own = (fitted_tir(args.tir) if args.tir else fitted_tyre(car.tyre)) if args.own else None
     tp = load_tyre(args.params) if args.params else own
     if args.model:

@@ -308,8 +308,7 @@ def test_a_dry_launch_below_the_limit_is_honest_with_the_own_tyre(car):
             truth = dataclasses.replace(truth, tyre=sim.TOURING_TYRE,
                                         brake_front_share=sim.TOURING_BRAKE_SHARE)
         tyre = _own_tyre_of(truth.tyre)
-    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], mu_scale=lambda t: 1.0)
-    run = sim.simulate(scn, car=truth)
+    run = sim.simulate(sim.extra_scenarios()['launch_dry'], car=truth)
     est, ests, _ = run_estimator(run, tyre=tyre)
     s = score(run, ests)
     assert est.driven_wheels == 'rear' and not est.generic_tyre
