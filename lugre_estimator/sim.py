@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import functools
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -662,10 +663,10 @@ def extra_scenarios() -> dict[str, Scenario]:
     romano2023 comparison (docs/romano.md), and the launch on a dry road, where the
     engine, not the road, limits (docs/estimator.md, "A dry launch below the limit")."""
     s = [
-        Scenario('launch_dry', 7.0, 2.0, lambda t: 0.0, mu_scale=lambda t: 1.0,
-                 drive_torque=lambda t: _ramp(t, 1.0, 1.6, 0.0, 1600.0),
-                 description='full throttle from 2 m/s on a dry road (the tyres at 60-77 % '
-                             'of their grip)'),
+        dataclasses.replace(scenarios()['traction_low_speed'], name='launch_dry',
+                            mu_scale=lambda t: 1.0,
+                            description='the same full throttle from 2 m/s on a dry road '
+                                        '(the tyres at 60-77 % of their grip)'),
         Scenario('tight_turn', 9.0, 5.0, lambda t: _ramp(t, 1.0, 2.0, 0.0, 0.38),
                  speed_target=lambda t: 5.0 + 1.5 * _ramp(t, 4.0, 7.0, 0.0, 1.0),
                  description='tight turn at 5 m/s (radius about 7 m, 0.35 g) with a '
