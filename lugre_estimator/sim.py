@@ -660,13 +660,19 @@ def scenarios() -> dict[str, Scenario]:
 
 def extra_scenarios() -> dict[str, Scenario]:
     """Scenarios outside the standard set (no bags): the low-speed tight turns of the
-    romano2023 comparison (docs/romano.md), and the launch on a dry road, where the
-    engine, not the road, limits (docs/estimator.md, "A dry launch below the limit")."""
+    romano2023 comparison (docs/romano.md), the launch on a dry road, where the
+    engine, not the road, limits (docs/estimator.md, "A dry launch below the limit"), and
+    on snow, where the driven wheels spin past their peak."""
     s = [
         dataclasses.replace(scenarios()['traction_low_speed'], name='launch_dry',
                             mu_scale=lambda t: 1.0,
                             description='the same full throttle from 2 m/s on a dry road '
                                         '(the tyres at 60-77 % of their grip)'),
+        dataclasses.replace(scenarios()['traction_low_speed'], name='launch_snow',
+                            mu_scale=lambda t: 0.3,
+                            description='the same full throttle from 2 m/s on snow (the '
+                                        'traction control holds the driven wheels at 8-15 '
+                                        '% slip, past their peak)'),
         Scenario('tight_turn', 9.0, 5.0, lambda t: _ramp(t, 1.0, 2.0, 0.0, 0.38),
                  speed_target=lambda t: 5.0 + 1.5 * _ramp(t, 4.0, 7.0, 0.0, 1.0),
                  description='tight turn at 5 m/s (radius about 7 m, 0.35 g) with a '

@@ -13,7 +13,7 @@ import os
 import numpy as np
 import pytest
 
-from lugre_estimator import sim
+from lugre_estimator import ekf, sim
 from lugre_estimator.evaluate import run_estimator, score
 from lugre_estimator.params import FilterTuning
 
@@ -314,3 +314,31 @@ def test_a_dry_launch_below_the_limit_is_honest_with_the_own_tyre(car):
     assert est.driven_wheels == 'rear' and not est.generic_tyre
     assert s['mu_cover'] >= 0.9
     assert s['mu_err_hard'] <= 0.05
+
+
+@pytest.mark.parametrize('car,own', [('table1', True), ('table1', False), ('sport', True)])
+def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
+    """Full throttle from 2 m/s on snow: the traction control holds the driven fronts at
+    8-15 % slip, past their peak, and its torque cuts take them below half their grip for
+    a few IMU updates at a time. The accelerometer bias may learn only once the tyres
+    have been calm for a while (its fade follows the utilisation's recent peak), so it
+    stays near the simulator's 0.12 m/s^2 instead of taking the model's error at the
+    limit (0.6-0.7 m/s^2 with the present utilisation, the control below), and mu stays
+    honest: the truth within 2 sigma at least 90 % of the time, as issue 3 asks."""
+    truth = sim.CarTruth()
+    if car == 'sport':
+        truth = dataclasses.replace(truth, tyre=sim.SPORT_TYRE)
+    tyre = _own_tyre_of(truth.tyre) if own else None
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=truth)
+    true_bias = 0.12                       # sim.simulate's imu_bias along x
+
+    def bias_and_cover():
+        est, ests, _ = run_estimator(run, tyre=tyre)
+        return float(est.kf.x[ekf.BAX]), score(run, ests)['mu_cover']
+
+    bias, cover = bias_and_cover()
+    assert abs(bias - true_bias) <= 0.05
+    assert cover >= 0.9
+    monkeypatch.setattr(ekf, 'BIAS_UTIL_HOLD', 1e-9)    # the present utilisation
+    bias_ctl, cover_ctl = bias_and_cover()
+    assert abs(bias_ctl - true_bias) > 0.3 and cover_ctl < 0.9
