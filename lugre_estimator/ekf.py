@@ -143,20 +143,35 @@ def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
 
 
 @njit(cache=True)
-def _bounded_sigma(mean: float, sigma: float, bound: float) -> float:
+def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.inf) -> float:
     """Sigma of N(mean, sigma^2) once told that the value is at least ``bound`` (the
     standard deviation of the normal truncated below at the bound). The car's use of the
     road is such a bound on mu: while theta is still near its prior in a turn at 0.6 g,
     the road's peak is not below 0.6 whatever the prior allowed. Only sigma is taken
-    from it; the published mean stays the untruncated one, which errs low."""
-    if sigma <= 0.0 or bound <= 0.0:
+    from it; the published mean stays the untruncated one, which errs low. ``upper``:
+    and at most that (the normal truncated on both sides): theta is held below
+    theta_max, so while it is still near its prior (0.9 +- 0.4) the mass the prior puts
+    above theta_max's peak is not there either (sigma in a turn at 50-70 % of the grip,
+    the theta prior's: 0.28-0.30 -> 0.24-0.27 of mu on the grid's cars)."""
+    if sigma <= 0.0:
         return sigma
-    a = min((bound - mean) / sigma, 3.0)
-    if a < -4.0:
+    a = (bound - mean) / sigma if bound > 0.0 else -math.inf
+    a = min(a, 3.0)
+    b = (upper - mean) / sigma if upper < math.inf else math.inf
+    b = max(b, a + 0.5)
+    if a < -4.0 and b > 4.0:
         return sigma
-    tail = 0.5 * math.erfc(a / math.sqrt(2.0))
-    lam = math.exp(-0.5 * a * a) / math.sqrt(2.0 * math.pi) / tail
-    return sigma * math.sqrt(max(1.0 + a * lam - lam * lam, 0.0))
+    ca = 0.5 * math.erfc(a / math.sqrt(2.0)) if a > -math.inf else 1.0
+    cb = 0.5 * math.erfc(b / math.sqrt(2.0)) if b < math.inf else 0.0
+    z = ca - cb
+    if not z > 1e-12:
+        return sigma
+    pa = math.exp(-0.5 * a * a) / math.sqrt(2.0 * math.pi) if a > -math.inf else 0.0
+    pb = math.exp(-0.5 * b * b) / math.sqrt(2.0 * math.pi) if b < math.inf else 0.0
+    ta = a * pa if a > -math.inf else 0.0
+    tb = b * pb if b < math.inf else 0.0
+    lam = (pa - pb) / z
+    return sigma * math.sqrt(max(1.0 + (ta - tb) / z - lam * lam, 0.0))
 
 
 def _speed_ramp(v: float, v_full: float) -> float:
@@ -1106,7 +1121,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap):
+             sigma_cap, theta_upper):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
@@ -1154,7 +1169,9 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
             # only, so the driving branch's shape is the model's, as a generic one's is.
             far = mu * math.hypot(generic_slope * (1.0 - u_theta), shape_limit)
             shape += drive * max(far - shape, 0.0)
-    s_theta = _bounded_sigma(mu, dmu * theta_sigma, need)
+    # theta_upper: theta's bound (theta_max), the linearised peak there the upper one.
+    upper = mu + dmu * (theta_upper - x[11]) if theta_upper < math.inf else math.inf
+    s_theta = _bounded_sigma(mu, dmu * theta_sigma, need, upper)
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
     mu = max(mu + mu_z * mu_sigma, need, 0.0)
     return (fx, fy, fz, mz, rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0),
@@ -2378,7 +2395,8 @@ class LugreEstimator:
             tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
             self._v_theta, self._d_theta, self._peak_kx(), self.generic_tyre,
             tu.shape_uncertainty_generic_slope, self._u_theta, self._shape_limit,
-            tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap)
+            tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
+            tu.theta_max)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
                         mu, mu_sigma, util, float(x[TH]), theta_sigma, self.last_nis)

@@ -640,6 +640,21 @@ def test_bounded_sigma_is_the_truncated_normal_sigma():
     assert ekf._bounded_sigma(1.0, 0.0, 0.6) == 0.0
 
 
+def test_bounded_sigma_on_both_sides_is_the_two_sided_truncated_normal_sigma():
+    """With an upper bound too (theta_max's peak): scipy's two-sided truncnorm; the
+    upper bound alone, or far beyond the mean, as the one-sided."""
+    from scipy.stats import truncnorm
+    for mean, sigma, lo, hi in ((0.8, 0.36, 0.6, 1.45), (0.8, 0.36, 0.0, 1.45),
+                                (1.0, 0.4, 1.0, 1.3), (0.5, 0.1, 0.45, 0.6)):
+        a = (lo - mean) / sigma if lo > 0 else -np.inf
+        expect = truncnorm.std(a, (hi - mean) / sigma, loc=mean, scale=sigma)
+        assert ekf._bounded_sigma(mean, sigma, lo, hi) == pytest.approx(expect, rel=1e-9)
+    assert ekf._bounded_sigma(1.0, 0.4, 0.6, 1e9) == pytest.approx(
+        ekf._bounded_sigma(1.0, 0.4, 0.6), rel=1e-12)
+    # A prior of 0.9 +- 0.4 held below 1.6 is narrower than the prior.
+    assert ekf._bounded_sigma(0.9, 0.4, 0.0, 1.6) < 0.95 * 0.4
+
+
 @pytest.mark.parametrize('d_mu', [-0.06, 0.0])
 def test_an_anti_lock_dive_does_not_drag_vx(d_mu):
     """After the friction drop every wheel dives to 20-50 % slip for about 0.15 s. That
