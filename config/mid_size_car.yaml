@@ -31,7 +31,7 @@ lugre_estimator:
       mu_s_y: 1.4              # -, static friction, lateral (>= mu_k_y)
       stribeck_velocity: 3.96  # m/s, v_s of eq. (23)
       stribeck_exponent: 1.0   # -, gamma of eq. (23)
-      stribeck_road_scaling: 0.0  # -, 1: theta scales v_s too, the curve scales as a Magic Formula's (0: Velenis)
+      stribeck_road_scaling: 0.0  # -, 1: theta scales v_s too, the curve scales as a Magic Formula's (0: Velenis; lugre-fit writes 1)
       stribeck_reference_speed: 0.0  # m/s, below it the curve keeps its shape in slip (lugre-fit: its speed; 0: none)
       patch_length: 0.15       # m, contact patch length L
       zeta_l_over_l: 0.02      # -, end of the load's rising edge, zeta_L / L

@@ -511,6 +511,13 @@ def build_parser():
                    'curves relative to the --speed ones (default 0.3)')
     p.add_argument('--max-rms', type=float, default=0.10, help='largest force RMS error '
                    '(fraction of the peak) accepted; default 0.10')
+    p.add_argument('--road-scaling', type=float, default=1.0, help='stribeck_road_scaling '
+                   'written with the fit (default 1: the road\'s friction scale theta '
+                   'stretches the curve in slip as it scales it, F(s; theta) = theta '
+                   'F(s / theta; 1), as a Magic Formula tyre\'s friction scaling at constant '
+                   'slip stiffness (LMUX) and a brush model\'s friction do; 0: Velenis et '
+                   'al.\'s friction levels alone). The fit itself is at theta = 1, where it '
+                   'does not act')
     return p
 
 
@@ -639,7 +646,10 @@ def run(args) -> FitResult:
     # at that speed (band speeds below it then see that curve too).
     main = [float(np.min(c.speed)) for c in curves if not c.label.endswith('(band)')]
     vref = float(f'{min(main):.4g}')
-    base = dataclasses.replace(base, stribeck_reference_speed=vref)
+    if not 0.0 <= args.road_scaling <= 1.0:
+        raise FitError(f'--road-scaling {args.road_scaling:g}: must be within [0, 1]')
+    base = dataclasses.replace(base, stribeck_reference_speed=vref,
+                               stribeck_road_scaling=args.road_scaling)
     extra.append(f'below {vref:.4g} m/s, the lowest speed fitted, the curve keeps its shape '
                  'in slip (stribeck_reference_speed)')
     if args.mz_weight == 0:

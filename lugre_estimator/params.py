@@ -86,8 +86,9 @@ class TyreParams:
                                       'on a road theta is theta times the curve at theta = '
                                       '1 over slip / theta, as a Magic Formula tyre\'s '
                                       'friction scaling at constant slip stiffness (MF 6.1 '
-                                      'LMUX) makes it (measured, not the default: '
-                                      'docs/estimator.md). Between: theta to this power. -.',
+                                      'LMUX) makes it; lugre-fit writes 1 (--road-scaling). '
+                                      'Table 2\'s default stays 0 (docs/estimator.md). '
+                                      'Between: theta to this power. -.',
                                       0.0, 1.0)
     stribeck_reference_speed: float = _f(0.0, 'Below this travel speed of a wheel, m/s, the '
                                          'Stribeck velocity shrinks in proportion to it '

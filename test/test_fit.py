@@ -1,4 +1,5 @@
 """lugre-fit: Table 1 -> at least as close as Table 2, a round trip, .tir files, bad input."""
+import copy
 import csv
 import dataclasses
 import math
@@ -258,6 +259,8 @@ def test_bad_files_and_options_are_named(tmp_path, capsys):
     _fails(tmp_path, capsys, ['--mf', '1,2,3', '--fz', '2000', '--speed', '10'],
            'four finite numbers')
     _fails(tmp_path, capsys, ['--tir', TIR52, '--speed', '-3'], 'speeds must be > 0')
+    _fails(tmp_path, capsys, ['--tir', TIR52, '--road-scaling', '2'],
+           '--road-scaling 2: must be within [0, 1]')
 
 
 def test_a_curve_without_a_peak_is_refused(tmp_path, capsys):
@@ -322,6 +325,34 @@ def test_below_its_speed_the_fitted_curve_keeps_the_files_shape(tmp_path):
     for v in (3.0, 5.0, 10.0):
         assert err(tp, v) == pytest.approx(at_fit, rel=1e-6)
     assert err(dataclasses.replace(tp, stribeck_reference_speed=0.0), 5.0) > 0.2
+
+
+@pytest.mark.parametrize('path', [TIR52, TIR61])
+def test_on_a_wet_road_the_fitted_curve_is_the_files_at_its_friction_scale(tmp_path, path):
+    """A Magic Formula file's road friction scale LMUX keeps the slip stiffness, so it
+    stretches the curve in slip as it scales it: F(s; lambda) ~ lambda F(s / lambda; 1)
+    (its peak at 15 % slip dry, 9 % at 0.6, 4.5 % at 0.3). lugre-fit writes
+    stribeck_road_scaling 1, under which theta acts on the Stribeck velocity too and
+    the LuGre curve on a road theta is stretched the same way: the fitted curve at theta
+    = lambda is within 5 % of the peak (RMS over 0-100 % slip) of the file's at LMUX =
+    lambda, at the fit speed and at 5 m/s (2.0 and 4.6 % measured), at least three times
+    closer than with the friction levels alone (stribeck_road_scaling 0: 8 and 18 %,
+    its wet peak 9 % above the file's, at 11 % slip). --road-scaling 0 writes 0."""
+    t = mf.load_tir(path)
+    _, out = run_fit(tmp_path, '--tir', path)
+    tp = load_tyre(str(out))
+    assert tp.stribeck_road_scaling == 1.0
+    s = np.linspace(0.0, 1.0, 201)
+    for lam in (0.6, 0.3):
+        wet = copy.deepcopy(t)
+        wet.values['LMUX'] = lam * t.get('LMUX', 1.0)
+        ref = wet.fx0(-s)
+        for v in (t.longvl, 5.0):
+            err = [rms_over_peak(tyre.steady_state_slip(-s, 0.0, v, t.fnomin, dataclasses.replace(
+                tp, stribeck_road_scaling=rs), theta=lam).fx, ref) for rs in (1.0, 0.0)]
+            assert err[0] <= 0.05 and err[0] * 3 <= err[1], (lam, v, err)
+    _, out0 = run_fit(tmp_path, '--tir', path, '--road-scaling', '0', name='levels.yaml')
+    assert load_tyre(str(out0)).stribeck_road_scaling == 0.0
 
 
 def test_speed_band_trades_some_accuracy_for_less_drift(tmp_path):
