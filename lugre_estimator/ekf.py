@@ -93,6 +93,10 @@ DRIVE_SPIN_OTHER = 0.25
 #: its driven axle 1.9 % faster
 DRIVE_SLIP = 0.015
 DRIVE_SLIP_TIME = 1.0
+#: ... from this speed, m/s; below 1 m/s the slip over a floor of DRIVE_SPEED_FLOOR, m/s
+#: (a car pulling away from standstill: found by 1.6 s instead of 1.8-2.0 s)
+DRIVE_MIN_SPEED = 0.3
+DRIVE_SPEED_FLOOR = 0.5
 #: the accelerometer biases fade with the utilisation's peak over this long, s
 #: (_bias_weights)
 BIAS_UTIL_HOLD = 1.0
@@ -1573,7 +1577,10 @@ class LugreEstimator:
 
     def _detect_drive(self, dt: float) -> None:
         """driven_wheels auto: in a straight forward acceleration (above 0.1 g, |a_y| under
-        0.1 g, above 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
+        0.1 g, above DRIVE_MIN_SPEED, 0.3 m/s: below 1 m/s the axles' speed difference
+        over DRIVE_SPEED_FLOOR, 0.5 m/s, is taken as the slip; from standstill the split
+        before the axle is found is the load's, 23-33 % of Fz off on every wheel, and it
+        had waited for 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
         other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle for at
         most a quarter of that), or DRIVE_SLIP (1.5 %) faster for DRIVE_SLIP_TIME (1 s),
         is the driven one, from then on: a driven axle slips 2 % in a
@@ -1589,13 +1596,21 @@ class LugreEstimator:
             return
         x = self.kf.x
         if self._acc_f[0] < 0.1 * V.G or abs(self._acc_f[1]) > 0.1 * V.G or \
-                abs(self._u[4]) > 0.05 or x[VX] < 1.0 or self._steering_age() > 0.1:
+                abs(self._u[4]) > 0.05 or x[VX] < DRIVE_MIN_SPEED or \
+                self._steering_age() > 0.1:
             return
         v = radius_mod.centre_speeds(x, self._u, self.VP)
         w = self._w[:, 0]
         if min(w.min(), v.min()) <= 0.0:
             return
-        d = math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+        if x[VX] >= 1.0:
+            d = math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+        else:
+            # Pulling away: the axles' speed difference over a floor of DRIVE_SPEED_FLOOR,
+            # where their ratio would be the wheel-speed noise's.
+            rw = self.vp.wheel_radius
+            d = (0.5 * rw * (w[0] + w[1] - w[2] - w[3]) - 0.5 * (v[0] + v[1] - v[2] - v[3])) \
+                / max(x[VX], DRIVE_SPEED_FLOOR)
         sp = self._drive_spin
         if d > DRIVE_SPIN:
             sp[0] += dt

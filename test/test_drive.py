@@ -342,3 +342,47 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
     monkeypatch.setattr(ekf, 'BIAS_UTIL_HOLD', 1e-9)    # the present utilisation
     bias_ctl, cover_ctl = bias_and_cover()
     assert abs(bias_ctl - true_bias) > 0.3 and cover_ctl < 0.9
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monkeypatch):
+    """Full throttle from standstill on the wet road. Until the driven axle is found, the
+    published split is the load's (23-33 % of Fz off on every wheel): without torques
+    nothing else tells which axle drives. Below 1 m/s the axles' slip is their speed
+    difference over a 0.5 m/s floor (their ratio would be the wheel-speed noise's), so
+    the axle is found before the car reaches 1.5 m/s, and the worst wheel is at least
+    1.5 % of its load better than with the detection waiting for 1 m/s (measured 6.8
+    against 9.2 % front drive, 6.2 against 9.0 % rear drive)."""
+    truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
+    run = sim.simulate(scn, car=truth)
+
+    def launch():
+        est = ekf.LugreEstimator(run.vehicle)
+        found = None
+        from lugre_estimator.evaluate import by_wheel
+        events = sorted([(t, 0, m) for t, *m in run.wheel_msgs]
+                        + [(t, 1, m) for t, *m in run.steer_msgs]
+                        + [(t, 2, m) for t, *m in run.imu_msgs], key=lambda e: (e[0], e[1]))
+        ests = []
+        for t, kind, m in events:
+            if kind == 0:
+                est.wheel_speeds(t, by_wheel(*m))
+            elif kind == 1:
+                est.steering(t, m[0])
+            else:
+                e = est.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3], pitch_rate=m[4])
+                if e is not None:
+                    ests.append(e)
+                    if found is None and est.driven_wheels != 'unknown':
+                        found = (t - run.t0_ns) * 1e-9
+        return est, found, score(run, ests)
+
+    est, found, s = launch()
+    assert est.driven_wheels == ('front' if front else 'rear')
+    v_found = run.truth[np.searchsorted(run.truth[:, 0], found), sim.COLS['vx']]
+    assert v_found < 1.5, v_found
+    monkeypatch.setattr(ekf, 'DRIVE_MIN_SPEED', 1.0)
+    _, found_ctl, s_ctl = launch()
+    assert found_ctl > found
+    assert s['fx_err'].max() <= s_ctl['fx_err'].max() - 0.015, (s['fx_err'], s_ctl['fx_err'])
