@@ -100,6 +100,14 @@ DRIVE_SPEED_FLOOR = 0.5
 #: the accelerometer biases fade with the utilisation's peak over this long, s
 #: (_bias_weights)
 BIAS_UTIL_HOLD = 1.0
+#: Table 2's generic shape past its peak: a theta learned from wheels slipping more than
+#: PAST_PEAK_START times the slip kappa_lin = mu / (C / Fz) at which the linear force
+#: reaches the peak carries up to PAST_PEAK_SIGMA of mu in sigma, at twice that slip
+#: (_past_peak). Magic Formula tyres (the three simulated, the two .tir fixtures, on any
+#: road) are at 0.88-0.99 of their peak at 4 kappa_lin, 0.77-0.92 at 8 and 0.70-0.85 at
+#: 16, where Table 2's LuGre curve below 10 m/s is still at 0.93-1.00 of its own.
+PAST_PEAK_START = 4.0
+PAST_PEAK_SIGMA = 0.2
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
@@ -1125,7 +1133,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap, theta_upper):
+             sigma_cap, theta_upper, past):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
@@ -1165,7 +1173,10 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
     util_filter = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
     uu = min(util, 1.0)
     if generic:
-        shape = mu * math.hypot(generic_slope * (1.0 - u_theta), shape_limit)
+        # past: the share of theta learned past the generic curve's peak, times
+        # PAST_PEAK_SIGMA (LugreEstimator._past_peak).
+        shape = mu * math.hypot(math.hypot(generic_slope * (1.0 - u_theta), shape_limit),
+                                past)
     else:
         shape = mu * max(shape_rel * (1.0 - uu), shape_limit)
         if drive > 0.0:
@@ -1177,9 +1188,10 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
     upper = mu + dmu * (theta_upper - x[11]) if theta_upper < math.inf else math.inf
     s_theta = _bounded_sigma(mu, dmu * theta_sigma, need, upper)
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
+    mu_mean = mu
     mu = max(mu + mu_z * mu_sigma, need, 0.0)
     return (fx, fy, fz, mz, rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0),
-            theta_sigma)
+            theta_sigma, mu_mean)
 
 
 @lru_cache(maxsize=16)
@@ -1391,6 +1403,8 @@ class LugreEstimator:
         self._v_theta = self.tu.mu_reference_speed
         self._d_theta = 0.0           # the share of theta's information from driving
         self._u_theta = 1.0
+        self._p_theta = 0.0           # the share of theta's information from past the peak
+        self._mu_mean = self.tu.theta_init    # mu's posterior mean (before its quantile)
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._innov_f = np.zeros(2)
 
@@ -1925,6 +1939,31 @@ class LugreEstimator:
         # the generic shape's extrapolation (the prior counts as at the limit: no
         # extrapolation, its own sigma carries its uncertainty).
         self._u_theta += gain * p_after * (min(self._util, 1.0) - self._u_theta)
+        if self.generic_tyre:
+            self._p_theta += gain * p_after * (self._past_peak() - self._p_theta)
+
+    def _past_peak(self) -> float:
+        """How far past the peak the wheels that work hard slip (0 to 1, the worst
+        wheel's): 0 up to PAST_PEAK_START times kappa_lin (the slip at which the model's
+        linear force, its slip stiffness times the learned k_x, would reach mu), 1 from
+        twice that. Table 2's curve falls past its peak with the sliding speed, a Magic
+        Formula tyre's with the slip: a spinning wheel's force at 0.7-0.9 of the car's
+        peak is read as the model's peak, and theta comes out low (the sport car's snow
+        launch, its driven wheels at 15-22 % slip: mu -0.08, sigma 0.04, the truth
+        within 2 sigma half the time). Its information-weighted share (_p_theta) widens
+        the generic shape's sigma (_publish)."""
+        x = self.kf.x
+        mu = max(self._mu_mean, 0.05)
+        k_lin = mu / max(self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
+        v = radius_mod.centre_speeds(x, self._u, self.VP)
+        a = PAST_PEAK_START
+        worst = 0.0
+        for i in range(4):
+            if abs(self._fw[i, 0]) < 0.5 * mu * self._fz[i]:
+                continue
+            kap = (self._u[i] * self.vp.wheel_radius - v[i]) / max(abs(v[i]), 1.0)
+            worst = max(worst, min(max((abs(kap) / k_lin - a) / a, 0.0), 1.0))
+        return worst
 
     def _least_slip_constraint(self) -> None:
         """Anti-lock brakes and traction control keep at least one wheel near rolling: when
@@ -2402,7 +2441,7 @@ class LugreEstimator:
         split_on, k_slip = self._split_inputs(free)
         s2, prior, p2 = self._split_work
         (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util,
-         theta_sigma) = _publish(
+         theta_sigma, self._mu_mean) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
             self._zh, float(kf.P[TH, TH]), rec_on, rec_dt, rec_ax, self._rec_f,
             self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
@@ -2411,7 +2450,7 @@ class LugreEstimator:
             self._v_theta, self._d_theta, self._peak_kx(), self.generic_tyre,
             tu.shape_uncertainty_generic_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
-            tu.theta_max)
+            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()
         return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
                         mu, mu_sigma, util, float(x[TH]), theta_sigma, self.last_nis)

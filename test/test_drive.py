@@ -386,3 +386,53 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
     _, found_ctl, s_ctl = launch()
     assert found_ctl > found
     assert s['fx_err'].max() <= s_ctl['fx_err'].max() - 0.015, (s['fx_err'], s_ctl['fx_err'])
+
+
+def test_past_its_peak_table2_holds_the_force_a_magic_formula_tyre_loses():
+    """The ground for PAST_PEAK_START and PAST_PEAK_SIGMA (an independent computation, the
+    Magic Formula written out here): past its peak a Magic Formula tyre's force falls
+    with the slip, Table 2's LuGre curve with the sliding speed. At 8 times kappa_lin
+    (the slip where the linear force would reach the peak) the simulated tyres are at
+    most at 0.93 of their peak and at 16 times at most at 0.86, on any road (B / lambda);
+    Table 2 below 10 m/s is at 0.95 or more of its own peak at 8 times, on a dry or a
+    snowy road. A theta told by such a wheel is read low by 5-25 %."""
+    from lugre_estimator import tyre
+    from lugre_estimator.params import TyreParams
+
+    def mf_ratio(t, lam, r):
+        b, c, d, e = t.bx / lam, t.cx, t.mux * lam, t.ex
+        k = np.linspace(0.0, 1.0, 20001)
+        bk = b * k
+        f = d * np.sin(c * np.arctan(bk - e * (bk - np.arctan(bk))))
+        return np.interp(r * d / (b * c * d), k, f) / f.max()
+
+    for t in (sim.MFTyre(), sim.SPORT_TYRE, sim.TOURING_TYRE):
+        for lam in (1.0, 0.3):
+            assert mf_ratio(t, lam, 8.0) <= 0.93 and mf_ratio(t, lam, 16.0) <= 0.86
+            assert mf_ratio(t, lam, ekf.PAST_PEAK_START) >= 0.97    # near the peak there
+    k = np.linspace(0.0, 1.0, 4001)
+    for theta in (1.0, 0.3):
+        for v in (5.0, 10.0):
+            f = np.abs(tyre.steady_state_slip(-k, 0.0, v, 1.0, TyreParams(), theta=theta).fx)
+            k_lin = f.max() / ((f[4] - f[0]) / k[4])
+            assert np.interp(8.0 * k_lin, k, f) / f.max() >= 0.95
+
+
+@pytest.mark.parametrize('car', ['pac2002', 'sport_rear'])
+def test_a_theta_told_past_the_generic_peak_is_honest(car, monkeypatch):
+    """A snow launch on Table 2's defaults: the traction control holds the driven wheels
+    at 8-22 % slip, 5-15 times kappa_lin, where the car's tyre has lost 10-25 % of its
+    peak and Table 2's curve has not. The share of theta learned past the generic peak
+    widens sigma (PAST_PEAK_SIGMA), and the truth is within 2 sigma at least 90 % of the
+    time, as issue 3 asks (1.00 and 0.99 measured; 0.87 and 0.62 without it, the
+    control)."""
+    if car == 'pac2002':
+        truth = sim.tir_car(os.path.join(os.path.dirname(__file__), 'data',
+                                         'pac2002_225_45R17.tir'))
+    else:
+        truth = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE, drive_front=False)
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=truth)
+    cover = score(run, run_estimator(run)[1])['mu_cover']
+    monkeypatch.setattr(ekf, 'PAST_PEAK_SIGMA', 0.0)
+    cover_ctl = score(run, run_estimator(run)[1])['mu_cover']
+    assert cover >= 0.9 and cover_ctl < 0.9, (cover, cover_ctl)
