@@ -93,6 +93,10 @@ DRIVE_SPIN_OTHER = 0.25
 #: its driven axle 1.9 % faster
 DRIVE_SLIP = 0.015
 DRIVE_SLIP_TIME = 1.0
+#: ... or this much for this long, s: a clear spin (on snow the driven wheels reach 26 %
+#: slip 0.3 s into a launch, while vx drifts with the wrong split)
+DRIVE_SPIN_FAST = 0.08
+DRIVE_SPIN_FAST_TIME = 0.06
 #: ... from this speed, m/s; below 1 m/s the slip over a floor of DRIVE_SPEED_FLOOR, m/s
 #: (a car pulling away from standstill: found by 1.6 s instead of 1.8-2.0 s)
 DRIVE_MIN_SPEED = 0.3
@@ -1082,6 +1086,25 @@ def _small_update(x, P, Kg, H, rdiag, y, fixed, tw_e, v_theta, wkx, wky, elastic
 
 
 @njit(cache=True)
+def _past_peak(x, u, VP, fw, fz, r_w, mu_mean, slip_stiffness):
+    """LugreEstimator._past_peak's arithmetic: over the wheels whose model force is over
+    half of mu (mu_mean, at least 0.05) times their load, the largest of
+    clip((|kappa| / kappa_lin - PAST_PEAK_START) / PAST_PEAK_START, 0, 1), kappa the
+    practical slip over a travel speed of at least 1 m/s, kappa_lin = mu / (C / Fz k_x)."""
+    mu = max(mu_mean, 0.05)
+    k_lin = mu / max(slip_stiffness * max(x[14], 0.1), 1e-6)
+    a = PAST_PEAK_START
+    worst = 0.0
+    for i in range(4):
+        if abs(fw[i, 0]) < 0.5 * mu * fz[i]:
+            continue
+        v = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
+        kap = (u[i] * r_w - v) / max(abs(v), 1.0)
+        worst = max(worst, min(max((abs(kap) / k_lin - a) / a, 0.0), 1.0))
+    return worst
+
+
+@njit(cache=True)
 def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive):
     """Trilinear interpolation of the peak table (in theta, speed and the logarithm of
     the longitudinal stiffness scale): (mu, d mu / d theta); ``drive`` (0..1) weighs the
@@ -1359,7 +1382,7 @@ class LugreEstimator:
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
         self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
-        self._drive_spin = [0.0] * 4             # seconds of front, rear spin; slip
+        self._drive_spin = [0.0] * 6             # seconds of front, rear spin; slip
         self._rec_t = None                       # reconciliation: last stamp, residual,
         self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
         self._rec_ax = None
@@ -1596,7 +1619,12 @@ class LugreEstimator:
         before the axle is found is the load's, 23-33 % of Fz off on every wheel, and it
         had waited for 1 m/s) an axle whose wheels turn DRIVE_SPIN (2 %) faster than the
         other's, beyond the kinematics, for DRIVE_SPIN_TIME (0.2 s, the other axle for at
-        most a quarter of that), or DRIVE_SLIP (1.5 %) faster for DRIVE_SLIP_TIME (1 s),
+        most a quarter of that), DRIVE_SPIN_FAST (8 %) faster for DRIVE_SPIN_FAST_TIME
+        (0.06 s: a snow launch spins its driven wheels to 26 % in 0.3 s, and while the
+        axle is unknown vx drifts high and the free wheels are given braking force; its
+        worst wheel 4.4 -> 3.0 % of Fz on the Table 1 car with its own tyre; at 0.03-0.05
+        s the sport car's wet launch, whose fronts spin up as fast, was 0.2-0.4 % worse),
+        or DRIVE_SLIP (1.5 %) faster for DRIVE_SLIP_TIME (1 s),
         is the driven one, from then on: a driven axle slips 2 % in a
         brisk acceleration on a dry road (0.35 g), and production traction controls watch
         the same difference. The radius calibration's front/rear bound (1 %) leaves the
@@ -1634,7 +1662,13 @@ class LugreEstimator:
             sp[2] += dt
         elif d < -DRIVE_SLIP:
             sp[3] += dt
-        for fast, slow, need, axle in ((0, 1, DRIVE_SPIN_TIME, 'front'),
+        if d > DRIVE_SPIN_FAST:
+            sp[4] += dt
+        elif d < -DRIVE_SPIN_FAST:
+            sp[5] += dt
+        for fast, slow, need, axle in ((4, 5, DRIVE_SPIN_FAST_TIME, 'front'),
+                                       (5, 4, DRIVE_SPIN_FAST_TIME, 'rear'),
+                                       (0, 1, DRIVE_SPIN_TIME, 'front'),
                                        (1, 0, DRIVE_SPIN_TIME, 'rear'),
                                        (2, 3, DRIVE_SLIP_TIME, 'front'),
                                        (3, 2, DRIVE_SLIP_TIME, 'rear')):
@@ -1952,18 +1986,8 @@ class LugreEstimator:
         launch, its driven wheels at 15-22 % slip: mu -0.08, sigma 0.04, the truth
         within 2 sigma half the time). Its information-weighted share (_p_theta) widens
         the generic shape's sigma (_publish)."""
-        x = self.kf.x
-        mu = max(self._mu_mean, 0.05)
-        k_lin = mu / max(self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
-        v = radius_mod.centre_speeds(x, self._u, self.VP)
-        a = PAST_PEAK_START
-        worst = 0.0
-        for i in range(4):
-            if abs(self._fw[i, 0]) < 0.5 * mu * self._fz[i]:
-                continue
-            kap = (self._u[i] * self.vp.wheel_radius - v[i]) / max(abs(v[i]), 1.0)
-            worst = max(worst, min(max((abs(kap) / k_lin - a) / a, 0.0), 1.0))
-        return worst
+        return _past_peak(self.kf.x, self._u, self.VP, self._fw, self._fz,
+                          self.vp.wheel_radius, self._mu_mean, self._slip_stiffness)
 
     def _least_slip_constraint(self) -> None:
         """Anti-lock brakes and traction control keep at least one wheel near rolling: when

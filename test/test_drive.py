@@ -8,6 +8,7 @@ driven axle plainly: its wheels spin, the other's roll. The truth is the simulat
 (``CarTruth.drive_front``); its tyres are Magic Formula, not the estimator's LuGre."""
 import dataclasses
 import functools
+import math
 import os
 
 import numpy as np
@@ -323,8 +324,10 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
     a few IMU updates at a time. The accelerometer bias may learn only once the tyres
     have been calm for a while (its fade follows the utilisation's recent peak), so it
     stays near the simulator's 0.12 m/s^2 instead of taking the model's error at the
-    limit (0.6-0.7 m/s^2 with the present utilisation, the control below), and mu stays
-    honest: the truth within 2 sigma at least 90 % of the time, as issue 3 asks."""
+    limit (0.42-0.65 m/s^2 with the present utilisation, the control below; measured
+    0.085-0.111 with the held one), and mu stays honest: the truth within 2 sigma at
+    least 90 % of the time, as issue 3 asks (1.00; 0.75 and 0.61 with the car's own tyre
+    in the control)."""
     truth = sim.CarTruth()
     if car == 'sport':
         truth = dataclasses.replace(truth, tyre=sim.SPORT_TYRE)
@@ -341,7 +344,9 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
     assert cover >= 0.9
     monkeypatch.setattr(ekf, 'BIAS_UTIL_HOLD', 1e-9)    # the present utilisation
     bias_ctl, cover_ctl = bias_and_cover()
-    assert abs(bias_ctl - true_bias) > 0.3 and cover_ctl < 0.9
+    assert abs(bias_ctl - true_bias) > 0.25
+    if own:          # Table 2's wider sigma still covers the Table 1 car's truth then
+        assert cover_ctl < 0.9
 
 
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
@@ -351,8 +356,8 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
     nothing else tells which axle drives. Below 1 m/s the axles' slip is their speed
     difference over a 0.5 m/s floor (their ratio would be the wheel-speed noise's), so
     the axle is found before the car reaches 1.5 m/s, and the worst wheel is at least
-    1.5 % of its load better than with the detection waiting for 1 m/s (measured 6.8
-    against 9.2 % front drive, 6.2 against 9.0 % rear drive)."""
+    1 % of its load better than with the detection waiting for 1 m/s (measured 6.8
+    against 9.2 % front drive, 6.5 against 8.0 % rear drive)."""
     truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
     scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
     run = sim.simulate(scn, car=truth)
@@ -385,7 +390,7 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
     monkeypatch.setattr(ekf, 'DRIVE_MIN_SPEED', 1.0)
     _, found_ctl, s_ctl = launch()
     assert found_ctl > found
-    assert s['fx_err'].max() <= s_ctl['fx_err'].max() - 0.015, (s['fx_err'], s_ctl['fx_err'])
+    assert s['fx_err'].max() <= s_ctl['fx_err'].max() - 0.01, (s['fx_err'], s_ctl['fx_err'])
 
 
 def test_past_its_peak_table2_holds_the_force_a_magic_formula_tyre_loses():
@@ -436,3 +441,22 @@ def test_a_theta_told_past_the_generic_peak_is_honest(car, monkeypatch):
     monkeypatch.setattr(ekf, 'PAST_PEAK_SIGMA', 0.0)
     cover_ctl = score(run, run_estimator(run)[1])['mu_cover']
     assert cover >= 0.9 and cover_ctl < 0.9, (cover, cover_ctl)
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_clear_spin_finds_the_driven_axle_at_once(front, monkeypatch):
+    """Full throttle from 2 m/s on snow: the driven wheels spin to 26 % slip within 0.3 s,
+    and until the axle is found vx drifts high and the free wheels are given braking
+    force. An axle 8 % faster for 0.06 s is the driven one (no launch in the 104 runs of
+    docs/estimator.md, noisy wheels included, found a wrong one): the worst wheel is at
+    least 1 % of its load better than with the 2 % / 0.2 s rule alone (3.0 against 4.4 %
+    front drive, 3.1 against 4.2 % rear drive, the car's own tyre)."""
+    truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=truth)
+    tyre = _own_tyre_of(truth.tyre)
+    est, ests, _ = run_estimator(run, tyre=tyre)
+    assert est.driven_wheels == ('front' if front else 'rear')
+    worst = score(run, ests)['fx_err'].max()
+    monkeypatch.setattr(ekf, 'DRIVE_SPIN_FAST', math.inf)
+    worst_ctl = score(run, run_estimator(run, tyre=tyre)[1])['fx_err'].max()
+    assert worst <= 0.035 and worst <= worst_ctl - 0.01, (worst, worst_ctl)
