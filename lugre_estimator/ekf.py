@@ -174,7 +174,7 @@ def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.
     a = (bound - mean) / sigma if bound > 0.0 else -math.inf
     a = min(a, 3.0)
     b = (upper - mean) / sigma if upper < math.inf else math.inf
-    b = max(b, a + 0.5)
+    b = max(b, a + 0.5)       # a car using more than theta_max's peak: half a sigma left
     if a < -4.0 and b > 4.0:
         return sigma
     ca = 0.5 * math.erfc(a / math.sqrt(2.0)) if a > -math.inf else 1.0
@@ -1382,7 +1382,8 @@ class LugreEstimator:
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
         self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
-        self._drive_spin = [0.0] * 6             # seconds of front, rear spin; slip
+        self._drive_spin = [0.0] * 6             # seconds of front, rear spin; slip;
+        #                                          fast spin (_detect_drive)
         self._rec_t = None                       # reconciliation: last stamp, residual,
         self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
         self._rec_ax = None

@@ -362,26 +362,20 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
     scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
     run = sim.simulate(scn, car=truth)
 
+    detect = ekf.LugreEstimator._detect_drive
+
     def launch():
-        est = ekf.LugreEstimator(run.vehicle)
-        found = None
-        from lugre_estimator.evaluate import by_wheel
-        events = sorted([(t, 0, m) for t, *m in run.wheel_msgs]
-                        + [(t, 1, m) for t, *m in run.steer_msgs]
-                        + [(t, 2, m) for t, *m in run.imu_msgs], key=lambda e: (e[0], e[1]))
-        ests = []
-        for t, kind, m in events:
-            if kind == 0:
-                est.wheel_speeds(t, by_wheel(*m))
-            elif kind == 1:
-                est.steering(t, m[0])
-            else:
-                e = est.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3], pitch_rate=m[4])
-                if e is not None:
-                    ests.append(e)
-                    if found is None and est.driven_wheels != 'unknown':
-                        found = (t - run.t0_ns) * 1e-9
-        return est, found, score(run, ests)
+        """(estimator, time the axle was found, s, score)"""
+        found = []
+
+        def spy(self, dt):
+            detect(self, dt)
+            if not found and self.driven_wheels != 'unknown':
+                found.append((self._t_ns - run.t0_ns) * 1e-9)
+
+        monkeypatch.setattr(ekf.LugreEstimator, '_detect_drive', spy)
+        est, ests, _ = run_estimator(run)
+        return est, found[0], score(run, ests)
 
     est, found, s = launch()
     assert est.driven_wheels == ('front' if front else 'rear')
