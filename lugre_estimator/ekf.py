@@ -221,11 +221,17 @@ def _clamp_state(x, theta_min, theta_max, bias_max):
 #: spin-acceleration variance counted as its noise (the filters lag a changing one)
 WHEEL_BIAS_CALM = (3.0, 0.1, 0.05, 0.02, 0.05)
 WHEEL_BIAS_NOISE = 20.0
+#: ... and only while the four wheels turn within this share of each other: a launch
+#: without traction control on snow spins the driven wheels up steadily (their slip
+#: grew to 50 in 3 s), calm to their pre-filters, and the bias had taken their spin
+#: acceleration (0.10 -> -0.80 m/s^2, its bound; mu +0.16, the truth within 2 sigma 29 %
+#: of the time)
+WHEEL_BIAS_SPREAD = 0.02
 
 
 @njit(cache=True)
 def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, theta_max,
-                bias_max):
+                bias_max, spread):
     """The longitudinal accelerometer bias from the wheels (in place): in calm straight
     driving, without a wheel in a manoeuvre (its pre-filter's fading NIS at most 2), the
     body's acceleration is the wheels' mean spin acceleration times the radius, and the
@@ -237,6 +243,13 @@ def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, the
     v_min, ax_max, ay_max, steer_max, r_max = WHEEL_BIAS_CALM
     if (x[VX] < v_min or abs(acc_f[0]) > ax_max * V.G or abs(acc_f[1]) > ay_max * V.G
             or abs(steer) > steer_max or abs(x[R]) > r_max):
+        return
+    # Every wheel turning alike (within spread, WHEEL_BIAS_SPREAD): a wheel spinning up
+    # steadily is calm to its pre-filter, but its spin acceleration is not the body's.
+    lo, hi = w[0, 0], w[0, 0]
+    for i in range(1, 4):
+        lo, hi = min(lo, w[i, 0]), max(hi, w[i, 0])
+    if not lo > 0.0 or hi > lo * (1.0 + spread):
         return
     wdot = 0.0
     var_w = 0.0
@@ -2308,7 +2321,8 @@ class LugreEstimator:
         if self._have_wheels:
             _wheel_bias(self.kf.x, self.kf.P, ax, self._w, self._wP, self._w_eps, self._acc_f,
                         self._u[4], self.vp.wheel_radius, self.noise_std['accel'] ** 2,
-                        self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
+                        self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max,
+                        WHEEL_BIAS_SPREAD)
 
     def _theta_lower_bound(self) -> None:
         """The road grips at least as much as the car is using: the peak friction is at

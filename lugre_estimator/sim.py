@@ -146,6 +146,8 @@ class Scenario:
     speed_target: speed the drive controller holds (nan: no drive torque), m/s.
     drive_torque: open-loop drive torque per driven wheel, N m (added to the controller).
     mu_scale: the road's friction scale lambda_mu (1 = the tyre's own coefficients).
+    abs_enabled, tcs_enabled: the anti-lock brakes and the traction control (cuts the
+    driven wheels' torque above 15 % slip, restores it below 8 %).
     """
 
     name: str
@@ -157,6 +159,7 @@ class Scenario:
     drive_torque: callable = lambda t: 0.0
     mu_scale: callable = lambda t: 1.0
     abs_enabled: bool = True
+    tcs_enabled: bool = True
     wheel_mu: tuple = (1.0, 1.0, 1.0, 1.0)   # per-wheel friction factor (split mu), fl..rr
     description: str = ''
 
@@ -264,7 +267,7 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T, fzg, xb, xd, ya):
 
 
 @njit(cache=True)
-def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, out,
+def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP, CP, T, out,
               wheel_mu, fzg, xb, xd, ya):
     """Integrate the car; write the truth at every step into ``out`` (n, N_COLS)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
@@ -359,7 +362,9 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, VP, CP, T, 
             td = 0.0
             if (CP[1] > 0.5 and i < 2) or (CP[1] <= 0.5 and i >= 2):
                 # Traction control: cut the torque above 0.15 slip, restore below 0.08.
-                if kappa > 0.15:
+                if not tcs_on:
+                    tgain[i] = 1.0
+                elif kappa > 0.15:
                     tgain[i] = max(tgain[i] - 6.0 * dt, 0.1)
                 elif kappa < 0.08:
                     tgain[i] = min(tgain[i] + 2.0 * dt, 1.0)
@@ -532,6 +537,7 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     out = np.zeros((n, N_COLS))
     T, tab = _pack_tyre(car.tyre)
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
+              scn.tcs_enabled,
               _pack_vehicle(vehicle), _pack_car(car), T, out,
               np.asarray(scn.wheel_mu, dtype=float), *tab)
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
@@ -662,7 +668,8 @@ def extra_scenarios() -> dict[str, Scenario]:
     """Scenarios outside the standard set (no bags): the low-speed tight turns of the
     romano2023 comparison (docs/romano.md), the launch on a dry road, where the
     engine, not the road, limits (docs/estimator.md, "A dry launch below the limit"), and
-    on snow, where the driven wheels spin past their peak."""
+    on snow, where the driven wheels spin past their peak, with the traction control and
+    without it."""
     s = [
         dataclasses.replace(scenarios()['traction_low_speed'], name='launch_dry',
                             mu_scale=lambda t: 1.0,
@@ -673,6 +680,11 @@ def extra_scenarios() -> dict[str, Scenario]:
                             description='the same full throttle from 2 m/s on snow (the '
                                         'traction control holds the driven wheels at 8-15 '
                                         '% slip, past their peak)'),
+        dataclasses.replace(scenarios()['traction_low_speed'], name='launch_spin',
+                            mu_scale=lambda t: 0.3, tcs_enabled=False,
+                            description='the same full throttle from 2 m/s on snow without '
+                                        'traction control (the driven wheels spin up '
+                                        'freely, to 50-100 times the car\'s speed)'),
         Scenario('tight_turn', 9.0, 5.0, lambda t: _ramp(t, 1.0, 2.0, 0.0, 0.38),
                  speed_target=lambda t: 5.0 + 1.5 * _ramp(t, 4.0, 7.0, 0.0, 1.0),
                  description='tight turn at 5 m/s (radius about 7 m, 0.35 g) with a '

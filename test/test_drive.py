@@ -454,3 +454,26 @@ def test_a_clear_spin_finds_the_driven_axle_at_once(front, monkeypatch):
     monkeypatch.setattr(ekf, 'DRIVE_SPIN_FAST', math.inf)
     worst_ctl = score(run, run_estimator(run, tyre=tyre)[1])['fx_err'].max()
     assert worst <= 0.035 and worst <= worst_ctl - 0.01, (worst, worst_ctl)
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_launch_without_traction_control_keeps_the_accelerometer_bias(front, monkeypatch):
+    """Full throttle from 2 m/s on snow without traction control: the driven wheels spin
+    up freely and steadily (to 50-100 times the car's speed), which their pre-filters
+    find calm. The accelerometer bias is measured against the wheels' spin acceleration
+    only while all four turn within 2 % of each other (WHEEL_BIAS_SPREAD): every wheel
+    within issue 3's 3 % of its load and mu honest (the truth within 2 sigma at least 90
+    % of the time), the car's own tyre. Without that condition (the control) the bias
+    took the spin-up (to its -0.8 m/s^2 bound): the rear-drive car's driven wheels 16.8 %
+    off, mu +0.16 with the truth within 2 sigma 29 % of the time."""
+    truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    run = sim.simulate(sim.extra_scenarios()['launch_spin'], car=truth)
+    assert run.truth[:, sim.COLS['kappa']].max() > 20.0          # the wheels spin freely
+    tyre = _own_tyre_of(truth.tyre)
+    est, ests, _ = run_estimator(run, tyre=tyre)
+    s = score(run, ests)
+    assert s['fx_err'].max() <= 0.03 and s['mu_cover'] >= 0.9, s
+    assert abs(est.kf.x[ekf.BAX] - 0.12) <= 0.05
+    monkeypatch.setattr(ekf, 'WHEEL_BIAS_SPREAD', math.inf)
+    est_ctl, ests_ctl, _ = run_estimator(run, tyre=tyre)
+    assert abs(est_ctl.kf.x[ekf.BAX] - 0.12) > 0.3
