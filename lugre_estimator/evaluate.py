@@ -187,6 +187,10 @@ def main(argv=None):
                          'vehicle.wheel_radius, all four wheels (default 1)')
     ap.add_argument('--rear-drive', action='store_true',
                     help='the simulated car drives its rear wheels (default: its fronts)')
+    ap.add_argument('--damper-body', action='store_true',
+                    help='the simulated car\'s loads carry its body\'s damper force as well '
+                         'as its spring force (they lead its roll and pitch; default: they '
+                         'follow them)')
     ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='auto',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
                          'drives its front wheels, or its rears with --rear-drive)')
@@ -203,6 +207,8 @@ def main(argv=None):
         car = sim.tir_car(args.tir, rolling_radius_scale=(args.radius_scale,) * 4)
     if args.rear_drive:
         car = dataclasses.replace(car, drive_front=False)
+    if args.damper_body:
+        car = dataclasses.replace(car, load_transfer_damper=True)
     own = (fitted_tir(args.tir) if args.tir else fitted_tyre(car.tyre)) if args.own else None
     tp = load_tyre(args.params) if args.params else own
     if args.model:

@@ -127,6 +127,11 @@ class CarTruth:
     # the tyre is pressed: about -5.7e-7 m/N for test/data/mf61_205_55R16.tir at 3.6 kN),
     # about the static load of each wheel. 0: the radius does not change.
     radius_load_slope: float = 0.0
+    # The load transfer the wheels feel: False, the body's lagged mode alone (the loads
+    # follow its roll and pitch); True, that plus the mode's damper force, which the
+    # moment balance of a sprung body on springs and dampers gives (m h (y + 2 zeta /
+    # omega y') for the lag y), so the loads lead the body's attitude.
+    load_transfer_damper: bool = False
 
 
 def tir_car(path: str, **kw) -> CarTruth:
@@ -305,10 +310,14 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         lon_d += dt * lon_dd
         lon += dt * lon_d
         ff = CP[8]
-        fz[0] = m * G * b / (2 * L) - lon / 2 - ff * lat / tf
-        fz[1] = m * G * b / (2 * L) - lon / 2 + ff * lat / tf
-        fz[2] = m * G * a / (2 * L) + lon / 2 - (1 - ff) * lat / tr
-        fz[3] = m * G * a / (2 * L) + lon / 2 + (1 - ff) * lat / tr
+        # The wheels carry the body's spring force (the lagged state) and, with
+        # load_transfer_damper, its damper force as well (the rate term of the same mode).
+        lon_w = lon + CP[3] * 2.0 * zp_ / wp_ * lon_d
+        lat_w = lat + CP[3] * 2.0 * zr_ / wr_ * lat_d
+        fz[0] = m * G * b / (2 * L) - lon_w / 2 - ff * lat_w / tf
+        fz[1] = m * G * b / (2 * L) - lon_w / 2 + ff * lat_w / tf
+        fz[2] = m * G * a / (2 * L) + lon_w / 2 - (1 - ff) * lat_w / tr
+        fz[3] = m * G * a / (2 * L) + lon_w / 2 + (1 - ff) * lat_w / tr
         for i in range(4):
             if fz[i] < 0.0:
                 fz[i] = 0.0
@@ -461,7 +470,8 @@ def _pack_vehicle(vp: VehicleParams):
 
 def _pack_car(car: CarTruth):
     return np.array([car.brake_front_share, 1.0 if car.drive_front else 0.0, car.drag_coef,
-                     0.0, car.roll_freq, car.roll_damping, car.pitch_freq, car.pitch_damping,
+                     1.0 if car.load_transfer_damper else 0.0, car.roll_freq,
+                     car.roll_damping, car.pitch_freq, car.pitch_damping,
                      car.roll_front_share, *car.rolling_radius_scale, car.tyre.relax_x,
                      car.tyre.relax_y, car.roll_gradient, car.pitch_gradient,
                      car.radius_load_slope])
