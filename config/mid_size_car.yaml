@@ -170,8 +170,13 @@ lugre_estimator:
       theta_walk_std: 0.03
       # [ADVANCED] Lower bound of theta.
       theta_min: 0.05
-      # [ADVANCED] Upper bound of theta.
-      theta_max: 1.6
+      # [ADVANCED] Upper bound of theta: a road 40 % grippier than the tyre block's
+      # reference road (theta = 1: a dry one; Table 2's peak there is about 1.0, a Magic
+      # Formula file's is its rig surface's) is beyond what road tyres meet. The prior's
+      # mass above it is not there, so it narrows sigma where theta is not learned (the step
+      # steers and sines with dwell of five cars and two vehicles: 0.21-0.30 mu with 1.6,
+      # 0.19-0.27 with 1.4).
+      theta_max: 1.4
       # One-sigma initial accelerometer bias (x and y; road grade, mounting), m/s^2.
       accel_bias_init_std: 0.2
       # [ADVANCED] Largest accelerometer bias believed (an 8 % grade), m/s^2.

@@ -366,7 +366,14 @@ class FilterTuning:
     theta_walk_std: float = _f(0.03, 'Random walk of theta, 1/sqrt(s): how fast the road may '
                                'change.', 0.0, lo_open=True)
     theta_min: float = _f(0.05, '[ADVANCED] Lower bound of theta.', 0.0, lo_open=True)
-    theta_max: float = _f(1.6, '[ADVANCED] Upper bound of theta.', 0.0, lo_open=True)
+    theta_max: float = _f(
+        1.4, '[ADVANCED] Upper bound of theta: a road 40 % grippier than the tyre block\'s '
+        'reference road (theta = 1: a dry one; Table 2\'s peak there is about 1.0, a Magic '
+        'Formula file\'s is its rig surface\'s) is beyond what road tyres meet. The prior\'s '
+        'mass above it is not there, so it narrows sigma where theta is not learned (the step '
+        'steers and sines with dwell of five cars and two vehicles: 0.21-0.30 mu with 1.6, '
+        '0.19-0.27 with 1.4).', 0.0,
+        lo_open=True)
     accel_bias_init_std: float = _f(0.2, 'One-sigma initial accelerometer bias (x and y; '
                                     'road grade, mounting), m/s^2.', 0.0, lo_open=True)
     accel_bias_max: float = _f(0.8, '[ADVANCED] Largest accelerometer bias believed (an 8 % '

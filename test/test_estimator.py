@@ -8,7 +8,7 @@ import pytest
 
 from lugre_estimator import ekf, sim, tyre
 from lugre_estimator import vehicle as V
-from lugre_estimator.evaluate import baseline, fitted_tyre, run_estimator, score
+from lugre_estimator.evaluate import baseline, fitted_tir, fitted_tyre, run_estimator, score
 from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams
 
 C = sim.COLS
@@ -585,11 +585,42 @@ def test_sigma_is_no_blanket_when_working_hard(name, own):
     bound brought sigma from 0.34 mu to 0.27-0.30 mu (0.31-0.32 with the own tyre); with
     theta's prior at 0.9 it is 0.26-0.30 mu, and braking in a turn with the own tyre, at
     0.31 mu while its curve lost its shape as the car slowed, is at 0.30 mu since it keeps
-    it (tyre.stribeck_reference_speed)."""
+    it (tyre.stribeck_reference_speed); with theta_max 1.4 rather than 1.6 the turns are
+    at 0.19-0.26 mu."""
     run, est, ests, t, tr, mu_t = scenario(name, own)
     sg = np.array([e.mu_sigma for e in ests])
     hard = _util_true(tr, mu_t) > 0.5
     assert hard.any() and np.median(sg[hard] / mu_t[hard]) <= 0.3
+
+
+def test_a_heavier_car_s_step_steer_keeps_sigma_no_blanket():
+    """A heavier vehicle (1850 kg, longer and wider, CG at 0.58 m) on the MF 6.1 file's
+    tyre, estimator on its own fitted tyre: the same step steer uses 52-56 % of its grip,
+    where theta stays at its prior and sigma is the prior's, truncated below at what the
+    car uses and above at theta_max's peak. With theta_max 1.4 (a road 40 % grippier than
+    the tyre's reference road is beyond what road tyres meet) the median sigma while the
+    tyres work hard is within issue 3's 0.3 mu (0.27); with 1.6 (the control) it was
+    0.30, over it. The truth stays within 2 sigma throughout."""
+    vp = VehicleParams(mass=1850.0, yaw_inertia=3300.0, cg_to_front_axle=1.3,
+                       cg_to_rear_axle=1.5, track_front=1.6, track_rear=1.6, cg_height=0.58,
+                       wheel_radius=0.33, wheel_inertia=1.5)
+    tir = 'test/data/mf61_205_55R16.tir'
+    run = sim.simulate(sim.scenarios()['step_steer'], vp, sim.tir_car(tir))
+    out = {}
+    for tm in (FilterTuning().theta_max, 1.6):
+        _, ests, _ = run_estimator(run, tyre=fitted_tir(tir), tuning=FilterTuning(theta_max=tm))
+        st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+        tr, t = run.truth_at(st), st * 1e-9
+        idx = np.clip(np.searchsorted(run.truth[:, 0], t, side='right') - 1, 0, None)
+        mu_t = run.mu_peak[idx]
+        hard = _util_true(tr, mu_t) > 0.5
+        sg = np.array([e.mu_sigma for e in ests])
+        mu = np.array([e.mu for e in ests])
+        out[tm] = (np.median(sg[hard] / mu_t[hard]),
+                   np.mean((np.abs(mu - mu_t) <= 2 * sg)[t > 1.0]))
+    new = out[FilterTuning().theta_max]
+    assert new[0] <= 0.3 and new[1] >= 0.9, out
+    assert out[1.6][0] > new[0] + 0.02, out
 
 
 def test_published_mu_is_a_lower_quantile():
