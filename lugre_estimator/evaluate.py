@@ -28,7 +28,8 @@ import numpy as np
 
 from . import sim
 from .ekf import LugreEstimator
-from .params import DRIVEN_WHEELS, FilterTuning, TyreParams, VehicleParams, load_tyre
+from .params import (DRIVEN_WHEELS, FilterTuning, TyreParams, VehicleParams, load_tyre,
+                     load_vehicle)
 
 
 def _lugre_fit(args, what: str) -> TyreParams:
@@ -187,6 +188,9 @@ def main(argv=None):
                          'vehicle.wheel_radius, all four wheels (default 1)')
     ap.add_argument('--rear-drive', action='store_true',
                     help='the simulated car drives its rear wheels (default: its fronts)')
+    ap.add_argument('--vehicle', help='parameters file whose vehicle block the simulated car '
+                    'and the estimator both use (default INTERFACE.md\'s), e.g. '
+                    'config/large_car.yaml')
     ap.add_argument('--damper-body', action='store_true',
                     help='the simulated car\'s loads carry its body\'s damper force as well '
                          'as its spring force (they lead its roll and pitch; default: they '
@@ -218,8 +222,9 @@ def main(argv=None):
               'model-free Fx | μ: truth within 2σ | median μ error, working hard | '
               'median σ/μ, working hard | μ at the end (truth) | vx RMS, m/s | mean NIS |')
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
+    vp = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     for name in names:
-        run = sim.simulate(everything[name], VehicleParams(), car, torques=args.torques,
+        run = sim.simulate(everything[name], vp, car, torques=args.torques,
                            velocity=args.velocity)
         est, ests, wall = run_estimator(run, tyre=tp,
                                         tuning=FilterTuning(driven_wheels=args.driven_wheels))

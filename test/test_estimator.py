@@ -9,7 +9,7 @@ import pytest
 from lugre_estimator import ekf, sim, tyre
 from lugre_estimator import vehicle as V
 from lugre_estimator.evaluate import baseline, fitted_tir, fitted_tyre, run_estimator, score
-from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams
+from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams, load_vehicle
 
 C = sim.COLS
 
@@ -594,16 +594,15 @@ def test_sigma_is_no_blanket_when_working_hard(name, own):
 
 
 def test_a_heavier_car_s_step_steer_keeps_sigma_no_blanket():
-    """A heavier vehicle (1850 kg, longer and wider, CG at 0.58 m) on the MF 6.1 file's
-    tyre, estimator on its own fitted tyre: the same step steer uses 52-56 % of its grip,
-    where theta stays at its prior and sigma is the prior's, truncated below at what the
-    car uses and above at theta_max's peak. With theta_max 1.4 (a road 40 % grippier than
+    """A heavier vehicle (config/large_car.yaml: 1850 kg, longer and wider, CG at 0.58 m) on
+    the MF 6.1 file's tyre, estimator on its own fitted tyre: the same step steer uses
+    52-56 % of its grip, where theta stays at its prior and sigma is the prior's,
+    truncated below at what the car uses and above at theta_max's peak. With theta_max 1.4 (a road 40 % grippier than
     the tyre's reference road is beyond what road tyres meet) the median sigma while the
     tyres work hard is within issue 3's 0.3 mu (0.27); with 1.6 (the control) it was
     0.30, over it. The truth stays within 2 sigma throughout."""
-    vp = VehicleParams(mass=1850.0, yaw_inertia=3300.0, cg_to_front_axle=1.3,
-                       cg_to_rear_axle=1.5, track_front=1.6, track_rear=1.6, cg_height=0.58,
-                       wheel_radius=0.33, wheel_inertia=1.5)
+    vp = load_vehicle('config/large_car.yaml')
+    assert vp.mass == 1850.0
     tir = 'test/data/mf61_205_55R16.tir'
     run = sim.simulate(sim.scenarios()['step_steer'], vp, sim.tir_car(tir))
     out = {}
