@@ -9,7 +9,8 @@ import pytest
 from lugre_estimator import ekf, sim, tyre
 from lugre_estimator import vehicle as V
 from lugre_estimator.evaluate import baseline, fitted_tir, fitted_tyre, run_estimator, score
-from lugre_estimator.params import FilterTuning, TyreParams, VehicleParams, load_vehicle
+from lugre_estimator.params import (FilterTuning, TyreParams, VehicleParams,
+                                    load_vehicle)
 
 C = sim.COLS
 
@@ -597,10 +598,11 @@ def test_a_heavier_car_s_step_steer_keeps_sigma_no_blanket():
     """A heavier vehicle (config/large_car.yaml: 1850 kg, longer and wider, CG at 0.58 m) on
     the MF 6.1 file's tyre, estimator on its own fitted tyre: the same step steer uses
     52-56 % of its grip, where theta stays at its prior and sigma is the prior's,
-    truncated below at what the car uses and above at theta_max's peak. With theta_max 1.4 (a road 40 % grippier than
-    the tyre's reference road is beyond what road tyres meet) the median sigma while the
-    tyres work hard is within issue 3's 0.3 mu (0.27); with 1.6 (the control) it was
-    0.30, over it. The truth stays within 2 sigma throughout."""
+    truncated below at what the car uses and above at theta_max's peak. With theta_max
+    1.4 (a road 40 % grippier than the tyre's reference road is beyond what road tyres
+    meet) the median sigma while the tyres work hard is within issue 3's 0.3 mu (0.27);
+    with 1.6 (the control) it was 0.30, over it. The truth stays within 2 sigma
+    throughout."""
     vp = load_vehicle('config/large_car.yaml')
     assert vp.mass == 1850.0
     tir = 'test/data/mf61_205_55R16.tir'
