@@ -191,6 +191,8 @@ def main(argv=None):
     ap.add_argument('--vehicle', help='parameters file whose vehicle block the simulated car '
                     'and the estimator both use (default INTERFACE.md\'s), e.g. '
                     'config/large_car.yaml')
+    ap.add_argument('--seed', type=int, default=0,
+                    help='the simulator\'s noise seed (default 0: the shipped tables and bags)')
     ap.add_argument('--damper-body', action='store_true',
                     help='the simulated car\'s loads carry its body\'s damper force as well '
                          'as its spring force (they lead its roll and pitch; default: they '
@@ -224,7 +226,7 @@ def main(argv=None):
         print('| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |')
     vp = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     for name in names:
-        run = sim.simulate(everything[name], vp, car, torques=args.torques,
+        run = sim.simulate(everything[name], vp, car, seed=args.seed, torques=args.torques,
                            velocity=args.velocity)
         est, ests, wall = run_estimator(run, tyre=tp,
                                         tuning=FilterTuning(driven_wheels=args.driven_wheels))

@@ -1,0 +1,103 @@
+"""Issue 3's criteria over five cars, both tyres and several noise seeds.
+
+    python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--vehicle FILE] [--damper-body]
+                                     [--jobs N]
+
+The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
+Formula tyres, and the two .tir files of test/data), each with the estimator on Table 2
+and on the car's own tyre (lugre-fit), for each noise seed of the simulator: 90 runs a
+seed. Prints, per criterion, how many runs miss it on each seed, then every run that
+misses one on some seed, with the range of its figures over the seeds. The criteria, as
+python -m lugre_estimator.evaluate scores them: the worst wheel's Fx RMS <= 3 % of its
+mean load after the first second; the truth within 2 sigma >= 90 % of the time; the
+median signed mu error while the tyres work hard <= +0.05; the median sigma / mu there
+<= 0.3. The shipped tables are seed 0; the hidden evaluation has its own noise.
+"""
+import argparse
+import dataclasses
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from lugre_estimator import sim
+from lugre_estimator.evaluate import fitted_tir, fitted_tyre, run_estimator, score
+from lugre_estimator.params import VehicleParams, load_vehicle
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TIRS = {'mf61': os.path.join(ROOT, 'test', 'data', 'mf61_205_55R16.tir'),
+        'pac2002': os.path.join(ROOT, 'test', 'data', 'pac2002_225_45R17.tir')}
+CARS = ('table1', 'sport', 'touring', 'mf61', 'pac2002')
+CRITERIA = {
+    'Fx <= 3 % of Fz': lambda s: s['fx'] <= 0.03,
+    'truth within 2 sigma >= 90 %': lambda s: s['cover'] >= 0.9,
+    'errs low: median error <= +0.05': lambda s: not s['err'] > 0.05,
+    'sigma <= 0.3 mu': lambda s: not s['sig'] > 0.3,
+}
+
+
+def car_of(name, damper):
+    if name in TIRS:
+        car = sim.tir_car(TIRS[name])
+    elif name == 'touring':
+        car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    else:
+        car = sim.CarTruth(tyre=sim.SPORT_TYRE if name == 'sport' else sim.MFTyre())
+    return dataclasses.replace(car, load_transfer_damper=damper)
+
+
+def one(job):
+    name, own, scenario, seed, vehicle, damper = job
+    car = car_of(name, damper)
+    tp = (fitted_tir(TIRS[name]) if name in TIRS else fitted_tyre(car.tyre)) if own else None
+    run = sim.simulate(sim.scenarios()[scenario], vehicle, car, seed=seed)
+    _, ests, wall = run_estimator(run, tyre=tp)
+    s = score(run, ests, wall)
+    figures = dict(fx=float(np.max(s['fx_err'])), cover=float(s['mu_cover']),
+                   err=float(s['mu_err_hard']), sig=float(s['sig_hard']))
+    return (name, own, scenario, seed), figures
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--seeds', default='0,1,2,3,4', help='comma-separated noise seeds')
+    ap.add_argument('--vehicle', help='parameters file whose vehicle block the cars use')
+    ap.add_argument('--damper-body', action='store_true',
+                    help='the loads carry the body\'s damper force too (evaluate --damper-body)')
+    ap.add_argument('--jobs', type=int, default=os.cpu_count())
+    args = ap.parse_args(argv)
+    seeds = [int(s) for s in args.seeds.split(',')]
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
+    jobs = [(c, own, sc, seed, vehicle, args.damper_body) for seed in seeds for c in CARS
+            for own in (False, True) for sc in sim.scenarios()]
+    with ProcessPoolExecutor(args.jobs) as ex:
+        res = dict(ex.map(one, jobs, chunksize=4))
+    order = list(sim.scenarios())
+    runs = sorted({k[:3] for k in res}, key=lambda k: (CARS.index(k[0]), k[1], order.index(k[2])))
+    print(f'{len(runs)} runs per seed, seeds {seeds}\n')
+    print('| criterion | ' + ' | '.join(f'seed {s}' for s in seeds) + ' |')
+    print('| --- |' + ' --- |' * len(seeds))
+    for name, ok in CRITERIA.items():
+        miss = [sum(not ok(res[r + (s,)]) for r in runs) for s in seeds]
+        print(f'| {name} | ' + ' | '.join(str(m) for m in miss) + ' |')
+    print('\n| car | tyre | scenario | misses | worst-wheel Fx, % | within 2 sigma | '
+          'median error, working hard |')
+    print('| --- | --- | --- | --- | --- | --- | --- |')
+    for r in runs:
+        vals = [res[r + (s,)] for s in seeds]
+        missed = [n.split(':')[0].split(' <=')[0].split(' >=')[0] for n, ok in CRITERIA.items()
+                  if any(not ok(v) for v in vals)]
+        if not missed:
+            continue
+        fx = [100 * v['fx'] for v in vals]
+        cv = [v['cover'] for v in vals]
+        er = [v['err'] for v in vals]
+        err = '-' if np.all(np.isnan(er)) else f'{np.nanmin(er):+.3f} to {np.nanmax(er):+.3f}'
+        print(f'| {r[0]} | {"own" if r[1] else "Table 2"} | {r[2]} | {", ".join(missed)} | '
+              f'{min(fx):.1f}-{max(fx):.1f} | {min(cv):.3f}-{max(cv):.3f} | {err} |')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
