@@ -241,8 +241,12 @@ lugre_estimator:
       torque_gate_nis: 40.0
       # Share of the load transfer that follows the body's pitch and roll (through the
       # springs) and so lags the acceleration; the rest (roll centres, anti-dive, unsprung
-      # masses) is immediate. 0: quasi-static loads. -.
-      load_transfer_lag_share: 0.7
+      # masses, the dampers at the onset) is immediate. A transfer that leads the car's
+      # makes mu err high at a braking onset (the rears, at their limit, are given too
+      # little load), one that lags makes it err low: 0.85 leans to the slow side of a car
+      # whose loads follow its attitude (0.7: dry brakings up to +0.083 over noise seeds)
+      # and one whose dampers make them lead it. 0: quasi-static loads. -.
+      load_transfer_lag_share: 0.85
       # Natural frequency of the body's pitch and roll for that lag, Hz (passenger cars:
       # 1.2-2.2; the estimates hardly change within that range).
       load_transfer_freq: 1.5

@@ -4,8 +4,8 @@ The simulator's loads follow a pitch and a roll mode of the body (second-order l
 the quasi-static transfer). By default the wheels feel the mode's spring force alone, so
 their loads follow the body's attitude; with ``CarTruth.load_transfer_damper`` they feel
 its damper force too, as the moment balance of a sprung body on springs and dampers
-gives, and their loads lead the attitude. The estimator's generic lag (70 % of the
-transfer through a 1.5 Hz, 0.4 mode, 30 % at once) assumes neither."""
+gives, and their loads lead the attitude. The estimator's generic lag (85 % of the
+transfer through a 1.5 Hz, 0.4 mode, 15 % at once) assumes neither."""
 import functools
 import math
 
@@ -67,12 +67,10 @@ def test_the_simulated_loads_are_the_body_s_spring_and_damper_forces(damper):
 def test_a_damper_body_s_braking_meets_3_percent_on_every_wheel(name):
     """On a body whose loads lead its pitch (the damper's force), every wheel's Fx with
     the car's own tyre is within issue 3's 3 % of its mean load after the first second,
-    as on the default body (test_estimator's own-tyre braking test): 1.4, 1.8, 2.2 and
-    2.5 % on the worst wheel. The estimator's generic lag sits between the two bodies:
-    at the braking onset its front loads lead the spring body's and lag the damper
-    body's by 4-5 % of their load. All of the transfer lagged (load_transfer_lag_share 1)
-    the damper body's grid was worse (13 runs over 3 % of 90 against 10), the spring
-    body's better (11 against 12)."""
+    as on the default body (test_estimator's own-tyre braking test). The estimator's
+    generic lag sits between the two bodies, leaning to the slow side (85 % lagged): with
+    all of the transfer lagged (load_transfer_lag_share 1) the damper body's grid was
+    worse (13 runs over 3 % of 90 against 10), the spring body's better (11 against 12)."""
     car = sim.CarTruth(load_transfer_damper=True)
     run = sim.simulate(sim.scenarios()[name], car=car)
     est, ests, _ = run_estimator(run, tyre=fitted_tyre(car.tyre))

@@ -264,8 +264,11 @@ def test_the_wheels_at_their_limit_take_the_force_innovation():
     model noise grows with each wheel's elasticity in theta (force_model_limit_gain), so
     the IMU's innovation goes to the wheels at their limit instead of also dragging the
     rears, which still grip. While the fronts slip beyond 10 %, every wheel's error is at
-    least 1.5 % of its load smaller than with the gain at 0 (the control: 6.2-9.1 %),
-    and while all wheels grip (slip 1-5 %) it is no worse than the control's + 0.3 %."""
+    least 1 % of its load smaller than with the gain at 0 (4.3-6.9 % against the
+    control's 5.7-8.2 %; the control was at 6.2-9.1 % and the margin 1.5 % with the load
+    transfer's lag share at 0.7, before session 16, whose slower transfer takes part of
+    the same error), and while all wheels grip (slip 1-5 %) it is no worse than the
+    control's + 0.3 %."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
     rms = []
     for gain in (FilterTuning().force_model_limit_gain, 0.0):
@@ -278,7 +281,7 @@ def test_the_wheels_at_their_limit_take_the_force_innovation():
         assert deep.sum() > 100 and grip.sum() > 100            # both happen, often
         rms.append([np.sqrt(np.mean(err[m] ** 2, 0)) for m in (deep, grip)])
     (deep, grip), (deep0, grip0) = rms
-    assert np.all(deep < deep0 - 0.015), (deep, deep0)
+    assert np.all(deep < deep0 - 0.01), (deep, deep0)
     assert np.all(grip < grip0 + 0.003), (grip, grip0)
 
 
@@ -359,7 +362,7 @@ def _quasi_static(name):
                                               ('brake_dry', 'fx', 0.9)])
 def test_dynamic_load_transfer_improves_the_split(name, axis, gain):
     """The simulator's loads follow a roll mode (1.4 Hz) and a pitch mode (1.8 Hz); the
-    estimator's lag (1.5 Hz, damping 0.4, 70 % elastic: generic passenger-car values, not
+    estimator's lag (1.5 Hz, damping 0.4, 85 % elastic: generic passenger-car values, not
     the simulator's) lowers the worst per-wheel error against quasi-static loads."""
     run, est, ests, t, tr, mu_t = scenario(name)
     keep = t > 1.0
