@@ -372,8 +372,7 @@ class FilterTuning:
         'Formula file\'s is its rig surface\'s) is beyond what road tyres meet. The prior\'s '
         'mass above it is not there, so it narrows sigma where theta is not learned (the step '
         'steers and sines with dwell of five cars and two vehicles: 0.21-0.30 mu with 1.6, '
-        '0.19-0.27 with 1.4).', 0.0,
-        lo_open=True)
+        '0.19-0.27 with 1.4).', 0.0, lo_open=True)
     accel_bias_init_std: float = _f(0.2, 'One-sigma initial accelerometer bias (x and y; '
                                     'road grade, mounting), m/s^2.', 0.0, lo_open=True)
     accel_bias_max: float = _f(0.8, '[ADVANCED] Largest accelerometer bias believed (an 8 % '

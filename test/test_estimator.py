@@ -613,15 +613,8 @@ def test_a_heavier_car_s_step_steer_keeps_sigma_no_blanket():
     out = {}
     for tm in (FilterTuning().theta_max, 1.6):
         _, ests, _ = run_estimator(run, tyre=fitted_tir(tir), tuning=FilterTuning(theta_max=tm))
-        st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
-        tr, t = run.truth_at(st), st * 1e-9
-        idx = np.clip(np.searchsorted(run.truth[:, 0], t, side='right') - 1, 0, None)
-        mu_t = run.mu_peak[idx]
-        hard = _util_true(tr, mu_t) > 0.5
-        sg = np.array([e.mu_sigma for e in ests])
-        mu = np.array([e.mu for e in ests])
-        out[tm] = (np.median(sg[hard] / mu_t[hard]),
-                   np.mean((np.abs(mu - mu_t) <= 2 * sg)[t > 1.0]))
+        s = score(run, ests)
+        out[tm] = (s['sig_hard'], s['mu_cover'])
     new = out[FilterTuning().theta_max]
     assert new[0] <= 0.3 and new[1] >= 0.9, out
     assert out[1.6][0] > new[0] + 0.02, out

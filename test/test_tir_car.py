@@ -131,7 +131,7 @@ def test_a_launch_at_the_limit_is_not_read_as_far_from_it():
         run, tyre=dataclasses.replace(own, stribeck_reference_speed=0.0))[1])
     assert kept['mu_cover'] >= 0.9 and kept['mu_err_hard'] <= 0.055, kept
     assert fixed['mu_err_hard'] > 0.09, fixed
-    for front_drive in (True, False):      # the PAC2002 car: +0.039 rear drive
+    for front_drive in (True, False):      # the PAC2002 car: +0.040 rear drive
         run = sim.simulate(sim.scenarios()[name],
                            car=sim.tir_car(TIR52, drive_front=front_drive))
         pac = score(run, run_estimator(run, tyre=fitted_tir(TIR52))[1])
