@@ -163,6 +163,19 @@ def _range(a):
     return f'{a.min():.1f}-{a.max():.1f}'
 
 
+def parse_rates(text: str) -> dict:
+    """'wheel=50,imu=100' -> {'wheel': 50.0, 'imu': 100.0} (sim.simulate's rates)."""
+    out = {}
+    for item in filter(None, text.split(',')):
+        key, _, value = item.partition('=')
+        if key not in ('wheel', 'steer', 'imu') or not value:
+            raise argparse.ArgumentTypeError(f'{item!r}: expected wheel=HZ, steer=HZ or imu=HZ')
+        out[key] = float(value)
+        if not out[key] > 0:
+            raise argparse.ArgumentTypeError(f'{item!r}: a rate is positive')
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
@@ -197,6 +210,9 @@ def main(argv=None):
                     help='the simulated car\'s loads carry its body\'s damper force as well '
                          'as its spring force (they lead its roll and pitch; default: they '
                          'follow them)')
+    ap.add_argument('--rates', type=parse_rates, default=None, metavar='KEY=HZ,...',
+                    help='the simulated buses\' message rates, Hz, keys wheel, steer, imu '
+                         '(default wheel=100,steer=50,imu=200), e.g. wheel=50')
     ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='auto',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
                          'drives its front wheels, or its rears with --rear-drive)')
@@ -227,7 +243,7 @@ def main(argv=None):
     vp = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     for name in names:
         run = sim.simulate(everything[name], vp, car, seed=args.seed, torques=args.torques,
-                           velocity=args.velocity)
+                           velocity=args.velocity, rates=args.rates)
         est, ests, wall = run_estimator(run, tyre=tp,
                                         tuning=FilterTuning(driven_wheels=args.driven_wheels))
         s = score(run, ests, wall)

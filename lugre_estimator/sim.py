@@ -523,7 +523,7 @@ class Run:
 def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth | None = None,
              seed: int = 0, imu_bias=(0.12, -0.08, 0.0015), noise: dict | None = None,
              t0_ns: int = 1_700_000_000_000_000_000, torques: bool = False,
-             velocity: bool = False) -> Run:
+             velocity: bool = False, rates: dict | None = None) -> Run:
     """Run a scenario; return the truth and the sensor messages (stamps in ns).
 
     ``torques``: also the optional /vehicle/wheel_torques messages (100 Hz), the net drive
@@ -531,8 +531,10 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     estimate is no better) and 5 N m of noise. ``velocity``: also the optional
     /vehicle/velocity (GNSS-like: 10 Hz, the body velocity at the CG with 0.05 m/s of
     noise). Both are drawn after every other message, so the other messages do not
-    change."""
+    change. ``rates``: message rates in Hz (keys wheel, steer, imu; defaults 100, 50, 200)
+    for a car whose buses publish at others."""
     vehicle = vehicle or VehicleParams()
+    rates = dict(dict(wheel=100.0, steer=50.0, imu=200.0), **(rates or {}))
     car = car or CarTruth()
     noise = dict(dict(wheel=0.04, steer=0.0008, acc=0.06, gyro=0.0015, jitter=0.8e-3),
                  **(noise or {}))
@@ -560,18 +562,18 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
         return np.clip(ts, 0.0, scn.duration - SIM_DT)
 
     names = [f'wheel_{w}' for w in WHEELS]
-    for ts in sample_times(100.0, 0.3):
+    for ts in sample_times(rates['wheel'], 0.3):
         row = run.truth_at([int(ts * 1e9)])[0]
         order = rng.permutation(4)          # INTERFACE.md: any order, matched by name
         vel = row[COLS['omega']] + rng.normal(0, noise['wheel'], 4)
         run.wheel_msgs.append((t0_ns + int(ts * 1e9), [names[i] for i in order],
                                [float(vel[i]) for i in order]))
-    for ts in sample_times(50.0, 0.6):
+    for ts in sample_times(rates['steer'], 0.6):
         row = run.truth_at([int(ts * 1e9)])[0]
         run.steer_msgs.append((t0_ns + int(ts * 1e9),
                                float(row[COLS['steer']] + rng.normal(0, noise['steer']))))
     bx, by, bg = imu_bias
-    for ts in sample_times(200.0, 0.1):
+    for ts in sample_times(rates['imu'], 0.1):
         row = run.truth_at([int(ts * 1e9)])[0]
         f = imu_specific_force(row, car.imu_tilt)
         # The roll and pitch rates are the sprung mass's: an IMU on it (imu_tilt) sees
