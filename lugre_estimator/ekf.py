@@ -71,7 +71,7 @@ STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy
 # Packed tuning for the compiled prediction.
 T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN, T_QA = range(13)
 # T_SW is the nominal wheel-speed sigma; the prediction uses the per-wheel T_SWI slots.
-T_SWI = 13          # T_SWI + i: posterior sigma of wheel i's pre-filtered speed, rad/s
+T_SWI = 13          # T_SWI + i: sigma of wheel i's held pre-filtered speed, rad/s
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
@@ -680,8 +680,7 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
     the fast filter within 20-30 ms.
     """
     for i in range(4):
-        f = min(max((eps[i] - 2.0) / 6.0, 0.0), 1.0)
-        q = q_steady + (q_manoeuvre - q_steady) * f * f
+        q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
         # Predict.
         w[i, 0] += dt * w[i, 1]
         p00, p01, p11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
@@ -698,6 +697,24 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
         P[i, 0, 0] = (1 - k0) * p00
         P[i, 0, 1] = P[i, 1, 0] = (1 - k0) * p01
         P[i, 1, 1] = p11 - k1 * p01
+
+
+@njit(cache=True)
+def _jerk_psd(eps, q_steady, q_manoeuvre):
+    """The wheel pre-filter's jerk noise at manoeuvre level ``eps`` (_wheel_filter)."""
+    f = min(max((eps - 2.0) / 6.0, 0.0), 1.0)
+    return q_steady + (q_manoeuvre - q_steady) * f * f
+
+
+@njit(cache=True)
+def _held_speed_sigma(P, eps, age, q_steady, q_manoeuvre, out):
+    """Each held wheel speed's sigma ``age`` seconds after its message (in place, rad/s):
+    the variance its pre-filter predicts over that time, p00 + 2 age p01 + age^2 p11 plus
+    the jerk noise in use times age^3 / 3 (_wheel_filter's own prediction)."""
+    for i in range(4):
+        q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
+        var = P[i, 0, 0] + age * (2.0 * P[i, 0, 1] + age * (P[i, 1, 1] + q * age / 3.0))
+        out[i] = math.sqrt(max(var, P[i, 0, 0]))
 
 
 @njit(cache=True)
@@ -1409,6 +1426,7 @@ class LugreEstimator:
         self._F = np.empty((N_STATE, N_STATE))
         self._Q = np.empty((N_STATE, N_STATE))
         self._x1 = np.empty(N_STATE)
+        self._sw_held = np.zeros(4)      # the held wheel speeds' sigma, rad/s
         self._fz_static = V.normal_loads(self.vp, 0.0, 0.0, self.tu.roll_front_share)
         self._fz = self._fz_static.copy()        # the loads of the latest IMU cycle
         self._fw = np.empty((4, 2))
@@ -1769,6 +1787,20 @@ class LugreEstimator:
             age = min(max((t_ns - self._w_t) * 1e-9, 0.0), WHEEL_HOLD_MAX)
             rate = min(self._acc_f[0], 0.0) / self.vp.wheel_radius
             self._u[0:4] = self._w[:, 0] + rate * age
+            # held_speed_sigma: the held speed is as uncertain as its pre-filter's
+            # prediction to this stamp: in steady rolling hardly more than at the
+            # message, in anti-lock or traction-control cycles, where the wheel's spin
+            # departs from the body's by hundreds of rad/s^2, far more. Without it the
+            # hold's error at a braking onset (the wheels slowing faster than the body,
+            # 0.1-0.2 rad/s behind) is read as slip stiffness, then as theta: with wheel
+            # speeds at 50 Hz every own-tyre dry braking errs high, +0.09 to +0.29 (with
+            # it +0.04 at most); over noise seeds 0-4 at 100 Hz 5 runs of 450 err high
+            # (with it none). docs/estimator.md, "Other message rates".
+            if self.tu.held_speed_sigma > 0.5:
+                _held_speed_sigma(self._wP, self._w_eps, age,
+                                  self.tu.wheel_jerk_steady_std ** 2,
+                                  self.tu.wheel_jerk_std ** 2, self._sw_held)
+                self.TU[T_SWI:T_SWI + 4] = self._sw_held
         if self.spin_table is not None:
             self._camber_spins()
         # The state's step (clamped to its ranges), P = F P F^T + Q with theta's variance
@@ -2070,7 +2102,9 @@ class LugreEstimator:
         if tol <= 0.0 or vx < 2.0 or self._acc_f[0] > -self.tu.braking_bound_accel * V.G:
             return
         s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, True)
-        tol += 2.0 * self.TU[T_SWI + iw] * self.vp.wheel_radius / vx
+        # (the pre-filter's sigma at the message: in ABS cycles the held speed's is wide,
+        # and the bound is for exactly then)
+        tol += 2.0 * math.sqrt(self._wP[iw, 0, 0]) * self.vp.wheel_radius / vx
         if s <= tol:
             return
         # The change of vx that puts it at the bound.

@@ -250,6 +250,16 @@ class FilterTuning:
                                       'speed is a large slip. A manoeuvre detector on each '
                                       'filter\'s innovations switches to wheel_jerk_std.',
                                       0.0, lo_open=True)
+    held_speed_sigma: float = _f(0.0, '[ADVANCED] 1: a wheel speed held between its '
+                                 'messages is as uncertain as its pre-filter\'s prediction '
+                                 'to the stamp it is used at (large in anti-lock and '
+                                 'traction-control cycles), and its process noise says so. '
+                                 'Measured: with wheel speeds at 50 Hz every own-tyre dry '
+                                 'braking then errs low (it erred high by up to +0.29 at 0), '
+                                 'over noise seeds 0-4 no run errs high (5 of 450 at 0). 0: '
+                                 'its pre-filter\'s sigma at the message. Not yet the '
+                                 'default: a rear-drive launch on Table 2 loses coverage '
+                                 '(0.98 -> 0.82).', 0.0, 1.0)
     steering_std: float = _f(0.001, 'One-sigma road-wheel angle noise, rad; propagated into '
                              'the process noise.', 0.0, lo_open=True)
     velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
