@@ -78,12 +78,11 @@ lugre_estimator:
       wheel_jerk_steady_std: 0.1
       # [ADVANCED] 1: a wheel speed held between its messages is as uncertain as its pre-
       # filter's prediction to the stamp it is used at (large in anti-lock and traction-
-      # control cycles), and its process noise says so. Measured: with wheel speeds at 50 Hz
-      # every own-tyre dry braking then errs low (it erred high by up to +0.29 at 0), over
-      # noise seeds 0-4 no run errs high (5 of 450 at 0). 0: its pre-filter's sigma at the
-      # message. Not yet the default: a rear-drive launch on Table 2 loses coverage (0.98 ->
-      # 0.82).
-      held_speed_sigma: 0.0
+      # control cycles), and the tyre states' process noise says so. With 0 (its pre-
+      # filter's sigma at the message, the filter before session 17) wheel speeds at 50 Hz
+      # made every own-tyre dry braking err high, by up to +0.29, and over noise seeds 0-4
+      # at 100 Hz 5 runs of 450 erred high; with 1, none.
+      held_speed_sigma: 1.0
       # One-sigma road-wheel angle noise, rad; propagated into the process noise.
       steering_std: 0.001
       # One-sigma noise of the optional /vehicle/velocity, m/s.
@@ -363,7 +362,11 @@ lugre_estimator:
       # this times (1 - utilisation) (added in quadrature to the floor above), and comes in
       # the share of theta's prior variance that the forces removed (none while theta is at
       # its prior, whose sigma carries it). For a fitted tyre, shape_uncertainty instead. -.
-      shape_uncertainty_generic_slope: 0.6
+      shape_uncertainty_generic_slope: 0.7
+      # With a fitted tyre, the same for the share of theta learned while the tyres drive
+      # (lugre-fit fits the braking branch; the driving one is the model's own), with
+      # shape_uncertainty_limit as its floor. -.
+      shape_uncertainty_driving_slope: 0.6
       # Speed at which the published peak friction is taken until the tyres first work at
       # their limit, m/s; from then on, the speed at which theta was learned. The LuGre
       # model's peak depends on speed (Stribeck), a road's grip hardly does. 16.67 m/s = 60

@@ -2521,7 +2521,8 @@ class LugreEstimator:
             k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
             tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
             self._v_theta, self._d_theta, self._peak_kx(), self.generic_tyre,
-            tu.shape_uncertainty_generic_slope, self._u_theta, self._shape_limit,
+            tu.shape_uncertainty_generic_slope if self.generic_tyre
+            else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
             tu.theta_max, PAST_PEAK_SIGMA * self._p_theta)
         cov = kf.P[VX:R + 1, VX:R + 1].copy()

@@ -250,16 +250,15 @@ class FilterTuning:
                                       'speed is a large slip. A manoeuvre detector on each '
                                       'filter\'s innovations switches to wheel_jerk_std.',
                                       0.0, lo_open=True)
-    held_speed_sigma: float = _f(0.0, '[ADVANCED] 1: a wheel speed held between its '
+    held_speed_sigma: float = _f(1.0, '[ADVANCED] 1: a wheel speed held between its '
                                  'messages is as uncertain as its pre-filter\'s prediction '
                                  'to the stamp it is used at (large in anti-lock and '
-                                 'traction-control cycles), and its process noise says so. '
-                                 'Measured: with wheel speeds at 50 Hz every own-tyre dry '
-                                 'braking then errs low (it erred high by up to +0.29 at 0), '
-                                 'over noise seeds 0-4 no run errs high (5 of 450 at 0). 0: '
-                                 'its pre-filter\'s sigma at the message. Not yet the '
-                                 'default: a rear-drive launch on Table 2 loses coverage '
-                                 '(0.98 -> 0.82).', 0.0, 1.0)
+                                 'traction-control cycles), and the tyre states\' process '
+                                 'noise says so. With 0 (its pre-filter\'s sigma at the '
+                                 'message, the filter before session 17) wheel speeds at '
+                                 '50 Hz made every own-tyre dry braking err high, by up to '
+                                 '+0.29, and over noise seeds 0-4 at 100 Hz 5 runs of 450 '
+                                 'erred high; with 1, none.', 0.0, 1.0)
     steering_std: float = _f(0.001, 'One-sigma road-wheel angle noise, rad; propagated into '
                              'the process noise.', 0.0, lo_open=True)
     velocity_std: float = _f(0.05, 'One-sigma noise of the optional /vehicle/velocity, m/s.',
@@ -575,7 +574,7 @@ class FilterTuning:
                                           'generic defaults: a peak inferred from forces below '
                                           'it depends on the shape assumed (up to about 0.2 mu '
                                           'for passenger tyres). -.', 0.0)
-    shape_uncertainty_generic_slope: float = _f(0.6, 'With Table 2\'s generic tyre, the '
+    shape_uncertainty_generic_slope: float = _f(0.7, 'With Table 2\'s generic tyre, the '
                                                 'shape\'s relative uncertainty of the peak '
                                                 'grows by this times (1 - utilisation) '
                                                 '(added in quadrature to the floor above), '
@@ -584,6 +583,12 @@ class FilterTuning:
                                                 'theta is at its prior, whose sigma carries '
                                                 'it). For a fitted tyre, shape_uncertainty '
                                                 'instead. -.', 0.0)
+    shape_uncertainty_driving_slope: float = _f(0.6, 'With a fitted tyre, the same for the '
+                                                'share of theta learned while the tyres '
+                                                'drive (lugre-fit fits the braking branch; '
+                                                'the driving one is the model\'s own), with '
+                                                'shape_uncertainty_limit as its floor. -.',
+                                                0.0)
     mu_reference_speed: float = _f(16.67, 'Speed at which the published peak friction is '
                                    'taken until the tyres first work at their limit, m/s; '
                                    'from then on, the speed at which theta was learned. The '

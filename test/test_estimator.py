@@ -220,9 +220,13 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
     which carry the lateral model's errors through the combined slip. vx within 0.02
     m/s RMS (0.014) and every wheel within issue 3's 3 % of its load (2.8 %): the outer
     wheels are no longer given too much of an equal brake pressure's force. Taking the
-    innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.038 m/s, 3.7 %."""
+    innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.034 m/s, 3.6 %."""
     run = sim.simulate(sim.scenarios()['brake_in_turn'])
-    est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn))
+    # The control on the filter before session 17: with the held wheel speeds' sigma
+    # (the default) it gives 0.030 m/s and 3.5 %.
+    before = {} if turn > 0 else dict(held_speed_sigma=0.0)
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn,
+                                                          **before))
     s = score(run, ests)
     if turn > 0:
         assert s['vx_err'] < 0.02, s['vx_err']
@@ -268,11 +272,14 @@ def test_the_wheels_at_their_limit_take_the_force_innovation():
     control's 5.7-8.2 %; the control was at 6.2-9.1 % and the margin 1.5 % with the load
     transfer's lag share at 0.7, before session 16, whose slower transfer takes part of
     the same error), and while all wheels grip (slip 1-5 %) it is no worse than the
-    control's + 0.3 %."""
+    control's + 0.3 %. Both on the filter before session 17: with the held wheel speeds'
+    sigma (the default), which also sends the ABS cycles' slip error to the fronts'
+    tyre states, the gain's part is 0-0.6 % (4.6-7.7 % against 5.2-7.7 %)."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
     rms = []
     for gain in (FilterTuning().force_model_limit_gain, 0.0):
-        ests = run_estimator(run, tuning=FilterTuning(force_model_limit_gain=gain))[1]
+        ests = run_estimator(run, tuning=FilterTuning(force_model_limit_gain=gain,
+                                                      held_speed_sigma=0.0))[1]
         tr = run.truth_at(np.array([e.stamp_ns for e in ests]) - run.t0_ns)
         err = (np.array([e.fx for e in ests]) - tr[:, C['fx']]) / tr[:, C['fz']].mean(0)
         slip = np.min(tr[:, C['kappa']], 1)
@@ -508,16 +515,20 @@ def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():
     tyres work at 0.9 of the grip, 0.46-0.57 of the elasticity in the model's eyes. With
     a fitted tyre the longitudinal forces' elasticity opens theta's gate from 0.3
     (theta_elasticity_off_fitted), so the braking brings it back: while the tyres work
-    hard the median mu error is within issue 3's +0.05; with the generic gate (the
-    control) it is above +0.06."""
+    hard the median mu error is within issue 3's +0.05 (+0.011; +0.042 on the filter
+    before session 17); with the generic gate (the control, on that filter) it is above
+    +0.06 (+0.078). The held wheel speeds' sigma keeps the onset's slip error off theta
+    too: with it the generic gate gives +0.023."""
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
     run = sim.simulate(sim.scenarios()['brake_dry'], car=car)
     tp = fitted_tyre(sim.TOURING_TYRE)
     generic = FilterTuning(theta_elasticity_off_fitted=FilterTuning().theta_elasticity_off,
                            theta_elasticity_on_fitted=FilterTuning().theta_elasticity_on)
+    before = dict(held_speed_sigma=0.0)
     errs = [score(run, run_estimator(run, tyre=tp, tuning=tu)[1])['mu_err_hard']
-            for tu in (FilterTuning(), generic)]
-    assert errs[0] <= 0.05 and errs[1] > 0.06, errs
+            for tu in (FilterTuning(), FilterTuning(**before),
+                       dataclasses.replace(generic, **before))]
+    assert errs[0] <= 0.05 and errs[1] <= 0.05 and errs[2] > 0.06, errs
 
 
 @pytest.mark.parametrize('peak_at_kx', [True, False], ids=['peak_at_kx', 'control'])
@@ -526,7 +537,8 @@ def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkey
     slip) braked hard on a dry road, Table 2 in the estimator: k_x is learned at about
     0.5 in the linear range, and the model's peak at that stiffness is 10 % below its
     peak at k_x = 1 (Stribeck). Taken at k_x, mu errs at most +0.05 while the tyres work
-    hard (+0.01); taken at k_x = 1 (the control) +0.11."""
+    hard (-0.026); taken at k_x = 1 (the control) beyond issue 3's +0.05: +0.063 (+0.11
+    before the held wheel speeds' sigma, session 17)."""
     if not peak_at_kx:
         monkeypatch.setattr(ekf.LugreEstimator, '_peak_kx', lambda self: 1.0)
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
@@ -539,7 +551,7 @@ def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkey
     hard = _util_true(tr, mu_t) > 0.5
     assert est.kf.x[ekf.KX] < 0.7
     err = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
-    assert (err <= 0.05) if peak_at_kx else (err > 0.08)
+    assert (err <= 0.05) if peak_at_kx else (err > 0.05)
 
 
 def test_a_soft_tyre_s_slow_launch_at_its_limit_teaches_theta():
@@ -730,7 +742,8 @@ def test_sigma_carries_the_shape_of_a_generic_tyre():
     assert est.generic_tyre is False and scenario('brake_wet')[1].generic_tyre is True
 
 
-@pytest.mark.parametrize('slope, honest', [(0.6, True), (0.0, False)],
+@pytest.mark.parametrize('slope, honest',
+                         [(FilterTuning().shape_uncertainty_generic_slope, True), (0.0, False)],
                          ids=['default', 'control'])
 def test_sigma_carries_a_generic_shape_s_extrapolation(slope, honest):
     """A rear-drive launch on a dry road from 2 m/s: the Table 1 tyre works at 62 % of

@@ -115,12 +115,13 @@ def test_a_launch_at_the_limit_is_not_read_as_far_from_it():
     braking one, which a Magic Formula tyre does not have), and lugre-fit's road scaling
     (stribeck_road_scaling 1) stretches the wet road's curve in slip as the file's LMUX
     does: the truth is within 2 sigma at least 90 % of the time (1.00) and the error is
-    at the issue's +0.05: +0.051 since the load transfer's lag share went 0.7 -> 0.85
-    (session 16: a slower transfer gives the driven rears a little less load while they
-    pull; +0.049 before, +0.057 before the road scaling, +0.064 before the driving
-    share's sigma; on the simulator's noise seeds 1 and 2, +0.010 and -0.038), held here
-    within +0.055 and listed as unmet in docs/estimator.md, against +0.104 with the fixed
-    Stribeck velocity (+0.126 without the road scaling). On the PAC2002 file's car it
+    at the issue's +0.05: +0.050 with the held wheel speeds' sigma (session 17), +0.051
+    since the load transfer's lag share went 0.7 -> 0.85 (session 16: a slower transfer
+    gives the driven rears a little less load while they pull; +0.049 before, +0.057
+    before the road scaling, +0.064 before the driving share's sigma; on the simulator's
+    noise seeds 1 and 2, +0.010 and -0.038), held here within +0.055 (it sits on the
+    edge) and listed in docs/estimator.md, against +0.104 with the fixed Stribeck
+    velocity (+0.126 without the road scaling). On the PAC2002 file's car it
     meets +0.05, front drive (-0.035, against +0.092 before) and rear drive (+0.040,
     +0.061 before the road scaling)."""
     name = 'traction_low_speed'
