@@ -1,10 +1,13 @@
 """Other message rates than the simulator's defaults (wheels 100 Hz, steering 50 Hz, IMU
 200 Hz): a car's buses may publish at others, and nothing in INTERFACE.md fixes them."""
+import os
+
 import numpy as np
 import pytest
 
 from lugre_estimator import sim
-from lugre_estimator.evaluate import fitted_tyre, parse_rates, run_estimator, score
+from lugre_estimator.evaluate import fitted_tir, fitted_tyre, parse_rates, run_estimator, score
+from lugre_estimator.params import FilterTuning
 
 
 def _spacing(msgs):
@@ -54,9 +57,6 @@ def test_held_wheel_speeds_as_uncertain_as_their_prediction_keep_a_dry_braking_l
     With estimator.held_speed_sigma the held speeds are as uncertain as their pre-filters'
     predictions to each stamp, and the median error while the tyres work hard meets
     issue 3's +0.05."""
-    from lugre_estimator.evaluate import fitted_tir
-    from lugre_estimator.params import FilterTuning
-    import os
     tir = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
     run = sim.simulate(sim.scenarios()['brake_dry'], car=sim.tir_car(tir),
                        rates=dict(wheel=50.0))
