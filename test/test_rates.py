@@ -1,5 +1,6 @@
 """Other message rates than the simulator's defaults (wheels 100 Hz, steering 50 Hz, IMU
 200 Hz): a car's buses may publish at others, and nothing in INTERFACE.md fixes them."""
+import argparse
 import os
 
 import numpy as np
@@ -30,7 +31,7 @@ def test_the_simulator_publishes_at_the_rates_asked():
 def test_rates_are_parsed_strictly():
     assert parse_rates('wheel=50,imu=100') == dict(wheel=50.0, imu=100.0)
     for bad in ('wheels=50', 'imu=', 'imu=0', 'steer=-5'):
-        with pytest.raises(Exception):
+        with pytest.raises(argparse.ArgumentTypeError):
             parse_rates(bad)
 
 
