@@ -33,6 +33,7 @@ lugre_estimator:
       stribeck_exponent: 1.0   # -, gamma of eq. (23)
       stribeck_road_scaling: 0.0  # -, 1: theta scales v_s too, the curve scales as a Magic Formula's (0: Velenis; lugre-fit writes 1)
       stribeck_reference_speed: 0.0  # m/s, below it the curve keeps its shape in slip (lugre-fit: its speed; 0: none)
+      stribeck_reference_above: 0.0  # -, 1: above it too, the curve is that speed's at every speed (lugre-fit: 1 for one speed)
       patch_length: 0.15       # m, contact patch length L
       zeta_l_over_l: 0.02      # -, end of the load's rising edge, zeta_L / L
       zeta_r_over_l: 0.77      # -, start of its falling edge, zeta_R / L

@@ -17,8 +17,8 @@ from numba import njit
 
 # Packed parameter vector layout.
 S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
-    P1, P2, P3, C1, C2, C3, VST, VSR = range(22)
-N_PACKED = 22
+    P1, P2, P3, C1, C2, C3, VST, VSR, VSA = range(23)
+N_PACKED = 23
 
 # Series below u = 0.5: 14 terms (0.5^14 / 17! ~ 2e-19); closed forms above.
 U_SERIES = 0.5
@@ -38,6 +38,7 @@ def pack(tp, shape) -> np.ndarray:
     out[VS], out[GAM] = tp.stribeck_velocity, tp.stribeck_exponent
     out[VST] = tp.stribeck_road_scaling
     out[VSR] = tp.stribeck_reference_speed
+    out[VSA] = tp.stribeck_reference_above
     out[L], out[G] = shape.L, shape.G
     out[P1:P3 + 1] = shape.p
     out[C1:C3 + 1] = shape.c
@@ -105,15 +106,16 @@ def stribeck_velocity(vrx, vry, wr, theta, P):
     """The Stribeck velocity v_s of (23), m/s: P[VS] theta ** p (p = P[VST],
     stribeck_road_scaling); below the reference speed v_ref = P[VSR]
     (stribeck_reference_speed, 0 = none) in proportion to the wheel's travel speed
-    v = |(|wr| - v_rx, v_ry)| (28), taken as at least 1 m/s, over v_ref. Then below v_ref
-    the steady state is a function of the slip (40) and the slip angle alone: the curve
-    it has at v_ref."""
+    v = |(|wr| - v_rx, v_ry)| (28), taken as at least 1 m/s, over v_ref, and above it too
+    with P[VSA] = 1 (stribeck_reference_above). Then below v_ref (at every speed with
+    P[VSA] = 1) the steady state is a function of the slip (40) and the slip angle
+    alone: the curve it has at v_ref."""
     vs = P[VS] * theta ** P[VST]
     if P[VSR] > 0.0:
         w = math.sqrt((wr - vrx) ** 2 + vry * vry)
         if w < 1.0:
             w = 1.0
-        if w < P[VSR]:
+        if w < P[VSR] or (P[VSA] > 0.5 and w < math.inf):    # inf: at the reference
             vs *= w / P[VSR]
     return vs
 

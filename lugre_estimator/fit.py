@@ -502,10 +502,11 @@ def build_parser():
                    'the forces matter most to the estimator, and the trapezoidal patch '
                    'cannot follow both)')
     p.add_argument('--band', default='none', help='extra speeds, m/s, comma-separated, '
-                   'whose curves join the fit with --band-weight (default none). The Magic '
-                   'Formula\'s pure-slip curves do not depend on speed, the LuGre model\'s do '
-                   '(Stribeck): a band trades accuracy at --speed for less drift at other '
-                   'speeds; the weight is lowered until the --speed curves stay within '
+                   'whose curves join the fit with --band-weight (default none). Fitted at '
+                   'one speed the curve keeps its shape in slip at every speed, as a Magic '
+                   'Formula\'s does (stribeck_reference_above 1); band speeds above it keep '
+                   'the fixed-v_s LuGre model there (0), whose drift in speed they shape. '
+                   'The weight is lowered until the --speed curves stay within '
                    'MAIN_TARGETS')
     p.add_argument('--band-weight', type=float, default=0.3, help='weight of the --band '
                    'curves relative to the --speed ones (default 0.3)')
@@ -648,10 +649,18 @@ def run(args) -> FitResult:
     vref = float(f'{min(main):.4g}')
     if not 0.0 <= args.road_scaling <= 1.0:
         raise FitError(f'--road-scaling {args.road_scaling:g}: must be within [0, 1]')
+    # Fitted at one speed (no curve, band or not, above it), nothing tells how the curve
+    # moves above it either: it keeps its shape in slip at every speed, as the Magic
+    # Formula's does (with a fixed Stribeck velocity it would peak 7-8 % lower at 25 m/s).
+    # Curves at higher speeds are the user's word on how it moves there: the fixed-v_s
+    # model above the lowest speed, which they then shape.
+    above = 0.0 if any(float(np.max(c.speed)) > vref + 0.5 for c in curves) else 1.0
     base = dataclasses.replace(base, stribeck_reference_speed=vref,
+                               stribeck_reference_above=above,
                                stribeck_road_scaling=args.road_scaling)
+    tail = ', and above it too (stribeck_reference_above)' if above else ''
     extra.append(f'below {vref:.4g} m/s, the lowest speed fitted, the curve keeps its shape '
-                 'in slip (stribeck_reference_speed)')
+                 f'in slip (stribeck_reference_speed){tail}')
     if args.mz_weight == 0:
         fitted_curves = [c for c in curves if c.component != 'mz']
     else:

@@ -101,6 +101,15 @@ class TyreParams:
                                          'reads a tyre at its limit as far from it. '
                                          'lugre-fit writes the lowest speed it fitted at; '
                                          '0: none (Table 2, identified on its own).', 0.0)
+    stribeck_reference_above: float = _f(0.0, '1: above stribeck_reference_speed too the '
+                                         'Stribeck velocity follows the wheel\'s travel '
+                                         'speed, so that the curve against slip is the one '
+                                         'at that speed at every speed, as a Magic Formula '
+                                         'tyre\'s is (with a fixed v_s a curve fitted at '
+                                         '60 km/h peaks 7-8 % lower at 25 m/s, 10-11 % at '
+                                         '30 m/s). lugre-fit writes 1 when it fitted one '
+                                         'speed only (no --band above it). 0: above it the '
+                                         'fixed-v_s model of Velenis et al. 2005.', 0.0, 1.0)
     patch_length: float = _f(0.15, 'Contact patch length L, m (Table 2).', 0.0, lo_open=True)
     zeta_l_over_l: float = _f(0.02, 'End of the rising edge of the trapezoidal load, zeta_L/L, - '
                               '(eq. (37), Table 2). 0 < zeta_L/L < zeta_R/L < 1.', 0.0, 1.0,

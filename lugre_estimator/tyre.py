@@ -175,18 +175,20 @@ def _norms(vrx, vry, mx, my):
 
 def stribeck_velocity(tp: TyreParams, theta=1.0, vrx=0.0, vry=0.0, wr_abs=None):
     """The Stribeck velocity v_s of eq. (23), m/s: ``tp.stribeck_velocity`` times
-    theta ** stribeck_road_scaling; and below ``tp.stribeck_reference_speed`` (when > 0)
-    in proportion to the wheel's travel speed |(|omega r| - v_rx, v_ry)| (at least 1 m/s)
-    over it, ``wr_abs`` = |omega r| in m/s (None: at or above it). Then below that speed
-    the steady state depends on the slip and the slip angle alone, as a Magic Formula
-    tyre's does at every speed."""
+    theta ** stribeck_road_scaling; and below ``tp.stribeck_reference_speed`` (when > 0;
+    at every speed with ``tp.stribeck_reference_above``) in proportion to the wheel's
+    travel speed |(|omega r| - v_rx, v_ry)| (at least 1 m/s) over it, ``wr_abs`` =
+    |omega r| in m/s (None: at the reference speed). Then below that speed (at every
+    speed) the steady state depends on the slip and the slip angle alone, as a Magic
+    Formula tyre's does at every speed."""
     theta = np.asarray(theta, dtype=float)
     vs = tp.stribeck_velocity * theta ** tp.stribeck_road_scaling
     vref = tp.stribeck_reference_speed
     if vref > 0.0 and wr_abs is not None:
         w = np.hypot(np.abs(np.asarray(wr_abs, dtype=float)) - vrx, vry)
         w = np.maximum(w, 1.0)
-        vs = vs * np.where(w < vref, w / vref, 1.0)
+        scaled = (w < vref) | ((tp.stribeck_reference_above > 0.5) & np.isfinite(w))
+        vs = vs * np.where(scaled, w / vref, 1.0)
     return vs
 
 
@@ -221,8 +223,9 @@ def lambda_function(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
 
 def c0(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
     """C_0i(v_r) = lambda sigma_0i / mu_ki^2 of eq. (27), 1/s, for i = x, y; ``wr_abs``
-    (|omega r|, m/s) matters only below ``tp.stribeck_reference_speed``
-    (:func:`stribeck_velocity`; None: at or above it)."""
+    (|omega r|, m/s) matters only below ``tp.stribeck_reference_speed``, or at every speed
+    with ``tp.stribeck_reference_above`` (:func:`stribeck_velocity`; None: at the
+    reference speed, or above it)."""
     wr = np.inf if wr_abs is None else np.abs(np.asarray(wr_abs, dtype=float))
     shp, (vx, vy, th, w) = _flat(vrx, vry, theta, wr)
     out = np.empty((vx.size, 5))

@@ -236,6 +236,35 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
         assert np.max(s['fx_err']) > 0.034, s['fx_err']
 
 
+def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
+    """The Table 1 car's dry ABS braking from 25 m/s on its own tyre, fitted at 16.67 m/s.
+    With the fitted curve kept at every speed (stribeck_reference_above, which lugre-fit
+    writes), 1 s after the true utilisation first reaches 0.8 the published mu is within
+    0.02 of the truth (-0.005), the error half of issue 3's sharpness. With a fixed
+    Stribeck velocity above the fit speed (0) the model's peak is 7 % lower at 25 m/s than
+    where the car ends its braking: theta is learned high at the start, falls as the car
+    slows, and mu reads -0.036."""
+    run = sim.simulate(sim.scenarios()['brake_dry'])
+    own = fitted_tyre(sim.MFTyre())
+    assert own.stribeck_reference_above == 1.0
+    errs = []
+    for tp in (own, dataclasses.replace(own, stribeck_reference_above=0.0)):
+        ests = run_estimator(run, tyre=tp)[1]
+        st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+        tr = run.truth_at(st)
+        idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0,
+                      None)
+        mu_t = run.mu_peak[idx]
+        util = np.max(np.hypot(tr[:, C['fx']], tr[:, C['fy']]) / tr[:, C['fz']]
+                      / mu_t[:, None], 1)
+        i = int(np.argmax(util >= 0.8))
+        assert util[i] >= 0.8 and tr[i, C['vx']] > 20.0       # at the limit above 20 m/s
+        j = np.searchsorted(tr[:, 0], tr[i, 0] + 1.0)
+        errs.append(ests[j].mu - mu_t[j])
+    assert abs(errs[0]) <= 0.02, errs
+    assert errs[1] < -0.025, errs                  # what the curve kept at speed is for
+
+
 def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
     """Wet braking on the sport car: the fronts cycle in ABS while the rears hold about
     2 % slip. The stiffness scale learns in the share of the force its linear range
@@ -515,19 +544,23 @@ def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():
     tyres work at 0.9 of the grip, 0.46-0.57 of the elasticity in the model's eyes. With
     a fitted tyre the longitudinal forces' elasticity opens theta's gate from 0.3
     (theta_elasticity_off_fitted), so the braking brings it back: while the tyres work
-    hard the median mu error is within issue 3's +0.05 (+0.011; +0.042 on the filter
-    before session 17); with the generic gate (the control, on that filter) it is above
-    +0.06 (+0.078). The held wheel speeds' sigma keeps the onset's slip error off theta
-    too: with it the generic gate gives +0.023."""
+    hard the median mu error is within issue 3's +0.05 (+0.025; +0.042 on the filter
+    before session 17, with the fitted curve's fixed Stribeck velocity above its speed);
+    with the generic gate (the control, on that filter) it is above +0.06 (+0.078). The
+    held wheel speeds' sigma keeps the onset's slip error off theta too: with it the
+    generic gate gave +0.023. The fitted curve kept at every speed (session 18) reads
+    this braking 0.01 higher (+0.011 before), and the filter before session 17 with it
+    +0.054."""
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
     run = sim.simulate(sim.scenarios()['brake_dry'], car=car)
     tp = fitted_tyre(sim.TOURING_TYRE)
+    fixed_vs = dataclasses.replace(tp, stribeck_reference_above=0.0)
     generic = FilterTuning(theta_elasticity_off_fitted=FilterTuning().theta_elasticity_off,
                            theta_elasticity_on_fitted=FilterTuning().theta_elasticity_on)
     before = dict(held_speed_sigma=0.0)
-    errs = [score(run, run_estimator(run, tyre=tp, tuning=tu)[1])['mu_err_hard']
-            for tu in (FilterTuning(), FilterTuning(**before),
-                       dataclasses.replace(generic, **before))]
+    errs = [score(run, run_estimator(run, tyre=t, tuning=tu)[1])['mu_err_hard']
+            for t, tu in ((tp, FilterTuning()), (fixed_vs, FilterTuning(**before)),
+                          (fixed_vs, dataclasses.replace(generic, **before)))]
     assert errs[0] <= 0.05 and errs[1] <= 0.05 and errs[2] > 0.06, errs
 
 

@@ -356,11 +356,23 @@ def test_on_a_wet_road_the_fitted_curve_is_the_files_at_its_friction_scale(tmp_p
 
 
 def test_speed_band_trades_some_accuracy_for_less_drift(tmp_path):
+    """Fitted at one speed, the curve keeps its shape in slip above it too
+    (stribeck_reference_above 1): at 30 m/s it is the file's as closely as at LONGVL,
+    where the fixed-v_s model above it peaks 10 % low and is 8.5 % of the peak off. A band
+    above the fit speed keeps that model there (0) and shapes its drift: closer at a speed
+    it was told than the fixed-v_s model unbanded, but for a Magic Formula file, whose
+    curves do not depend on speed, no closer than the single-speed fit."""
     err = _pac_braking_error
+    longvl = mf.load_tir(TIR52).longvl
     _, plain = run_fit(tmp_path, '--tir', TIR52, name='plain.yaml')
     _, band = run_fit(tmp_path, '--tir', TIR52, '--band', '5,30', name='band.yaml')
     plain, band = load_tyre(str(plain)), load_tyre(str(band))
-    assert err(band, 30.0) < 0.9 * err(plain, 30.0)         # closer at a speed it was told
+    assert plain.stribeck_reference_above == 1.0 and band.stribeck_reference_above == 0.0
+    fixed = dataclasses.replace(plain, stribeck_reference_above=0.0)
+    assert err(plain, 30.0) == pytest.approx(err(plain, longvl), rel=1e-6)
+    assert err(fixed, 30.0) > 0.08
+    assert err(band, 30.0) < 0.9 * err(fixed, 30.0)         # closer at a speed it was told
+    assert err(plain, 30.0) <= err(band, 30.0)
     assert err(band, 16.67) <= fit_cli.MAIN_TARGETS['fx']    # still on target at --speed
     # below --speed the curve keeps its shape: a band speed there costs nothing
     assert err(band, 5.0) == pytest.approx(err(band, 16.67), rel=1e-6)

@@ -107,6 +107,30 @@ def test_below_the_reference_speed_the_curve_keeps_its_shape_in_slip():
     assert tyre.peak_friction(base, 1.0, 3.0)[0] > 1.15 * tyre.peak_friction(base, 1.0, 16.67)[0]
 
 
+def test_with_the_reference_above_the_curve_keeps_its_shape_at_every_speed():
+    """tyre.stribeck_reference_above: the Stribeck velocity follows the travel speed above
+    v_ref too, so (18), (27) and (50) are homogeneous in the speed at every speed (sigma_2
+    = 0) and the combined-slip forces at 25 and 36 m/s are those at v_ref, for any theta,
+    as a Magic Formula tyre's are. With a fixed v_s above v_ref the curve's peak falls
+    with speed: at 30 m/s it is more than 5 % below v_ref's (the sliding speed at the
+    peak's slip grows with the speed, further down the Stribeck curve)."""
+    import dataclasses
+    base = dataclasses.replace(TyreParams(), sigma2_x=0.0, sigma2_y=0.0,
+                               stribeck_reference_speed=16.67)
+    tp = dataclasses.replace(base, stribeck_reference_above=1.0)
+    s, a = -np.linspace(0.0, 0.6, 31), 0.04
+    for theta in (0.4, 1.0):
+        ref = tyre.steady_state_slip(s, a, 16.67, 1.0, base, theta)
+        for v in (3.0, 25.0, 36.0):
+            got = tyre.steady_state_slip(s, a, v, 1.0, tp, theta)
+            np.testing.assert_allclose(got.fx, ref.fx, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(got.fy, ref.fy, rtol=1e-9, atol=1e-12)
+    assert tyre.peak_friction(tp, 1.0, 30.0)[0] == pytest.approx(
+        tyre.peak_friction(tp, 1.0, 16.67)[0], rel=1e-3)
+    fixed = tyre.peak_friction(base, 1.0, 30.0)[0]
+    assert fixed < 0.95 * tyre.peak_friction(base, 1.0, 16.67)[0]
+
+
 def test_peak_table_has_the_driving_peak_apart():
     """The peak table's second branch is the model's peak over driving slip alone, which a
     dense sweep of the steady state over driving slip gives independently (within 0.3 %).

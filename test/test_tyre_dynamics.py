@@ -238,18 +238,22 @@ def _step_differences(zx, zy, vrx, vry, wr, h, theta, P):
     return out
 
 
-@pytest.mark.parametrize('road_scaling, reference_speed',
-                         [(0.0, 0.0), (1.0, 0.0), (0.0, 30.0)])
-def test_step_jacobian_matches_central_differences(table2, road_scaling, reference_speed):
+@pytest.mark.parametrize('road_scaling, reference_speed, above',
+                         [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 30.0, 0.0),
+                          (1.0, 16.67, 1.0)])
+def test_step_jacobian_matches_central_differences(table2, road_scaling, reference_speed,
+                                                   above):
     """K.step_jacobian (exact, but for C0's slope in the relative velocity) against
     central differences of the step itself: pure and combined slip, small and large
     slips, a wheel near standstill and one locked, steps of 1 to 20 ms, theta 0.3-1.2.
     The EKF's transition matrix takes its tyre rows from it. With stribeck_road_scaling
     theta also moves the Stribeck velocity, which its derivative in theta carries; with
     stribeck_reference_speed (above most of the cases' speeds) so does the travel speed,
-    which the relative velocity's derivatives carry."""
+    which the relative velocity's derivatives carry, at every speed with
+    stribeck_reference_above (a fitted tyre's default)."""
     P = tyre.packed(dataclasses.replace(table2, stribeck_road_scaling=road_scaling,
-                                        stribeck_reference_speed=reference_speed))
+                                        stribeck_reference_speed=reference_speed,
+                                        stribeck_reference_above=above))
     rng = np.random.default_rng(11)
     cases = [(-0.3, 0.0, 20.0), (-2.0, 0.5, 18.0), (0.05, -0.4, 25.0), (-6.0, 0.0, 0.0),
              (0.2, 0.0, 0.3), (-1e-3, 2e-3, 30.0)]
