@@ -106,7 +106,7 @@ class TyreParams:
                                          'speed, so that the curve against slip is the one '
                                          'at that speed at every speed, as a Magic Formula '
                                          'tyre\'s is (with a fixed v_s a curve fitted at '
-                                         '60 km/h peaks 7-8 % lower at 25 m/s, 10-11 % at '
+                                         '60 km/h peaks 7-8 % lower at 25 m/s, 10-13 % at '
                                          '30 m/s). lugre-fit writes 1 when it fitted one '
                                          'speed only (no --band above it). 0: above it the '
                                          'fixed-v_s model of Velenis et al. 2005.', 0.0, 1.0)

@@ -224,8 +224,9 @@ def lambda_function(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
 def c0(vrx, vry, tp: TyreParams, theta=1.0, wr_abs=None):
     """C_0i(v_r) = lambda sigma_0i / mu_ki^2 of eq. (27), 1/s, for i = x, y; ``wr_abs``
     (|omega r|, m/s) matters only below ``tp.stribeck_reference_speed``, or at every speed
-    with ``tp.stribeck_reference_above`` (:func:`stribeck_velocity`; None: at the
-    reference speed, or above it)."""
+    with ``tp.stribeck_reference_above`` (:func:`stribeck_velocity`; None: the curve at
+    the reference speed, which without stribeck_reference_above is also the one above
+    it)."""
     wr = np.inf if wr_abs is None else np.abs(np.asarray(wr_abs, dtype=float))
     shp, (vx, vy, th, w) = _flat(vrx, vry, theta, wr)
     out = np.empty((vx.size, 5))

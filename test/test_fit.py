@@ -358,7 +358,7 @@ def test_on_a_wet_road_the_fitted_curve_is_the_files_at_its_friction_scale(tmp_p
 def test_speed_band_trades_some_accuracy_for_less_drift(tmp_path):
     """Fitted at one speed, the curve keeps its shape in slip above it too
     (stribeck_reference_above 1): at 30 m/s it is the file's as closely as at LONGVL,
-    where the fixed-v_s model above it peaks 10 % low and is 8.5 % of the peak off. A band
+    where the fixed-v_s model above it peaks 13 % low and is 8.5 % of the peak off. A band
     above the fit speed keeps that model there (0) and shapes its drift: closer at a speed
     it was told than the fixed-v_s model unbanded, but for a Magic Formula file, whose
     curves do not depend on speed, no closer than the single-speed fit."""
