@@ -2,13 +2,15 @@
 accuracy and honesty on simulated scenarios whose tyres are Magic Formula, not LuGre."""
 import dataclasses
 import functools
+import math
 
 import numpy as np
 import pytest
 
 from lugre_estimator import ekf, sim, tyre
 from lugre_estimator import vehicle as V
-from lugre_estimator.evaluate import baseline, fitted_tir, fitted_tyre, run_estimator, score
+from lugre_estimator.evaluate import (baseline, by_wheel, fitted_tir, fitted_tyre,
+                                      run_estimator, score)
 from lugre_estimator.params import (FilterTuning, TyreParams, VehicleParams,
                                     load_vehicle)
 
@@ -263,6 +265,58 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
         errs.append(ests[j].mu - mu_t[j])
     assert abs(errs[0]) <= 0.02, errs
     assert errs[1] < -0.025, errs                  # what the curve kept at speed is for
+
+
+@pytest.mark.parametrize('dy', [0.0, 0.15, 0.4])
+def test_a_one_sided_pull_tells_vx_what_the_truncated_normal_does(dy):
+    """The braking bound is a bound: vx at least b = vx + dy, known to std. Its update
+    leaves vx's variance at that of the posterior N(vx; m, P) Phi((vx - b) / std)
+    (computed here by quadrature), or at the plain pull's P std^2 / (P + std^2) if that
+    is larger. A bound barely crossed (dy = 0) keeps 0.6 of vx's sigma, not std."""
+    run = sim.simulate(sim.scenarios()['cruise'])
+    est = ekf.LugreEstimator(run.vehicle, TyreParams(), FilterTuning())
+    for t, *m in run.wheel_msgs[:20]:
+        est.wheel_speeds(t, by_wheel(*m))
+    for t, *m in run.imu_msgs[:40]:
+        est.imu(t, m[0], m[1], m[5])
+    p, std = 0.2 ** 2, 0.015
+    est.kf.P[ekf.VX, :] *= 0.0
+    est.kf.P[:, ekf.VX] *= 0.0
+    est.kf.P[ekf.VX, ekf.VX] = p
+    m0 = float(est.kf.x[ekf.VX])
+    v = m0 + np.linspace(-8, 8, 200001) * math.sqrt(p)
+    from scipy.special import ndtr
+    w = np.exp(-0.5 * (v - m0) ** 2 / p) * ndtr((v - (m0 + dy)) / std)
+    mean = np.sum(w * v) / np.sum(w)
+    var = np.sum(w * (v - mean) ** 2) / np.sum(w)
+    expect = max(var, p * std ** 2 / (p + std ** 2))
+    est._pull_vx(dy, std, one_sided=True)
+    assert est.kf.P[ekf.VX, ekf.VX] == pytest.approx(expect, rel=0.02)
+    if dy == 0.0:
+        assert math.sqrt(est.kf.P[ekf.VX, ekf.VX]) == pytest.approx(0.6 * 0.2, rel=0.02)
+
+
+def test_a_bound_barely_crossed_at_the_end_of_a_stop_keeps_vx_open(monkeypatch):
+    """The touring car's own-tyre wet braking on noise seed 12: after 4 s of ABS vx is
+    0.12 m/s low at 3 m/s (within its sigma of 0.21), and as the brakes release a wheel
+    crosses the braking bound by nothing. Taken as a one-sided bound the pull leaves vx
+    uncertain enough for the IMU to correct it: no divergence restart, and the worst
+    wheel is within 2 % of its load (1.2 %). As a plain pull to the bound (the
+    control) it took vx's sigma to 0.015 m/s without moving vx; the IMU updates were
+    then gated until a divergence restart, and the worst wheel read 3.5 %."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['brake_wet'], car=car, seed=12)
+    tp = fitted_tyre(sim.TOURING_TYRE)
+    est, ests, _ = run_estimator(run, tyre=tp)
+    assert est.counters.divergence_resets == 0
+    assert np.max(score(run, ests)['fx_err']) < 0.02
+    plain = ekf.LugreEstimator._pull_vx
+    monkeypatch.setattr(ekf.LugreEstimator, '_pull_vx',
+                        lambda self, dy, std, gate=math.inf, one_sided=False:
+                        plain(self, dy, std, gate))
+    est, ests, _ = run_estimator(run, tyre=tp)
+    assert est.counters.divergence_resets == 1
+    assert np.max(score(run, ests)['fx_err']) > 0.03
 
 
 def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
