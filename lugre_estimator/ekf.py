@@ -2112,10 +2112,10 @@ class LugreEstimator:
         so a wheel that the estimate has turning faster than braking_bound_slip (plus
         two sigma of its pre-filtered speed) says vx has drifted low: the forces saturate
         at the limit and no longer tell vx, and with every wheel cycling in ABS nothing
-        else does. vx is pulled, as a soft measurement (braking_bound_std of vx), to the
-        speed at which that wheel is at the bound; an implied jump beyond gate_nis is a
-        glitch of the wheel's sensor, not a drift, and is left. Counted with the
-        least-slip pulls (counters.slip_constraint)."""
+        else does. vx is pulled, as a soft one-sided measurement (braking_bound_std of
+        vx; _pull_vx), to the speed at which that wheel is at the bound; an implied jump
+        beyond gate_nis is a glitch of the wheel's sensor, not a drift, and is left.
+        Counted with the least-slip pulls (counters.slip_constraint)."""
         tol = self.tu.braking_bound_slip
         x = self.kf.x
         vx = float(x[VX])
