@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 # Packed parameter vector layout.
 S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
@@ -45,7 +45,7 @@ def pack(tp, shape) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def f3(u):
     """(1 - u + u^2/2 - e^-u) / u^3, u >= 0; f3(0) = 1/6, f3(inf) = 0."""
     if u < U_SERIES:
@@ -57,7 +57,7 @@ def f3(u):
     return iu * (iu * (iu * (1.0 - math.exp(-u)) - 1.0) + 0.5)
 
 
-@njit(cache=True)
+@kernel
 def f3p(u):
     """f3'(u) = (u - 1 + e^-u) / u^3 - 3 f3(u) / u, u >= 0; f3'(0) = -1/24."""
     if u < U_SERIES:
@@ -70,7 +70,7 @@ def f3p(u):
     return iu * iu * iu * (u - 1.0 + math.exp(-u)) - 3.0 * f * iu
 
 
-@njit(cache=True)
+@kernel
 def r_fun(u):
     """(f3(0) - f3(u)) / u - f3'(u), u >= 0; r(0) = 1/12, r(u) ~ 1/(6u)."""
     if u < U_SERIES:
@@ -85,7 +85,7 @@ def r_fun(u):
     return (1.0 / 6.0 - f) * iu - fp
 
 
-@njit(cache=True)
+@kernel
 def phi1(u):
     """(1 - e^-u) / u, u >= 0; phi1(0) = 1."""
     if u < 1e-8:
@@ -93,7 +93,7 @@ def phi1(u):
     return -math.expm1(-u) / u
 
 
-@njit(cache=True)
+@kernel
 def phi1p(u):
     """phi1'(u) = (u e^-u - 1 + e^-u) / u^2, u >= 0; phi1'(0) = -1/2."""
     if u < 1e-3:
@@ -101,7 +101,7 @@ def phi1p(u):
     return (u * math.exp(-u) + math.expm1(-u)) / (u * u)
 
 
-@njit(cache=True)
+@kernel
 def stribeck_velocity(vrx, vry, wr, theta, P):
     """The Stribeck velocity v_s of (23), m/s: P[VS] theta ** p (p = P[VST],
     stribeck_road_scaling); below the reference speed v_ref = P[VSR]
@@ -120,7 +120,7 @@ def stribeck_velocity(vrx, vry, wr, theta, P):
     return vs
 
 
-@njit(cache=True)
+@kernel
 def c0_log_theta(vrx, vry, wr, theta, P):
     """(C0x, C0y) of eq. (27) with lambda (18) and g (23), friction scaled by theta and
     the Stribeck velocity that of :func:`stribeck_velocity` (|wr| = |omega r|); and their common
@@ -146,14 +146,14 @@ def c0_log_theta(vrx, vry, wr, theta, P):
             -1.0 - P[VST] * P[GAM] * u * de / g)
 
 
-@njit(cache=True)
+@kernel
 def c0(vrx, vry, wr, theta, P):
     """(C0x, C0y) of :func:`c0_log_theta`."""
     cx, cy, _ = c0_log_theta(vrx, vry, wr, theta, P)
     return cx, cy
 
 
-@njit(cache=True)
+@kernel
 def _s3(x, P):
     """sum_k c_k p_k^3 f3(x p_k) = int f_n (1 - e^{-x zeta}) dzeta / (x Fn), m."""
     s = 0.0
@@ -163,7 +163,7 @@ def _s3(x, P):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _s4(x, P):
     """sum_k c_k p_k^4 r(x p_k) = int f_n zeta (1 - e^{-x zeta}) dzeta / (x Fn), m^2."""
     s = 0.0
@@ -173,7 +173,7 @@ def _s4(x, P):
     return s
 
 
-@njit(cache=True)
+@kernel
 def rates(cx, cy, wr, P):
     """(a_x, a_y, b): a_i = C0i + kappa_i^ss |wr| (51), b = C0y + nu^ss |wr| (63), 1/s.
 
@@ -188,7 +188,7 @@ def rates(cx, cy, wr, P):
     return wr / _s3(xx, P), wr / s3y, wr * (P[G] + s3y) / _s4(xy, P)
 
 
-@njit(cache=True)
+@kernel
 def _s3p(x, P):
     """d _s3 / d x."""
     s = 0.0
@@ -198,7 +198,7 @@ def _s3p(x, P):
     return s
 
 
-@njit(cache=True)
+@kernel
 def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     """Derivatives of :func:`step`'s (zbar_x, zbar_y) over h for frozen inputs:
     (dzx1/dzx, dzy1/dzy, dzx1/dvrx, dzy1/dvrx, dzx1/dvry, dzy1/dvry, cx dzx1/dcx,
@@ -235,7 +235,7 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
             gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy, dlt)
 
 
-@njit(cache=True)
+@kernel
 def rates_xy(cx, cy, wr, P):
     """(a_x, a_y) of :func:`rates` alone (the aligning rate b needs S4, three more
     exponentials, which the bristle states do not)."""
@@ -245,7 +245,7 @@ def rates_xy(cx, cy, wr, P):
     return wr / _s3(cx / wr, P), wr / _s3(cy / wr, P)
 
 
-@njit(cache=True)
+@kernel
 def step_xy(zx, zy, vrx, vry, wr, h, theta, P):
     """(zbar_x, zbar_y) of :func:`step` alone, the same arithmetic without the aligning
     state's."""
@@ -255,7 +255,7 @@ def step_xy(zx, zy, vrx, vry, wr, h, theta, P):
             zy * math.exp(-ay * h) + vry * h * phi1(ay * h))
 
 
-@njit(cache=True)
+@kernel
 def step_linear_xy(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
     """:func:`step_linear` for (zbar_x, zbar_y) alone."""
     hs = h / n
@@ -266,7 +266,7 @@ def step_linear_xy(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
     return zx, zy
 
 
-@njit(cache=True)
+@kernel
 def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
     """Exact solution of (46), (60) over h seconds for frozen (vrx, vry, |wr|, theta)."""
     cx, cy = c0(vrx, vry, wr, theta, P)
@@ -282,7 +282,7 @@ def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
     return zx1, zy1, zh1
 
 
-@njit(cache=True)
+@kernel
 def step_linear(zx, zy, zh, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
     """First-order hold: inputs move linearly from (vrx0, ...) to (vrx1, ...) over h; n
     exact substeps, each frozen at the interpolated input of its midpoint."""
@@ -294,7 +294,7 @@ def step_linear(zx, zy, zh, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
     return zx, zy, zh
 
 
-@njit(cache=True)
+@kernel
 def derivative(zx, zy, zh, vrx, vry, wr, theta, P):
     """Right-hand side of (46) and (60)."""
     cx, cy = c0(vrx, vry, wr, theta, P)
@@ -303,7 +303,7 @@ def derivative(zx, zy, zh, vrx, vry, wr, theta, P):
             P[G] / P[L] * vry - b * zh + wr * zy / P[L])
 
 
-@njit(cache=True)
+@kernel
 def forces(zx, zy, zh, vrx, vry, wr, fz, theta, P):
     """(Fx, Fy, Mz) of (47) and (61) in the INTERFACE.md sign (road on tyre)."""
     if P[S1X] != 0.0 or P[S1Y] != 0.0:
@@ -318,7 +318,7 @@ def forces(zx, zy, zh, vrx, vry, wr, fz, theta, P):
     return fx, fy, mz
 
 
-@njit(cache=True)
+@kernel
 def steady_states(vrx, vry, wr, theta, P):
     """(zbar_x, zbar_y, zhat_y) at steady state, (48), (50), (62)."""
     cx, cy = c0(vrx, vry, wr, theta, P)
@@ -331,14 +331,14 @@ def steady_states(vrx, vry, wr, theta, P):
 
 # ---- loops over flattened, broadcast arrays -----------------------------------------
 
-@njit(cache=True)
+@kernel
 def step_many(z, vrx, vry, wr, h, theta, P, out):
     for i in range(vrx.shape[0]):
         out[i, 0], out[i, 1], out[i, 2] = step(z[i, 0], z[i, 1], z[i, 2], vrx[i], vry[i],
                                                wr[i], h[i], theta[i], P)
 
 
-@njit(cache=True)
+@kernel
 def step_linear_many(z, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, out):
     for i in range(vrx0.shape[0]):
         out[i, 0], out[i, 1], out[i, 2] = step_linear(
@@ -346,27 +346,27 @@ def step_linear_many(z, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, out):
             h[i], n, theta[i], P)
 
 
-@njit(cache=True)
+@kernel
 def forces_many(z, vrx, vry, wr, fz, theta, P, out):
     for i in range(vrx.shape[0]):
         out[i, 0], out[i, 1], out[i, 2] = forces(z[i, 0], z[i, 1], z[i, 2], vrx[i], vry[i],
                                                  wr[i], fz[i], theta[i], P)
 
 
-@njit(cache=True)
+@kernel
 def derivative_many(z, vrx, vry, wr, theta, P, out):
     for i in range(vrx.shape[0]):
         out[i, 0], out[i, 1], out[i, 2] = derivative(z[i, 0], z[i, 1], z[i, 2], vrx[i],
                                                      vry[i], wr[i], theta[i], P)
 
 
-@njit(cache=True)
+@kernel
 def steady_many(vrx, vry, wr, theta, P, out):
     for i in range(vrx.shape[0]):
         out[i, 0], out[i, 1], out[i, 2] = steady_states(vrx[i], vry[i], wr[i], theta[i], P)
 
 
-@njit(cache=True)
+@kernel
 def rates_many(vrx, vry, wr, theta, P, out):
     for i in range(vrx.shape[0]):
         cx, cy = c0(vrx[i], vry[i], wr[i], theta[i], P)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 from . import _kernels as K
 
@@ -43,7 +43,7 @@ def off():
     return np.zeros(13), np.zeros((2, 2, 2, 2, 3)), np.zeros((2, 2, 2, 2, 3))
 
 
-@njit(cache=True)
+@kernel
 def _axis(v, v0, dv, n):
     f = (v - v0) / dv
     if f < 0.0:
@@ -56,7 +56,7 @@ def _axis(v, v0, dv, n):
     return i, f - i
 
 
-@njit(cache=True)
+@kernel
 def _lookup(T, SA, pa, ga, ta, ch, w0, w1, w2):
     """Trilinear interpolation of channel ``ch`` of T, contracted with (w0, w1, w2)."""
     i, fu = _axis(math.log1p(pa / SA[PAX]), 0.0, SA[DU], int(SA[NU]))
@@ -74,7 +74,7 @@ def _lookup(T, SA, pa, ga, ta, ch, w0, w1, w2):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _kappa_rate(rate, wr, n, n0, TD, SA, pa, ga, ta, ch, sx, sy):
     """The Velenis rate of channel ``ch`` corrected by |omega r| (kappa(spin) - kappa(0)),
     kappa = D / N from the table; kept classic where N vanishes or the corrected rate
@@ -87,7 +87,7 @@ def _kappa_rate(rate, wr, n, n0, TD, SA, pa, ga, ta, ch, sx, sy):
     return corrected if corrected > 0.5 * rate else rate
 
 
-@njit(cache=True)
+@kernel
 def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     """(z_ss_x, z_ss_y, a_x, a_y, yaw_used) of the step (module docstring)."""
     cx, cy = K.c0(vrx, vry, wr, theta, P)
@@ -113,7 +113,7 @@ def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     return zx, zy, ax, ay, yaw
 
 
-@njit(cache=True)
+@kernel
 def _expm_neg(ax, ay, w, h):
     """exp(-B h) for B = [[ax, -w], [w, ay]]: (e11, e12, e21, e22)."""
     m11, m12, m21, m22 = -ax * h, w * h, -w * h, -ay * h
@@ -135,7 +135,7 @@ def _expm_neg(ax, ay, w, h):
     return c + S * (m11 - t), S * m12, S * m21, c + S * (m22 - t)
 
 
-@njit(cache=True)
+@kernel
 def step(zx, zy, vrx, vry, wr, h, theta, P, SA, TN, TD, pg, yaw):
     """Exact step of the romano2023 mean states over h for frozen inputs; (zx, zy)."""
     if SA[ON] < 0.5 or wr < SA[WRMIN]:
@@ -146,7 +146,7 @@ def step(zx, zy, vrx, vry, wr, h, theta, P, SA, TN, TD, pg, yaw):
     return sx + e11 * dx + e12 * dy, sy + e21 * dx + e22 * dy
 
 
-@njit(cache=True)
+@kernel
 def step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, SA, TN, TD, pg,
                 yaw):
     """Linear hold of the inputs over h, n exact substeps (as _kernels.step_linear)."""
@@ -160,7 +160,7 @@ def step_linear(zx, zy, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P, SA, TN
     return zx, zy
 
 
-@njit(cache=True)
+@kernel
 def steady(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
     """Rest point (z_x, z_y) of the romano2023 step."""
     sx, sy, _, _, _ = terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw)

@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 G = 9.80665
 _NAN = float('nan')
@@ -62,7 +62,7 @@ PHI, THETA, BGX, BGY, BAZ, KR, KP = range(7)
 N = 7
 
 
-@njit(cache=True)
+@kernel
 def _step(x, P, dt, gx, gy, gz, fx, fy, fz, ax_ref, ay_ref, gyro_std, accel_std, bias_walk,
           acc, out, F, W):
     """One IMU sample: predict with the gyros over dt; the specific force is summed in

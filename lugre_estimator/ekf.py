@@ -49,7 +49,7 @@ from functools import lru_cache
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
-from numba import njit
+from ._jit import kernel
 
 from . import _kernels as K
 from . import attitude as attitude_mod
@@ -125,6 +125,11 @@ VX_NIS = 9.0
 _TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
+# The wheel updates' index arrays, by the tuple of wheels they measure, and the free
+# axle's torques (_torque_update).
+_WHEEL_SETS = {tuple(i for i in range(4) if m >> i & 1): np.array(
+    [i for i in range(4) if m >> i & 1], dtype=np.int64) for m in range(1, 16)}
+_ZERO_TORQUES = np.zeros(4)
 #: the axle that rolls free (0 front, 1 rear) for a driven axle
 _FREE_AXLE = {'front': 1, 'rear': 0}
 #: the front/rear radius calibration takes samples above this speed, m/s
@@ -158,7 +163,7 @@ def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.inf) -> float:
     """Sigma of N(mean, sigma^2) once told that the value is at least ``bound`` (the
     standard deviation of the normal truncated below at the bound). The car's use of the
@@ -197,7 +202,7 @@ def _speed_ramp(v: float, v_full: float) -> float:
     return min(max((abs(v) - 0.5 * v_full) / (0.5 * v_full), 0.0), 1.0)
 
 
-@njit(cache=True)
+@kernel
 def _load_factor(fz, TU):
     """Load sensitivity of friction: a wheel's friction scale is theta times
     1 + load_sensitivity (Fz / Fz_nominal - 1), no less than 0.3 (Fz_nominal: the static
@@ -206,7 +211,7 @@ def _load_factor(fz, TU):
     return max(1.0 + TU[T_LS] * (fz / TU[T_FZ0] - 1.0), 0.3)
 
 
-@njit(cache=True)
+@kernel
 def _clamp_state(x, theta_min, theta_max, bias_max):
     """Keep theta, the stiffness scales (0.4-2.5) and the biases in their ranges."""
     x[TH] = min(max(x[TH], theta_min), theta_max)
@@ -229,7 +234,7 @@ WHEEL_BIAS_NOISE = 20.0
 WHEEL_BIAS_SPREAD = 0.02
 
 
-@njit(cache=True)
+@kernel
 def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, theta_max,
                 bias_max, spread):
     """The longitudinal accelerometer bias from the wheels (in place): in calm straight
@@ -270,7 +275,7 @@ def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, the
     _clamp_state(x, theta_min, theta_max, bias_max)
 
 
-@njit(cache=True)
+@kernel
 def _all_finite(x, P):
     """Whether the state and its covariance are all finite (compiled: every cycle)."""
     for v in x:
@@ -283,7 +288,7 @@ def _all_finite(x, P):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _reconcile(fx, fz, residual, rel, free_axle, noise2):
     """fx += the force residual (N) shared as a Kalman update shares it among forces
     whose errors are rel of themselves (at least 5 % of the load), the wheels of the
@@ -300,7 +305,7 @@ def _reconcile(fx, fz, residual, rel, free_axle, noise2):
         fx[i] += residual * s2[i] / tot
 
 
-@njit(cache=True)
+@kernel
 def _noise_split(f, prior, s2, p2):
     """Each wheel's force f[i] (variance s2[i] from its slip's sensor noise) combined with
     a prior split prior[i] (variance p2[i]) of the same sum, in place, and the sum put
@@ -321,7 +326,7 @@ def _noise_split(f, prior, s2, p2):
         f[i] += d * v[i] / vs
 
 
-@njit(cache=True)
+@kernel
 def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s2, prior, p2):
     """The sensor-noise variances s2, the prior split and its variances p2 of
     LugreEstimator._split_inputs (free: the free-rolling axle, -1 none)."""
@@ -346,7 +351,7 @@ def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s
         p2[i] = (rel * prior[i]) ** 2 + (floor * fz[i]) ** 2
 
 
-@njit(cache=True)
+@kernel
 def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s2, prior, p2):
     """_split_prior (the wheels' speed sigmas from TU, their rates from the pre-filter
     state w) and _noise_split in one call."""
@@ -355,7 +360,7 @@ def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s
     _noise_split(fx, prior, s2, p2)
 
 
-@njit(cache=True)
+@kernel
 def _largest_use(fx, fy, fz):
     """max over wheels of |F| / Fz."""
     out = 0.0
@@ -364,7 +369,7 @@ def _largest_use(fx, fy, fz):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _scaled(TP, kx, ky):
     """Tyre parameters with sigma_0x, sigma_0y scaled by the stiffness states."""
     out = TP.copy()
@@ -373,7 +378,7 @@ def _scaled(TP, kx, ky):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _stiffness_load(TP, fz):
     """A wheel's slip stiffness per unit load against the reference load's, (x, y):
     1 + stiffness_load_sensitivity (Fz / Fz_ref - 1), no less than 0.3. Real tyres' slip
@@ -384,7 +389,7 @@ def _stiffness_load(TP, fz):
     return max(1.0 + TP[E_LKX] * q, 0.3), max(1.0 + TP[E_LKY] * q, 0.3)
 
 
-@njit(cache=True)
+@kernel
 def _wheel_tp(TPn, kx, ky, fz):
     """One wheel's tyre parameters: sigma_0 scaled by the stiffness states and by the
     wheel's load (_stiffness_load); and the two load factors."""
@@ -401,7 +406,7 @@ DRIVE_ACCEL = 0.05 * V.G
 ELAST_RELAX_MIN = 0.05
 
 
-@njit(cache=True)
+@kernel
 def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     """x_out = f(x, u0 -> u1, dt); F = df/dx; Q the process noise (inputs included).
 
@@ -620,7 +625,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     return e_num / e_den, ex_num / e_den
 
 
-@njit(cache=True)
+@kernel
 def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     """hx = (a_x, a_y, r) predicted for the IMU; H = dh/dx; fz, fw (4x2) the forces."""
     TPn = TP
@@ -667,9 +672,10 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     H[2, 16] = 1.0
 
 
-@njit(cache=True)
-def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
-    """Adaptive constant-acceleration Kalman filters of the four wheel speeds (in place).
+@kernel
+def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at):
+    """Adaptive constant-acceleration Kalman filters of the four wheel speeds (in place;
+    each posterior sigma of the spin rate into sig[at:at + 4]).
 
     w: (4, 2) spin rate and its rate; P: (4, 2, 2); z: measured rates; r: measurement
     variance (rad/s)^2. The jerk power spectral density, (rad/s^3)^2 / Hz, moves between
@@ -697,37 +703,49 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps):
         P[i, 0, 0] = (1 - k0) * p00
         P[i, 0, 1] = P[i, 1, 0] = (1 - k0) * p01
         P[i, 1, 1] = p11 - k1 * p01
+        sig[at + i] = math.sqrt(P[i, 0, 0])
 
 
-@njit(cache=True)
+@kernel
 def _jerk_psd(eps, q_steady, q_manoeuvre):
     """The wheel pre-filter's jerk noise at manoeuvre level ``eps`` (_wheel_filter)."""
     f = min(max((eps - 2.0) / 6.0, 0.0), 1.0)
     return q_steady + (q_manoeuvre - q_steady) * f * f
 
 
-@njit(cache=True)
-def _held_speed_sigma(P, eps, age, q_steady, q_manoeuvre, out):
-    """Each held wheel speed's sigma ``age`` seconds after its message (in place, rad/s):
-    the variance its pre-filter predicts over that time, p00 + 2 age p01 + age^2 p11 plus
-    the jerk noise in use times age^3 / 3 (_wheel_filter's own prediction)."""
+@kernel
+def _held_speed_sigma(P, eps, age, q_steady, q_manoeuvre, out, at):
+    """Each held wheel speed's sigma ``age`` seconds after its message (in place, rad/s,
+    into out[at:at + 4]): the variance its pre-filter predicts over that time, p00 +
+    2 age p01 + age^2 p11 plus the jerk noise in use times age^3 / 3 (_wheel_filter's own
+    prediction)."""
     for i in range(4):
         q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
         var = P[i, 0, 0] + age * (2.0 * P[i, 0, 1] + age * (P[i, 1, 1] + q * age / 3.0))
-        out[i] = math.sqrt(max(var, P[i, 0, 0]))
+        out[at + i] = math.sqrt(max(var, P[i, 0, 0]))
 
 
-@njit(cache=True)
-def _count_frozen(omega, raw, same_count, limit):
+@kernel
+def _hold_wheels(u, w, d, P, eps, age, q_steady, q_manoeuvre, TU, at, sigma):
+    """The held wheel speeds (u[0:4], in place): each pre-filtered spin rate plus d; with
+    ``sigma`` their sigmas into TU[at:at + 4] too (_held_speed_sigma)."""
+    for i in range(4):
+        u[i] = w[i, 0] + d
+    if sigma:
+        _held_speed_sigma(P, eps, age, q_steady, q_manoeuvre, TU, at)
+
+
+@kernel
+def _count_frozen(omega, raw, same_count, limit, out):
     """LugreEstimator._frozen_wheels' count, in place: a wheel whose value repeats bit
     for bit while at least two others changed counts up, one that repeats while fewer
     changed keeps its count, one that changed restarts it; raw takes the new values.
-    Returns which wheels have repeated ``limit`` times."""
+    Into ``out``: which wheels have repeated ``limit`` times; returns how many."""
     changed = 0
     for i in range(4):
         if omega[i] != raw[i]:
             changed += 1
-    out = np.zeros(4, dtype=np.bool_)
+    n = 0
     for i in range(4):
         if omega[i] == raw[i]:
             if changed >= 2:
@@ -736,44 +754,65 @@ def _count_frozen(omega, raw, same_count, limit):
             same_count[i] = 0
         raw[i] = omega[i]
         out[i] = same_count[i] >= limit
-    return out
+        n += out[i]
+    return n
 
 
-@njit(cache=True)
+@kernel
 def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
     """The IMU update's model (_imu_model, into hx, H, fz, fw), its innovation y, its
     covariance S = H P H^T + R, the gain P H^T S^-1 and the NIS y^T S^-1 y."""
     _imu_model(x, u, VP, TP, hx, H, fz, fw)
-    PHT = P @ H.T
-    S = H @ PHT + R
+    PHT = _mat_abt(P, H)
+    S = _mat_ab(H, PHT) + R
     SI = _inv3(S)
     y = np.empty(3)
     y[0], y[1], y[2] = ax - hx[0], ay - hx[1], yaw_rate - hx[2]
-    return S, y, PHT @ SI, float(np.dot(np.dot(y, SI), y))
+    nis = 0.0
+    for a in range(3):
+        for b in range(3):
+            nis += y[a] * SI[a, b] * y[b]
+    return S, y, _mat_ab(PHT, SI), nis
 
 
-@njit(cache=True)
+@kernel
 def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
-                           yaw_rate, hx, H, fz, fw):
+                           yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg):
     """The IMU update's load-transfer inputs and its innovation in one call: the
     bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
     through the body's second-order lag (lt_new, from lt), the held inputs with the
-    loads' accelerations replaced (u_try), then _imu_innovation on them. Returns
-    (acc_new, lt_new, u_try, S, y, K, NIS); acc_f, lt and u are left as they are."""
-    acc_new = np.empty(2)
+    loads' accelerations replaced (u_try), then _imu_innovation on them. Into the
+    buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS. acc_f, lt
+    and u are left as they are."""
     acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
     acc_new[1] = acc_f[1] + 0.5 * ((ay - x[13]) - acc_f[1])
-    lt_new = lt.copy()
+    lt_new[:, :] = lt
     if share > 0.0:
         _second_order_lag(lt_new, acc_new, max(dt, 0.0), w, zeta)
-    u_try = u.copy()
+    u_try[:] = u
     u_try[5] = share * lt_new[0, 0] + (1.0 - share) * acc_new[0]
     u_try[6] = share * lt_new[1, 0] + (1.0 - share) * acc_new[1]
-    S, y, Kg, nis = _imu_innovation(x, u_try, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw)
-    return acc_new, lt_new, u_try, S, y, Kg, nis
+    S1, y1, K1, nis = _imu_innovation(x, u_try, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz,
+                                      fw)
+    S[:, :] = S1
+    y[:] = y1
+    Kg[:, :] = K1
+    return nis
 
 
-@njit(cache=True)
+@kernel
+def _imu_accept(acc_f, acc_new, u, u_prev, u_try, ax, ay):
+    """An accepted IMU update's inputs, in place: the low-passed specific forces
+    (acc_f from acc_new), the loads' accelerations (u and u_prev[5:7] from u_try) and
+    the measured a_x, a_y that the next interval holds (u and u_prev[7:9])."""
+    acc_f[0], acc_f[1] = acc_new[0], acc_new[1]
+    u[5], u[6] = u_try[5], u_try[6]
+    u_prev[5], u_prev[6] = u_try[5], u_try[6]
+    u[7] = u_prev[7] = ax
+    u[8] = u_prev[8] = ay
+
+
+@kernel
 def _inv3(S):
     """Inverse of a 3x3 matrix (the IMU innovation covariance), by cofactors."""
     a, b, c = S[0, 0], S[0, 1], S[0, 2]
@@ -792,7 +831,7 @@ def _inv3(S):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _mat_ab(A, B):
     """A B by loops: for the update's thin products (a few rows against 17 states) BLAS's
     call overhead is most of the cost."""
@@ -807,7 +846,7 @@ def _mat_ab(A, B):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _mat_abt(A, B):
     """A B^T by loops (see _mat_ab)."""
     n, p, m = A.shape[0], A.shape[1], B.shape[0]
@@ -821,35 +860,58 @@ def _mat_abt(A, B):
     return out
 
 
-@njit(cache=True)
+@kernel
 def _joseph(x, P, Kg, H, Rm, y):
     """x += K y; P = (I - K H) P (I - K H)^T + K R K^T, symmetrised (in place).
 
     The product in that order, with I - K H of rank-m correction (m rows of H): M = P -
-    K (H P), then M (I - K H)^T = M - (M H^T) K^T, O(n^2 m) instead of two dense n x n
-    products (those were most of an update's cost)."""
+    K (H P), then M (I - K H)^T + K R K^T = M + (K R - M H^T) K^T, O(n^2 m) instead of
+    two dense n x n products (those were most of an update's cost). The loops run along
+    rows (contiguous), and skip H's zeros: half the time of the same sums taken down
+    the columns."""
     n, m = x.size, y.size
     for i in range(n):
         acc = 0.0
         for k in range(m):
             acc += Kg[i, k] * y[k]
         x[i] += acc
-    M = P - _mat_ab(Kg, _mat_ab(H, P))    # (I - K H) P
-    MH = _mat_abt(M, H)                   # M H^T
-    KR = Kg @ Rm                          # K R
-    Pn = np.empty((n, n))
+    HP = np.zeros((m, n))                 # H P
+    for k in range(m):
+        for q in range(n):
+            h = H[k, q]
+            if h != 0.0:
+                for j in range(n):
+                    HP[k, j] += h * P[q, j]
+    M = P.copy()                          # (I - K H) P
     for i in range(n):
-        for j in range(n):
-            acc = M[i, j]
-            for k in range(m):
-                acc += -MH[i, k] * Kg[j, k] + KR[i, k] * Kg[j, k]
-            Pn[i, j] = acc
+        for k in range(m):
+            kk = Kg[i, k]
+            for j in range(n):
+                M[i, j] -= kk * HP[k, j]
+    C = np.empty((n, m))                  # K R - M H^T
     for i in range(n):
-        for j in range(n):
-            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+        for k in range(m):
+            acc = 0.0
+            for q in range(m):
+                acc += Kg[i, q] * Rm[q, k]
+            mh = 0.0
+            for q in range(n):
+                mh += M[i, q] * H[k, q]
+            C[i, k] = acc - mh
+    KT = Kg.T.copy()
+    for i in range(n):
+        for k in range(m):
+            c = C[i, k]
+            for j in range(n):
+                M[i, j] += c * KT[k, j]
+    for i in range(n):
+        for j in range(i, n):
+            v = 0.5 * (M[i, j] + M[j, i])
+            P[i, j] = v
+            P[j, i] = v
 
 
-@njit(cache=True)
+@kernel
 def _apply_update(x, P, Kg, H, Rm, y, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale,
                   theta_min, theta_max, bias_max):
     """One update in place: the gain's rows scaled by the states' weights
@@ -860,7 +922,7 @@ def _apply_update(x, P, Kg, H, Rm, y, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, sta
     _clamp_state(x, theta_min, theta_max, bias_max)
 
 
-@njit(cache=True)
+@kernel
 def _second_order_lag(state, target, h, w, zeta):
     """Advance y'' = w^2 (target - y) - 2 zeta w y' over h seconds for each row
     (y, y') of ``state`` (in place), in semi-implicit substeps of at most 1 ms."""
@@ -874,7 +936,7 @@ def _second_order_lag(state, target, h, w, zeta):
         state[k, 0], state[k, 1] = y, yd
 
 
-@njit(cache=True)
+@kernel
 def _propagate(F, P, Q, theta_cap, out):
     """out = F P F^T + Q with theta's variance scaled down to ``theta_cap`` (row and
     column, so the matrix stays positive semi-definite), symmetrised."""
@@ -890,22 +952,24 @@ def _propagate(F, P, Q, theta_cap, out):
             out[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
 
 
-@njit(cache=True)
+@kernel
 def _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P, theta_cap,
                   zh, theta_min, theta_max, bias_max):
     """_predict, the new state (a copy of x_out) clamped (_clamp_state), the covariance
     propagated (_propagate) and the aligning states stepped (_aligning_step) in one call:
-    (x, P, elasticity, its longitudinal part)."""
+    (x, P, elasticity, its longitudinal part). The interval's inputs then become the held
+    ones (u0 takes u1)."""
     e, e_x = _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG)
     x1 = x_out.copy()
     _clamp_state(x1, theta_min, theta_max, bias_max)
     Pn = np.empty_like(P)
     _propagate(F, P, Q, theta_cap, Pn)
     _aligning_step(x1, u1, zh, dt, VP, TP, TU)
+    u0[:] = u1
     return x1, Pn, e, e_x
 
 
-@njit(cache=True)
+@kernel
 def _aligning_step(x, u, zh, dt, VP, TP, TU):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
     fz = np.empty(4)
@@ -918,7 +982,7 @@ def _aligning_step(x, u, zh, dt, VP, TP, TU):
                        x[11] * _load_factor(fz[i], TU), TPk)[2]
 
 
-@njit(cache=True)
+@kernel
 def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
     """Aligning moments (61) of the four wheels, N m."""
     for i in range(4):
@@ -929,7 +993,7 @@ def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
                          x[11] * _load_factor(fz[i], TU), TPk)[2]
 
 
-@njit(cache=True)
+@kernel
 def _pick_wheel(x, u, VP, fastest):
     """(slip, omega r, v_wx, index) of one wheel: the one that slips least (for the
     least-slip constraint; slip over the larger of omega r and v_wx, bounded either way)
@@ -951,7 +1015,7 @@ def _pick_wheel(x, u, VP, fastest):
     return best_s, best_wr, best_vwx, best_i
 
 
-@njit(cache=True)
+@kernel
 def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, y, H, rd):
     """Rows of the wheels' spin-dynamics measurement (see _torque_update): y = (T - J w')
     / r - Fx, H on the wheel's longitudinal state and k_x, and the variances rd."""
@@ -966,7 +1030,7 @@ def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, 
         rd[row] = ((rel * t) ** 2 + abs_ ** 2 + J * J * wvar + (wrel * J * wdot) ** 2) / (r * r)
 
 
-@njit(cache=True)
+@kernel
 def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
     """The gain's rows scaled by the states' weights (see LugreEstimator._update), in
     place: theta, the stiffness scales, vx's share of the two accelerations (w_vx < 0:
@@ -989,7 +1053,7 @@ def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
             Kg[11, j] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def _innovation_gain(P, H, rdiag, y):
     """S = H P H^T + diag(rdiag), the NIS y^T S^-1 y and the gain K = P H^T S^-1 (C order)
     of a small measurement, by loops and a Cholesky factor of S (a few rows against 17
@@ -1027,7 +1091,7 @@ def _innovation_gain(P, H, rdiag, y):
     return S, nis, K
 
 
-@njit(cache=True)
+@kernel
 def _chol_solve(L, v):
     """v = (L L^T)^-1 v in place (L lower triangular); returns v."""
     m = v.size
@@ -1044,7 +1108,7 @@ def _chol_solve(L, v):
     return v
 
 
-@njit(cache=True)
+@kernel
 def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
     """Rows of the free-rolling wheels' speed measurement (see _torque_update)."""
     v = abs(x[0])
@@ -1059,7 +1123,7 @@ def _free_roll_rows(x, u, VP, TU, on, rel, y, H, var):
         var[row] = (TU[T_SWI + i] * VP[V.RW]) ** 2 + (rel * v) ** 2
 
 
-@njit(cache=True)
+@kernel
 def _ramp(v, v_full):
     """_speed_ramp, compiled."""
     if v_full <= 0:
@@ -1067,14 +1131,14 @@ def _ramp(v, v_full):
     return min(max((abs(v) - 0.5 * v_full) / (0.5 * v_full), 0.0), 1.0)
 
 
-@njit(cache=True)
+@kernel
 def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r, rel, abs_,
                   wrel, gate, free_roll, fixed, free_rel, lateral, gate_speed, tw_e, v_theta,
                   wkx, wky, elasticity, bx, by, stale, theta_min, theta_max, bias_max):
     """The wheels' own force measurement and, when they roll free, their speeds, in one
     call (see LugreEstimator._torque_update; the same arithmetic as two steps through
-    LugreEstimator._update). Returns (0 gated, 1 the force update, 2
-    the speed update too; y, S, K of the last update applied)."""
+    LugreEstimator._update). Returns 0 gated, 1 the force update, 2 the speed update
+    too."""
     n = on.size
     _imu_model(x, u, VP, TP, hx, Hi, fz, fw)
     y, H, rd = np.empty(n), np.zeros((n, x.size)), np.empty(n)
@@ -1085,22 +1149,22 @@ def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r,
         rd = rd * (nis / gate)
         S, _, Kg = _innovation_gain(P, H, rd, y)
     elif not math.isfinite(nis) or nis > gate:
-        return 0, y, S, Kg
+        return 0
     _small_update(x, P, Kg, H, rd, y, fixed, tw_e, v_theta, wkx, wky, elasticity, bx, by,
                   stale, theta_min, theta_max, bias_max)
     if not free_roll or free_rel <= 0.0:
-        return 1, y, S, Kg
+        return 1
     y2, H2, var = np.empty(n), np.zeros((n, x.size)), np.empty(n)
     _free_roll_rows(x, u, VP, TU, on, free_rel, y2, H2, var)
     S2, nis2, K2 = _innovation_gain(P, H2, var, y2)
     if not math.isfinite(nis2) or nis2 > gate_speed:
-        return 1, y, S, Kg
+        return 1
     _small_update(x, P, K2, H2, var, y2, lateral, tw_e, v_theta, wkx, wky, elasticity, bx,
                   by, stale, theta_min, theta_max, bias_max)
-    return 2, y2, S2, K2
+    return 2
 
 
-@njit(cache=True)
+@kernel
 def _small_update(x, P, Kg, H, rdiag, y, fixed, tw_e, v_theta, wkx, wky, elasticity, bx, by,
                   stale, theta_min, theta_max, bias_max):
     """One update of _wheel_update, as LugreEstimator._update makes it: the rows of the
@@ -1115,7 +1179,7 @@ def _small_update(x, P, Kg, H, rdiag, y, fixed, tw_e, v_theta, wkx, wky, elastic
                   stale, theta_min, theta_max, bias_max)
 
 
-@njit(cache=True)
+@kernel
 def _past_peak(x, u, VP, fw, fz, r_w, mu_mean, slip_stiffness):
     """LugreEstimator._past_peak's arithmetic: over the wheels whose model force is over
     half of mu (mu_mean, at least 0.05) times their load, the largest of
@@ -1134,7 +1198,7 @@ def _past_peak(x, u, VP, fw, fz, r_w, mu_mean, slip_stiffness):
     return worst
 
 
-@njit(cache=True)
+@kernel
 def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive):
     """Trilinear interpolation of the peak table (in theta, speed and the logarithm of
     the longitudinal stiffness scale): (mu, d mu / d theta); ``drive`` (0..1) weighs the
@@ -1163,14 +1227,14 @@ def _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive):
     return lo * (1 - wt) + hi * wt, (hi - lo) / (thetas[i + 1] - thetas[i])
 
 
-@njit(cache=True)
+@kernel
 def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx, drive):
     """_interp_peak at ``speed`` (mu, d mu / d theta) and the peak at ``speed2``."""
     mu, dmu = _interp_peak(thetas, speeds, kxs, table, theta, speed, kx, drive)
     return mu, dmu, _interp_peak(thetas, speeds, kxs, table, theta, speed2, kx, drive)[0]
 
 
-@njit(cache=True)
+@kernel
 def _fx_share(fz, free):
     """How the longitudinal sum splits where the slips cannot tell (below split_speed):
     by load, except that a propelled car with a known driven axle (free: the other axle,
@@ -1181,8 +1245,8 @@ def _fx_share(fz, free):
     return share / share.sum()
 
 
-@njit(cache=True)
-def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec_ax, rec_f,
+@kernel
+def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, rec_f,
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
@@ -1192,7 +1256,9 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
     (_split_by_noise), the load split below split_speed, the aligning moments, the peak
     and its sigma. Returns (fx, fy, fz, mz, the residual's low-passed value, the filter's
-    own utilisation, mu, mu_sigma, the published utilisation, theta's sigma)."""
+    own utilisation, mu, mu_sigma, the published utilisation, theta's sigma, the mean
+    mu, vx, vy, r, theta and the covariance of (vx, vy, r), a copy of P's)."""
+    p_theta = P[11, 11]
     _imu_model(x, u, VP, TP, hx, H, fzb, fwb)
     fz = fzb.copy()
     fx = fwb[:, 0].copy()
@@ -1244,7 +1310,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, p_theta, rec_on, rec_dt, rec
     mu_mean = mu
     mu = max(mu + mu_z * mu_sigma, need, 0.0)
     return (fx, fy, fz, mz, rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0),
-            theta_sigma, mu_mean)
+            theta_sigma, mu_mean, x[0], x[1], x[2], x[11], P[0:3, 0:3].copy())
 
 
 @lru_cache(maxsize=16)
@@ -1405,6 +1471,7 @@ class LugreEstimator:
         self._have_wheels = False
         self._w_raw = None                       # the last wheel message, as sent
         self._w_same = np.zeros(4, dtype=int)    # messages each wheel has repeated it
+        self._frozen = np.zeros(4, dtype=np.bool_)   # which have repeated long enough
         self._initialised = False
         self._t_ns = None
         self._t_init = None                      # stamp of the last (re)initialisation
@@ -1426,12 +1493,14 @@ class LugreEstimator:
         self._F = np.empty((N_STATE, N_STATE))
         self._Q = np.empty((N_STATE, N_STATE))
         self._x1 = np.empty(N_STATE)
-        self._sw_held = np.zeros(4)      # the held wheel speeds' sigma, rad/s
         self._fz_static = V.normal_loads(self.vp, 0.0, 0.0, self.tu.roll_front_share)
         self._fz = self._fz_static.copy()        # the loads of the latest IMU cycle
         self._fw = np.empty((4, 2))
         self._hx = np.empty(3)
         self._H = np.empty((3, N_STATE))
+        # _imu_inputs_innovation's outputs: acc_new, lt_new, u_try, S, y, K.
+        self._imu_buf = [np.empty(2), np.empty((2, 2)), np.empty(N_INPUT), np.empty((3, 3)),
+                         np.empty(3), np.empty((N_STATE, 3))]
         self._R_imu = np.diag([self.tu.imu_accel_std ** 2, self.tu.imu_accel_std ** 2,
                                self.tu.imu_yaw_rate_std ** 2])
         # Measured sensor noise (noise.py): the noise parameters are floors.
@@ -1489,10 +1558,10 @@ class LugreEstimator:
         if slope != 0.0:
             factor = factor * (1.0 + slope / self.vp.wheel_radius * (self._fz - self._fz_static))
         self._w_factor = factor
-        frozen = self._frozen_wheels(omega)
+        n_frozen = self._frozen_wheels(omega)
         omega = omega * factor
-        if frozen.any():
-            omega = self._replace_frozen(omega, frozen)
+        if n_frozen:
+            omega = self._replace_frozen(omega, self._frozen)
         sw2 = self.noise_std['wheel'] ** 2
         self.TU[T_SW] = self.noise_std['wheel']
         gap = self._have_wheels and (t_ns - self._w_t) * 1e-9 > self.tu.reset_gap
@@ -1502,26 +1571,27 @@ class LugreEstimator:
             self._wP = np.tile(np.diag([sw2, 100.0 ** 2]), (4, 1, 1))
             self._w_eps = np.ones(4)
             self._w_t = t_ns
+            self.TU[T_SWI:T_SWI + 4] = np.sqrt(self._wP[:, 0, 0])
         else:
             dt = max((t_ns - self._w_t) * 1e-9, 0.0)
             self._w_t = t_ns
             _wheel_filter(self._w, self._wP, omega, dt, sw2,
                           self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
-                          self._w_eps)
+                          self._w_eps, self.TU, T_SWI)
         self._u[0:4] = self._w[:, 0]
         if not self._initialised:
             self._u_prev[0:4] = self._u[0:4]
-        self.TU[T_SWI:T_SWI + 4] = np.sqrt(self._wP[:, 0, 0])
 
-    def _frozen_wheels(self, omega) -> np.ndarray:
-        """Which wheels' signals are frozen: the same value, bit for bit, for
-        WHEEL_FROZEN_MESSAGES messages while at least two other wheels changed in each
-        (a CAN signal stuck at its last value; a live sensor's noise never repeats at
-        speed, and at a standstill every wheel repeats alike)."""
+    def _frozen_wheels(self, omega) -> int:
+        """How many wheels' signals are frozen (which, in ``_frozen``): the same value,
+        bit for bit, for WHEEL_FROZEN_MESSAGES messages while at least two other wheels
+        changed in each (a CAN signal stuck at its last value; a live sensor's noise
+        never repeats at speed, and at a standstill every wheel repeats alike)."""
         if self._w_raw is None:
             self._w_raw = omega.copy()
-            return np.zeros(4, dtype=bool)
-        return _count_frozen(omega, self._w_raw, self._w_same, WHEEL_FROZEN_MESSAGES)
+            return 0
+        return _count_frozen(omega, self._w_raw, self._w_same, WHEEL_FROZEN_MESSAGES,
+                             self._frozen)
 
     def _replace_frozen(self, omega, frozen) -> np.ndarray:
         """A frozen wheel's speed replaced by its axle partner's, moved to its own
@@ -1579,7 +1649,7 @@ class LugreEstimator:
             torques, wheels = self._torque, range(4)
         elif (free := self._free_axle()) >= 0:
             # Accelerating with one driven axle: the other's wheels roll free (T = 0).
-            torques = np.zeros(4)
+            torques = _ZERO_TORQUES
             wheels = (2 * free, 2 * free + 1)
             free_roll = True
         else:
@@ -1587,7 +1657,8 @@ class LugreEstimator:
         r, J = self.vp.wheel_radius, self.vp.wheel_inertia
         # Only turning wheels: on a stopped or locked wheel the brake holds with whatever
         # torque it takes, not the one it was asked for, and J w' = T - r Fx says nothing.
-        on = [i for i in wheels if abs(self._u[i]) * r > self.tu.torque_min_speed]
+        u, v_min = self._u.tolist(), self.tu.torque_min_speed
+        on = tuple([i for i in wheels if abs(u[i]) * r > v_min])
         if not on:
             return
         # The split between the wheels: the update moves their longitudinal tyre states
@@ -1612,9 +1683,9 @@ class LugreEstimator:
         wkx, wky = self._stiffness_accel()
         bx, by = self._bias_weights()
         tu = self.tu
-        status, y, S, Kg = _wheel_update(
+        status = _wheel_update(
             self.kf.x, self.kf.P, self._u, self.VP, self.TP, self.TU, self._hx, self._H,
-            self._fz, self._fw, self._w, self._wP, np.asarray(on, dtype=np.int64),
+            self._fz, self._fw, self._w, self._wP, _WHEEL_SETS[on],
             np.asarray(torques, dtype=float), J, r, tu.torque_rel_std, tu.torque_abs_std,
             tu.torque_wdot_rel, tu.torque_gate_nis, free_roll,
             _FREE_FIXED if free_roll else _TORQUE_FIXED, tu.free_roll_speed_std, _LATERAL,
@@ -1624,7 +1695,6 @@ class LugreEstimator:
         if status == 0:
             self.counters.torque_rejected_gate += 1
             return
-        self.kf.y, self.kf.S, self.kf.K = y, S, Kg
         self.counters.torque_updates += 1
 
     @property
@@ -1640,7 +1710,8 @@ class LugreEstimator:
         (driven_wheels front or rear, told or found), while the car accelerates forward
         (above FREE_ROLL_ACCEL, moving forwards: a reversing car that brakes accelerates
         forward too; always with propelled False)."""
-        if propelled and not (self._acc_f[0] > FREE_ROLL_ACCEL * V.G and self.kf.x[VX] > 0.5):
+        if propelled and not (self._acc_f.item(0) > FREE_ROLL_ACCEL * V.G and
+                              self.kf.x.item(VX) > 0.5):
             return -1
         return _FREE_AXLE.get(self.driven_wheels, -1)
 
@@ -1786,7 +1857,6 @@ class LugreEstimator:
             # are measured (a launch with the drivetrain unknown: mu +0.05 -> +0.09).
             age = min(max((t_ns - self._w_t) * 1e-9, 0.0), WHEEL_HOLD_MAX)
             rate = min(self._acc_f[0], 0.0) / self.vp.wheel_radius
-            self._u[0:4] = self._w[:, 0] + rate * age
             # held_speed_sigma: the held speed is as uncertain as its pre-filter's
             # prediction to this stamp: in steady rolling hardly more than at the
             # message, in anti-lock or traction-control cycles, where the wheel's spin
@@ -1796,11 +1866,10 @@ class LugreEstimator:
             # speeds at 50 Hz every own-tyre dry braking errs high, +0.09 to +0.29 (with
             # it +0.04 at most); over noise seeds 0-4 at 100 Hz 5 runs of 450 err high
             # (with it none). docs/estimator.md, "Other message rates".
-            if self.tu.held_speed_sigma > 0.5:
-                _held_speed_sigma(self._wP, self._w_eps, age,
-                                  self.tu.wheel_jerk_steady_std ** 2,
-                                  self.tu.wheel_jerk_std ** 2, self._sw_held)
-                self.TU[T_SWI:T_SWI + 4] = self._sw_held
+            tu = self.tu
+            _hold_wheels(self._u, self._w, rate * age, self._wP, self._w_eps, age,
+                         tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, self.TU,
+                         T_SWI, tu.held_speed_sigma > 0.5)
         if self.spin_table is not None:
             self._camber_spins()
         # The state's step (clamped to its ranges), P = F P F^T + Q with theta's variance
@@ -1814,7 +1883,6 @@ class LugreEstimator:
             self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
         kf.x, kf.P = x1, P
         self._t_ns = t_ns
-        self._u_prev[:] = self._u
 
     def _camber_spins(self) -> None:
         """romano2023: each wheel's camber spin (1 - eps) sin(lean) / r, 1/m, with the lean
@@ -1886,11 +1954,13 @@ class LugreEstimator:
                                   0.0]])
         share = self.tu.load_transfer_lag_share
         H, hx = self._H, self._hx
-        acc_new, lt_new, u_try, S, y, Kg, nis = _imu_inputs_innovation(
+        # Its outputs go to buffers (a fresh gain each cycle: _update scales it in place).
+        acc_new, lt_new, u_try, S, y, Kg = self._imu_buf
+        nis = _imu_inputs_innovation(
             kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
             2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
-            H, self._fz, self._fw)
+            H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg)
         self.last_nis = nis
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
@@ -1921,11 +1991,10 @@ class LugreEstimator:
                 return self.estimate(t_ns)
         else:
             self._gated_since = None
-            self._acc_f[:] = acc_new
-            self._lt = lt_new
-            self._u[5:7] = u_try[5:7]
-            self._u_prev[5:7] = u_try[5:7]
-            self._u[7:9] = self._u_prev[7:9] = (ax, ay)    # the next interval holds it
+            _imu_accept(self._acc_f, acc_new, self._u, self._u_prev, u_try, ax, ay)
+            # The lag's new state is the buffer just written; the old one becomes the
+            # next cycle's buffer.
+            self._lt, self._imu_buf[1] = lt_new, self._lt
             self._update(y, H, S, self._R_imu, *self._gain_weights(), Kg)
             if self._bias_from_wheels:
                 self._wheel_bias_update(ax)
@@ -2178,8 +2247,9 @@ class LugreEstimator:
     def _stiffness_accel(self):
         """The stiffness scales' weights from the force in each direction alone (0 to 1)."""
         lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
-        wx = (abs(self._acc_f[0]) / V.G - lo) / (hi - lo)
-        wy = (abs(self._acc_f[1]) / V.G - lo) / (hi - lo)
+        a_x, a_y = self._acc_f.tolist()
+        wx = (abs(a_x) / V.G - lo) / (hi - lo)
+        wy = (abs(a_y) / V.G - lo) / (hi - lo)
         return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
 
     def _vx_weight(self) -> float:
@@ -2199,8 +2269,9 @@ class LugreEstimator:
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
         w = min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
         turn = self.tu.vx_trust_turn_accel * V.G
-        if turn > 0.0 and self._acc_f[0] < -0.1 * V.G:
-            w *= min(max(2.0 * (turn - abs(self._acc_f[1])) / turn, 0.0), 1.0)
+        a_x, a_y = self._acc_f.tolist()
+        if turn > 0.0 and a_x < -0.1 * V.G:
+            w *= min(max(2.0 * (turn - abs(a_y)) / turn, 0.0), 1.0)
         return w
 
     def _free_roll_measured(self) -> bool:
@@ -2243,8 +2314,9 @@ class LugreEstimator:
         updates at a time, each of which had the bias take the model's error at the limit
         in full (from 0.05 to 0.56 m/s^2 in 2.5 s, truth 0.12; mu followed it down, 0.32
         -> 0.21, truth 0.33, the truth within 2 sigma 63 % of the time; now 100 %)."""
-        wx = 1.0 - (abs(self._acc_f[0]) / V.G - 0.1) / 0.2
-        wy = 1.0 - (abs(self._acc_f[1]) / V.G - 0.1) / 0.2
+        a_x, a_y = self._acc_f.tolist()
+        wx = 1.0 - (abs(a_x) / V.G - 0.1) / 0.2
+        wy = 1.0 - (abs(a_y) / V.G - 0.1) / 0.2
         lo, hi = self.tu.bias_trust_util_on, self.tu.bias_trust_util_off
         wu = min(max((hi - self._util_hold) / (hi - lo), 0.0), 1.0)
         return min(max(wx, 0.0), 1.0) * wu, min(max(wy, 0.0), 1.0) * wu
@@ -2302,7 +2374,7 @@ class LugreEstimator:
         """What the car uses: the road's peak friction is at least |a| / g over the car
         (the filtered, bias-corrected specific force, less mu_bound_margin for its noise),
         since no wheel's |F| / Fz exceeds it."""
-        return math.hypot(self._acc_f[0], self._acc_f[1]) / V.G - self.tu.mu_bound_margin
+        return math.hypot(*self._acc_f.tolist()) / V.G - self.tu.mu_bound_margin
 
     @property
     def radius_load_slope(self) -> float:
@@ -2533,10 +2605,10 @@ class LugreEstimator:
         rec_on, rec_dt, rec_ax = self._reconcile_inputs(t_ns)
         split_on, k_slip = self._split_inputs(free)
         s2, prior, p2 = self._split_work
-        (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util,
-         theta_sigma, self._mu_mean) = _publish(
+        (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util, theta_sigma,
+         self._mu_mean, vx, vy, r, theta, cov) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
-            self._zh, float(kf.P[TH, TH]), rec_on, rec_dt, rec_ax, self._rec_f,
+            self._zh, kf.P, rec_on, rec_dt, rec_ax, self._rec_f,
             self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
             k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
             tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
@@ -2545,6 +2617,5 @@ class LugreEstimator:
             else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
             tu.theta_max, PAST_PEAK_SIGMA * self._p_theta)
-        cov = kf.P[VX:R + 1, VX:R + 1].copy()
-        return Estimate(t_ns, fx, fy, fz, mz, float(x[VX]), float(x[VY]), float(x[R]), cov,
-                        mu, mu_sigma, util, float(x[TH]), theta_sigma, self.last_nis)
+        return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
+                        theta_sigma, self.last_nis)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 #: median |x| / sigma of a zero-mean normal distribution
 _MAD = 0.6744897501960817
@@ -30,7 +30,7 @@ _D3 = math.sqrt(20.0)
 _HN, _K, _N, _SIGMA = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@kernel
 def _add(buf, hist, state, y, refresh):
     """Append one sample: hist holds the last three (oldest first), state the counters."""
     ch = y.size

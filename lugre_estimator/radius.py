@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 from . import vehicle as V
 
@@ -70,7 +70,7 @@ COMMON_SLIP_STD = 0.002
 COMMON_FLOOR_STD = 0.0005
 
 
-@njit(cache=True)
+@kernel
 def _set_scales(st, scale):
     """Spin scales r_i / r nominal: each axle's left/right ratio split geometrically
     about the axle's radius, the axles' ratio split about the common radius (from a
@@ -81,7 +81,7 @@ def _set_scales(st, scale):
         scale[2 * a + 1] = math.exp(axle - 0.5 * st[_LR + a])
 
 
-@njit(cache=True)
+@kernel
 def _lr_update(st, scale, dt, omega, v, tau, limit):
     """Left against right (see RadiusCalibration.update)."""
     if not dt > 0.0:
@@ -107,7 +107,7 @@ def _lr_update(st, scale, dt, omega, v, tau, limit):
     return changed
 
 
-@njit(cache=True)
+@kernel
 def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit, free_axle):
     """Front against rear (see RadiusCalibration.axle_update)."""
     if not dt > 0.0 or min(c0, c1) <= 0.0:
@@ -132,7 +132,7 @@ def _fr_update(st, scale, dt, fx0, fx1, fz0, fz1, c0, c1, eps, limit, free_axle)
     return True
 
 
-@njit(cache=True)
+@kernel
 def centre_speeds(x, u, VP):
     """The four wheel centres' speeds along their headings, m/s, from the body state x
     (vx, vy, r) and the road-wheel angle u[4] (front wheels)."""
@@ -142,7 +142,7 @@ def centre_speeds(x, u, VP):
     return v
 
 
-@njit(cache=True)
+@kernel
 def _rescale_spins(w, u, u_prev, old, scale):
     """The wheels' pre-filter states w (spin, rate) and held spins u, u_prev moved from
     the spin scales ``old`` to ``scale``: a change of scale is no change of slip."""
@@ -154,7 +154,7 @@ def _rescale_spins(w, u, u_prev, old, scale):
         u_prev[i] *= k
 
 
-@njit(cache=True)
+@kernel
 def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_prev):
     """The common radius from a ground speed (see RadiusCalibration.common_update)."""
     d = 0.0
@@ -179,7 +179,7 @@ def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_
     return True
 
 
-@njit(cache=True)
+@kernel
 def _slope_update(st, omega, v, fz, fx0, fx1, radius):
     """Radius against load (see RadiusCalibration.slope_update)."""
     took = False
@@ -202,7 +202,7 @@ def _slope_update(st, omega, v, fz, fx0, fx1, radius):
     return took
 
 
-@njit(cache=True)
+@kernel
 def _calm_step(st, scale, dt, x, u, u_prev, w, VP, fw, fz, tau, limit, eps, stiffness,
                free_axle):
     """One calm IMU cycle of the estimator: the wheel centres' speeds from the body state

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ._jit import kernel
 
 from .params import VehicleParams
 
@@ -48,7 +48,7 @@ def pack(vp: VehicleParams, roll_front_share: float = 0.55, drag_coef: float = 0
     return out
 
 
-@njit(cache=True)
+@kernel
 def k_wheel_xy(i, VP):
     """Position (x_i, y_i) of wheel i relative to the CG, m."""
     if i == 0:
@@ -60,7 +60,7 @@ def k_wheel_xy(i, VP):
     return -VP[B], -VP[TR] / 2
 
 
-@njit(cache=True)
+@kernel
 def k_wheel_velocity(vx, vy, r, delta_i, i, VP):
     """Velocity of wheel i's contact point in its own frame (v_wx along its heading), m/s."""
     x, y = k_wheel_xy(i, VP)
@@ -70,7 +70,7 @@ def k_wheel_velocity(vx, vy, r, delta_i, i, VP):
     return vxi * c + vyi * s, -vxi * s + vyi * c
 
 
-@njit(cache=True)
+@kernel
 def k_relative_velocity(vx, vy, r, delta_i, omega, i, VP):
     """(v_rx, v_ry, |omega r|) of the tyre model, eq. (28), for wheel i, m/s."""
     vwx, vwy = k_wheel_velocity(vx, vy, r, delta_i, i, VP)
@@ -78,7 +78,7 @@ def k_relative_velocity(vx, vy, r, delta_i, omega, i, VP):
     return wr - vwx, -vwy, abs(wr)
 
 
-@njit(cache=True)
+@kernel
 def k_normal_loads(ax, ay, VP, out):
     """Quasi-static normal loads (N) from the specific forces ax, ay (m/s^2).
 

@@ -912,17 +912,20 @@ def test_wheel_prefilter_averages_noise_and_follows_a_stop():
     w[:, 0] = 60.0
     P = np.tile(np.diag([tu.wheel_speed_std ** 2, 1.0]), (4, 1, 1))
     eps = np.ones(4)
+    sig = np.zeros(6)                  # the posterior sigmas land in sig[2:6]
     out = []
     for k in range(600):
         ekf._wheel_filter(w, P, 60.0 + rng.normal(0, 0.04, 4), 0.01, tu.wheel_speed_std ** 2,
-                          tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps)
+                          tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps, sig, 2)
         out.append(w[:, 0].copy())
     assert np.std(np.array(out)[200:]) < 0.01
+    np.testing.assert_allclose(sig[2:], np.sqrt(P[:, 0, 0]), rtol=1e-12)
+    assert sig[0] == sig[1] == 0.0
     truth = 60.0
     for k in range(6):
         truth -= 500 * 0.01
         ekf._wheel_filter(w, P, np.full(4, truth), 0.01, tu.wheel_speed_std ** 2,
-                          tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps)
+                          tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, eps, sig, 2)
     assert np.all(np.abs(w[:, 0] - truth) < 0.5)         # the steady filter alone: > 10
 
 
@@ -954,6 +957,8 @@ def test_update_kernels_match_the_dense_formulas():
         A = rng.normal(size=(n, n)) * np.logspace(-4, 0, n)     # states of mixed scales
         P = A @ A.T + 1e-12 * np.eye(n)
         H = rng.normal(size=(m, n))
+        if m > 2:
+            H[:, 5:9] = 0.0                 # the Joseph step skips H's zeros
         rd = rng.uniform(0.1, 2.0, m)
         y = rng.normal(size=m)
         S, nis, K = ekf._innovation_gain(P, H, rd, y)
