@@ -46,15 +46,15 @@ def _per_wheel(msg, values, what: str, limit: float, label: str) -> np.ndarray:
         raise Rejected(f'{what}_shorter_than_name', f'{len(values)} {what}, {len(names)} names')
     if len(set(names)) != len(names):
         raise Rejected('duplicate_name')
-    out = np.empty(4)
-    for i, n in enumerate(WHEEL_NAMES):
+    out = []
+    for n in WHEEL_NAMES:
         if n not in names:
             raise Rejected('missing_wheel', n)
-        out[i] = float(values[names.index(n)])
+        out.append(float(values[names.index(n)]))
     _finite(*out)
-    if np.any(np.abs(out) > limit):
+    if max(abs(v) for v in out) > limit:
         raise Rejected('out_of_range', label)
-    return out
+    return np.array(out)
 
 
 def wheel_speeds(msg, max_speed: float = 400.0) -> np.ndarray:
@@ -156,15 +156,16 @@ def friction(ns: int, mu: float, sigma: float, utilisation: float, frame='base_l
 def velocity_out(ns: int, vx, vy, r, cov3, frame='base_link', unknown_var=1e6) -> dict:
     """geometry_msgs/TwistWithCovarianceStamped; unestimated components get a large
     (finite) variance."""
-    cov = np.zeros((6, 6))
-    np.fill_diagonal(cov, unknown_var)
-    idx = [0, 1, 5]
-    for a, i in enumerate(idx):
-        for b, j in enumerate(idx):
-            cov[i, j] = cov3[a][b]
+    cov = [0.0] * 36
+    for i in range(6):
+        cov[7 * i] = float(unknown_var)
+    c3 = np.asarray(cov3, dtype=float).tolist()
+    for a, i in enumerate((0, 1, 5)):
+        for b, j in enumerate((0, 1, 5)):
+            cov[6 * i + j] = c3[a][b]
     return {'header': _header(ns, frame),
             'twist': {'twist': {'linear': _v3(vx, vy, 0.0), 'angular': _v3(0.0, 0.0, r)},
-                      'covariance': [float(c) for c in cov.reshape(-1)]}}
+                      'covariance': cov}}
 
 
 def diagnostics(ns: int, statuses) -> dict:
