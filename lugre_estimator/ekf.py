@@ -1445,7 +1445,8 @@ class LugreEstimator:
         #: spin model and its load dependence, nor how it follows the road and the speed:
         #: they do not make the curves' shape the car's).
         other = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber',
-                 'stribeck_road_scaling', 'stribeck_reference_speed', 'load_sensitivity',
+                 'stribeck_road_scaling', 'stribeck_reference_speed',
+                 'stribeck_reference_above', 'load_sensitivity',
                  'stiffness_load_sensitivity_x', 'stiffness_load_sensitivity_y',
                  'stiffness_reference_load', 'radius_load_slope')
         self.generic_tyre = dataclasses.replace(

@@ -829,6 +829,18 @@ def test_sigma_carries_the_shape_of_a_generic_tyre():
     assert est.generic_tyre is False and scenario('brake_wet')[1].generic_tyre is True
 
 
+def test_table_2_with_another_speed_or_road_rule_is_still_generic():
+    """How the curve follows the speed and the road (the stribeck_* rules) does not make
+    Table 2's numbers the car's own tyre: still generic, with its shape's sigma. Any
+    fitted number does."""
+    for rules in ({}, dict(stribeck_reference_speed=16.67), dict(
+            stribeck_reference_speed=16.67, stribeck_reference_above=1.0,
+            stribeck_road_scaling=1.0)):
+        assert ekf.LugreEstimator(tyre=TyreParams(**rules)).generic_tyre, rules
+    assert not ekf.LugreEstimator(tyre=TyreParams(
+        stribeck_reference_above=1.0, mu_k_x=TyreParams().mu_k_x * 1.05)).generic_tyre
+
+
 @pytest.mark.parametrize('slope, honest',
                          [(FilterTuning().shape_uncertainty_generic_slope, True), (0.0, False)],
                          ids=['default', 'control'])
