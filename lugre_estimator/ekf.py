@@ -2609,7 +2609,7 @@ class LugreEstimator:
         (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util, theta_sigma,
          self._mu_mean, vx, vy, r, theta, cov) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
-            self._zh, kf.P, rec_on, rec_dt, rec_ax, self._rec_f,
+            self._zh, np.ascontiguousarray(kf.P), rec_on, rec_dt, rec_ax, self._rec_f,
             self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
             k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
             tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
