@@ -357,8 +357,10 @@ lugre_estimator:
       shape_uncertainty_limit: 0.045
       # Relative uncertainty of the peak friction left at the limit when the tyre block is
       # Table 2's generic defaults: a peak inferred from forces below it depends on the
-      # shape assumed (up to about 0.2 mu for passenger tyres). -.
-      shape_uncertainty_generic: 0.12
+      # shape assumed (up to about 0.2 mu for passenger tyres). 0.16 keeps such an error
+      # within 2 sigma of the published mu: that mean is 0.8 of the truth, and the published
+      # lower quantile sits 0.43 sigma below it, so 0.2 <= (2 - 0.43) 0.16 0.8. -.
+      shape_uncertainty_generic: 0.16
       # With Table 2's generic tyre, the shape's relative uncertainty of the peak grows by
       # this times (1 - utilisation) (added in quadrature to the floor above), and comes in
       # the share of theta's prior variance that the forces removed (none while theta is at

@@ -578,11 +578,15 @@ class FilterTuning:
                                         'at the limit when the tyre block is the car\'s own '
                                         '(e.g. from lugre-fit): the fitted curve is not the '
                                         'tyre. -.', 0.0)
-    shape_uncertainty_generic: float = _f(0.12, 'Relative uncertainty of the peak friction '
+    shape_uncertainty_generic: float = _f(0.16, 'Relative uncertainty of the peak friction '
                                           'left at the limit when the tyre block is Table 2\'s '
                                           'generic defaults: a peak inferred from forces below '
                                           'it depends on the shape assumed (up to about 0.2 mu '
-                                          'for passenger tyres). -.', 0.0)
+                                          'for passenger tyres). 0.16 keeps such an error '
+                                          'within 2 sigma of the published mu: that mean is '
+                                          '0.8 of the truth, and the published lower quantile '
+                                          'sits 0.43 sigma below it, so 0.2 <= (2 - 0.43) '
+                                          '0.16 0.8. -.', 0.0)
     shape_uncertainty_generic_slope: float = _f(0.7, 'With Table 2\'s generic tyre, the '
                                                 'shape\'s relative uncertainty of the peak '
                                                 'grows by this times (1 - utilisation) '

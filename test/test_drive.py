@@ -446,14 +446,16 @@ def test_a_theta_told_past_the_generic_peak_is_honest(car, monkeypatch):
     widens sigma (PAST_PEAK_SIGMA), and the truth is within 2 sigma at least 90 % of the
     time, as issue 3 asks (1.00 for both; 0.91 and 1.00 on the filter before session 17,
     whose control without it gives 0.54 and 0.69; with the held wheel speeds' sigma the
-    control gives 0.59 and 0.97)."""
+    control gives 0.59 and 0.97). The control runs with the shape floor of that filter
+    (shape_uncertainty_generic 0.12): session 19's 0.16 alone covers the PAC2002 car
+    (0.998 without the mechanism), the sport car not."""
     if car == 'pac2002':
         truth = sim.tir_car(os.path.join(os.path.dirname(__file__), 'data',
                                          'pac2002_225_45R17.tir'))
     else:
         truth = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE, drive_front=False)
     run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=truth)
-    before = FilterTuning(**BEFORE_HELD_SIGMA)
+    before = FilterTuning(**BEFORE_HELD_SIGMA, shape_uncertainty_generic=0.12)
     cover = score(run, run_estimator(run)[1])['mu_cover']
     cover_before = score(run, run_estimator(run, tuning=before)[1])['mu_cover']
     monkeypatch.setattr(ekf, 'PAST_PEAK_SIGMA', 0.0)

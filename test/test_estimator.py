@@ -618,27 +618,32 @@ def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():
     assert errs[0] <= 0.05 and errs[1] <= 0.05 and errs[2] > 0.06, errs
 
 
-@pytest.mark.parametrize('peak_at_kx', [True, False], ids=['peak_at_kx', 'control'])
-def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(peak_at_kx, monkeypatch):
+def test_a_soft_tyre_s_peak_is_taken_at_its_learned_stiffness(monkeypatch):
     """A soft touring tyre (slip stiffness 17 against Table 2's 31, its peak at 15 %
     slip) braked hard on a dry road, Table 2 in the estimator: k_x is learned at about
     0.5 in the linear range, and the model's peak at that stiffness is 10 % below its
     peak at k_x = 1 (Stribeck). Taken at k_x, mu errs at most +0.05 while the tyres work
-    hard (-0.026); taken at k_x = 1 (the control) beyond issue 3's +0.05: +0.063 (+0.11
-    before the held wheel speeds' sigma, session 17)."""
-    if not peak_at_kx:
-        monkeypatch.setattr(ekf.LugreEstimator, '_peak_kx', lambda self: 1.0)
+    hard (-0.042); taken at k_x = 1 (the control) it reads at least 0.05 higher (+0.044:
+    0.086 higher; +0.063 with session 18's shape floor of 0.12, +0.11 before the held
+    wheel speeds' sigma of session 17)."""
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
     run = sim.simulate(sim.scenarios()['brake_dry'], car=car)
-    est, ests, _ = run_estimator(run)
-    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
-    tr = run.truth_at(st)
-    idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)
-    mu_t = run.mu_peak[idx]
-    hard = _util_true(tr, mu_t) > 0.5
-    assert est.kf.x[ekf.KX] < 0.7
-    err = np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
-    assert (err <= 0.05) if peak_at_kx else (err > 0.05)
+
+    def median_error():
+        est, ests, _ = run_estimator(run)
+        st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+        tr = run.truth_at(st)
+        idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0,
+                      None)
+        mu_t = run.mu_peak[idx]
+        hard = _util_true(tr, mu_t) > 0.5
+        assert est.kf.x[ekf.KX] < 0.7
+        return np.median((np.array([e.mu for e in ests]) - mu_t)[hard])
+
+    err = median_error()
+    monkeypatch.setattr(ekf.LugreEstimator, '_peak_kx', lambda self: 1.0)
+    err_ctl = median_error()
+    assert err <= 0.05 and err_ctl - err >= 0.05, (err, err_ctl)
 
 
 def test_a_soft_tyre_s_slow_launch_at_its_limit_teaches_theta():
@@ -819,9 +824,11 @@ def test_vx_holds_through_hard_braking_and_wheel_spin(name):
 
 
 def test_sigma_carries_the_shape_of_a_generic_tyre():
-    """At the limit sigma keeps a floor for the shape of the tyre curve: 12 % of mu with
-    Table 2's generic defaults, 4 % with the car's own fitted tyre."""
-    for own, floor in ((False, 0.12), (True, 0.04)):
+    """At the limit sigma keeps a floor for the shape of the tyre curve: 16 % of mu with
+    Table 2's generic defaults, 4.5 % with the car's own fitted tyre."""
+    tu = FilterTuning()
+    for own, floor in ((False, tu.shape_uncertainty_generic),
+                       (True, tu.shape_uncertainty_limit)):
         run, est, ests, t, tr, mu_t = scenario('brake_wet', own)
         mu = np.array([e.mu for e in ests])
         sg = np.array([e.mu_sigma for e in ests])
