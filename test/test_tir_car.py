@@ -153,3 +153,18 @@ def test_the_wheels_keep_vx_right_through_a_braking():
                                    tuning=FilterTuning(accel_bias_from_wheels=0.0))[1])
     assert on['vx_err'] < 0.03 and on['vx_err'] < 0.5 * off['vx_err'], (on, off)
     assert np.max(on['fx_err']) < 0.02 and np.max(off['fx_err']) > 0.022, (on, off)
+
+
+def test_a_grippy_tyre_s_peak_read_on_table_2_stays_within_two_sigma():
+    """The PAC2002 file's grip is 1.26 on the dry road. Braking in a turn on Table 2's
+    defaults, the car uses 0.68 of it, which Table 2's curve reads as 0.9-1.0 of its own
+    peak: mu comes out 0.39 low, a shape error (issue 3: up to about 0.2 mu from shape
+    alone, more for a tyre this far from Table 2). The generic shape floor keeps the
+    truth within 2 sigma at least 90 % of the time (1.00), erring low; at session 18's
+    0.12 (the control) 0.785 on this noise seed."""
+    path = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
+    run = sim.simulate(sim.scenarios()['brake_in_turn'], car=sim.tir_car(path), seed=1)
+    s = score(run, run_estimator(run)[1])
+    ctl = score(run, run_estimator(run, tuning=FilterTuning(shape_uncertainty_generic=0.12))[1])
+    assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] < -0.2, s['mu_cover']
+    assert ctl['mu_cover'] < 0.9, ctl['mu_cover']
