@@ -75,6 +75,7 @@ T_SWI = 13          # T_SWI + i: sigma of wheel i's held pre-filtered speed, rad
 T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerometer
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
+T_GVY = 22          # theta_slip_angle_margin times sigma(vy), m/s (set before each predict)
 # The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
 # of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
 E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
@@ -150,7 +151,7 @@ def _pack_tuning(t: FilterTuning):
                      t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
-                    + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99)])
+                    + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0])
 
 
 def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
@@ -416,19 +417,31 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     rate at the front wheels), so with romano2023 the tyre states depend on r directly.
     Returns the force-weighted elasticity of the tyre forces' steady state with respect
     to theta, sum |theta dF_i/dtheta| / sum |F_i|: near 0 in the linear range of the
-    tyres, near 1 at their limit. It measures how much the data can say about theta. And
-    the longitudinal forces' part of it (the same sum over their dFx_i only, over the
-    same denominator).
+    tyres, near 1 at their limit. It measures how much the data can say about theta. Its
+    lateral forces' part is the smaller of the one at the estimate and the one at the
+    slip angles TU[T_GVY] (theta_slip_angle_margin sigma(vy)) smaller, towards no
+    lateral slip but not past it: a steady turn does not pin vy, and an elasticity read
+    at a vy that has wandered to larger slip angles would open theta's gate, and with a
+    lower theta the model would sit nearer its limit still. And the longitudinal
+    forces' part of it (the same sum over their dFx_i only, over the same denominator).
     """
-    e_num = 0.0
     e_den = 1e-9
-    ex_num = 0.0                   # the longitudinal forces' part of e_num
+    ex_num = 0.0                   # the longitudinal forces' part of the numerator
+    ey_num = 0.0                   # the lateral forces' part, at the estimate
+    eys_num = 0.0                  # and at the shifted vy
     kxs, kys = x[14], x[15]
     TPn = TP
     ek = 1e-5
     V.k_normal_loads(u1[5], u1[6], VP, fz)
     vx, vy, r, th = x[0], x[1], x[2], x[11]
     m = VP[V.M]
+    # The shift of vy that makes the wheels' mean lateral slip velocity smaller by up to
+    # TU[T_GVY] (dv_ry / dvy = -cos(delta), about -1).
+    mvy = 0.0
+    for i in range(4):
+        mvy += 0.25 * V.k_relative_velocity(vx, vy, r, u1[4] if i < 2 else 0.0, u1[i], i,
+                                            VP)[1]
+    dvy = math.copysign(min(TU[T_GVY], abs(mvy)), mvy)
     nsub = int(TU[T_NSUB])
     F[:, :] = 0.0
     Q[:, :] = 0.0
@@ -476,6 +489,11 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
              gcy, dlt) = K.step_jacobian(zx, zy, vrx1, vry1, wr1, dt, thi, TP)
             dzy_zx = dzx_zy = 0.0
             dzx_th, dzy_th = lf * gcx * dlt / thi, lf * gcy * dlt / thi
+            dzy_th_s, dzy_zy_s = dzy_th, dzy_zy
+            if dvy != 0.0:
+                sj = K.step_jacobian(zx, zy, vrx1 - math.sin(d1) * dvy,
+                                     vry1 - math.cos(d1) * dvy, wr1, dt, thi, TP)
+                dzy_th_s, dzy_zy_s = lf * sj[7] * sj[8] / thi, sj[1]
             dzx_kx, dzy_kx = gcx / kxs, 0.0
             dzx_ky, dzy_ky = 0.0, gcy / kys
         else:
@@ -495,12 +513,20 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dzx_vy, dzy_vy = (a[0] - b[0]) / ev, (a[1] - b[1]) / ev
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
             dzx_th, dzy_th = lf * (a[0] - b[0]) / et, lf * (a[1] - b[1]) / et
+            dzy_th_s, dzy_zy_s = dzy_th, -1.0      # -1: the relaxation at the estimate
+            if dvy != 0.0:
+                vxs, vys = vrx1 - math.sin(d1) * dvy, vry1 - math.cos(d1) * dvy
+                bs = SK.step(zx, zy, vxs, vys, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
+                a = SK.step(zx, zy, vxs, vys, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
+                dzy_th_s = lf * (a[1] - bs[1]) / et
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPxp, SA, TN, TD, pg, yw)
             dzx_kx, dzy_kx = (a[0] - b[0]) / ek, (a[1] - b[1]) / ek
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TPyp, SA, TN, TD, pg, yw)
             dzx_ky, dzy_ky = (a[0] - b[0]) / ek, (a[1] - b[1]) / ek
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw + ev)
             dzx_r, dzy_r = (a[0] - b[0]) / ev, (a[1] - b[1]) / ev
+            if dzy_zy_s < 0.0:
+                dzy_zy_s = dzy_zy
         F[3 + i, 14], F[3 + i, 15] = dzx_kx, dzx_ky
         F[7 + i, 14], F[7 + i, 15] = dzy_kx, dzy_ky
         # Kinematics: d(v_rx, v_ry)/d(vx, vy, r) and /d(delta).
@@ -530,7 +556,10 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         rx = max(1.0 - dzx_zx, ELAST_RELAX_MIN)
         ry = max(1.0 - dzy_zy, ELAST_RELAX_MIN)
         e_thx = abs(th * kx * dzx_th) / rx
-        e_th = e_thx + abs(th * ky * dzy_th) / ry
+        e_thy = abs(th * ky * dzy_th) / ry
+        e_th = e_thx + e_thy
+        ey_num += e_thy
+        eys_num += abs(th * ky * dzy_th_s) / max(1.0 - dzy_zy_s, ELAST_RELAX_MIN)
         e_f = abs(kx * zx1) + abs(ky * zy1)
         e_i, e_off = min(e_th / max(e_f, 1e-9), 1.0), TU[T_EOFF]
         qlim = 1.0 + TU[T_QLIM] * max(e_i - e_off, 0.0) / (1.0 - e_off)
@@ -560,7 +589,6 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         # dz1/dtheta is that share of it (0.4 in a wet launch at 3 m/s on a soft tyre at
         # 200 Hz, which kept theta from learning at the limit for 2.6 s, and would change
         # with the IMU rate).
-        e_num += e_th
         e_den += e_f
         ex_num += e_thx
         for col in range(17):
@@ -618,7 +646,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     Q[14, 14] += TU[T_QK] * dt
     Q[15, 15] += TU[T_QK] * dt
     Q[16, 16] += TU[T_QBR] * dt
-    return e_num / e_den, ex_num / e_den
+    return (ex_num + min(ey_num, eys_num)) / e_den, ex_num / e_den
 
 
 @kernel
@@ -1873,6 +1901,8 @@ class LugreEstimator:
         # capped at its prior (its random walk never makes it less known than at the
         # start), symmetrised, and the aligning-moment states' open-loop step with the
         # same exact tyre step: one compiled call.
+        # theta's gate reads the lateral forces at slip angles this much smaller too.
+        self.TU[T_GVY] = self.tu.theta_slip_angle_margin * math.sqrt(max(kf.P[VY, VY], 0.0))
         x1, P, self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
             self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,

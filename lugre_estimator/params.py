@@ -484,6 +484,16 @@ class FilterTuning:
                                      'the limit) the data do not move theta.', 0.0)
     theta_elasticity_on: float = _f(0.8, '[ADVANCED] Above this elasticity theta takes its '
                                     'full Kalman gain.', 0.0, lo_open=True)
+    theta_slip_angle_margin: float = _f(1.0, '[ADVANCED] theta\'s gate reads the lateral '
+                                        'forces\' elasticity at the slip angles this many '
+                                        'sigma of vy smaller as well (towards no lateral '
+                                        'slip, not past it), and takes the smaller: a steady '
+                                        'turn does not pin vy, and one that had wandered to '
+                                        'larger slip angles opened the gate, a lower theta '
+                                        'then put the model nearer its limit still (a 0.2 '
+                                        'm/s^2 IMU\'s step steers: theta 0.90 -> 0.69, '
+                                        'coverage 0.72; docs/estimator.md). 0: at the '
+                                        'estimate alone.', 0.0)
     theta_elasticity_off_fitted: float = _f(0.3, '[ADVANCED] With a fitted tyre (parameters '
                                             'other than Table 2\'s), theta also learns '
                                             'from the longitudinal forces\' part of the '

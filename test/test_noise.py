@@ -49,17 +49,28 @@ def test_the_simulators_noise_is_measured_and_the_floors_hold():
 
 
 def test_a_noisier_imu_than_configured_keeps_mu_honest():
-    """An IMU with 0.2 m/s^2 of noise (the parameter says 0.12): with the noise measured
-    the filter uses 0.2 and mu stays honest in the step steer; with the parameter as
-    given, theta is pulled confidently low (truth within 2 sigma 34 % of the time)."""
+    """An IMU with 0.2 m/s^2 of noise (the parameter says 0.12) in the step steer: with
+    the noise measured the filter uses 0.2 and mu stays honest; with the parameter as
+    given and theta's gate read at the estimated slip angles alone, theta is pulled
+    confidently low (truth within 2 sigma 34 % of the time). Each of the two keeps it
+    honest by itself: the noise measured, or the gate also read at slip angles one
+    sigma(vy) smaller (theta_slip_angle_margin)."""
+    import dataclasses
     noise = dict(wheel=0.04, steer=0.0008, acc=0.2, gyro=0.0015, jitter=0.8e-3)
     run = sim.simulate(sim.scenarios()['step_steer'], noise=noise)
-    est, ests, _ = run_estimator(run)
-    blind, bests, _ = run_estimator(run, tuning=FilterTuning(measure_sensor_noise=0.0))
+
+    def cover(**tuning):
+        est, ests, _ = run_estimator(run, tuning=dataclasses.replace(FilterTuning(), **tuning))
+        return est, score(run, ests)['mu_cover']
+
+    est, default = cover()
+    blind, neither = cover(measure_sensor_noise=0.0, theta_slip_angle_margin=0.0)
     assert est.noise_std['accel'] == pytest.approx(0.2, rel=0.1)
     assert blind.noise_std['accel'] == 0.12
-    assert score(run, ests)['mu_cover'] >= 0.9
-    assert score(run, bests)['mu_cover'] < 0.6
+    assert default >= 0.9
+    assert neither < 0.6
+    assert cover(theta_slip_angle_margin=0.0)[1] >= 0.9
+    assert cover(measure_sensor_noise=0.0)[1] >= 0.9
 
 
 def test_the_noise_in_use_is_on_diagnostics():
@@ -70,3 +81,27 @@ def test_the_noise_in_use_is_on_diagnostics():
     filt = filter_diagnostics(sim.simulate(sim.scenarios()['cruise'], noise=noise))
     assert float(filt['noise_wheel']) == pytest.approx(0.15, rel=0.12)
     assert float(filt['noise_accel']) == FilterTuning().imu_accel_std
+
+
+def test_a_steady_turn_s_wandering_vy_does_not_open_theta_s_gate():
+    """A 0.2 m/s^2 IMU (the parameter says 0.12; the filter measures it) in the MF 6.1
+    car's step steer, estimator on Table 2 (seed 1). A steady turn does not pin vy: its
+    sigma grows from 0.04 to 0.3 m/s, and the estimate wanders to larger slip angles
+    (-0.50 m/s true, -0.90 estimated). Read there, the lateral forces' elasticity in
+    theta crossed the gate's 0.5, theta fell, which put the model nearer its limit
+    still: theta 0.90 -> 0.69 in 0.5 s with mu's sigma halved, the truth 3.5 sigma away
+    (coverage 0.72 with theta_slip_angle_margin 0). Read also at slip angles one
+    sigma(vy) smaller, the gate stays shut and mu's prior stands."""
+    import dataclasses
+    import os
+    tir = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
+    noise = dict(wheel=0.04, steer=0.0008, acc=0.2, gyro=0.0015, jitter=0.8e-3)
+    run = sim.simulate(sim.scenarios()['step_steer'], None, sim.tir_car(tir), seed=1,
+                       noise=noise)
+    _, ests, _ = run_estimator(run)
+    _, bests, _ = run_estimator(run, tuning=dataclasses.replace(
+        FilterTuning(), theta_slip_angle_margin=0.0))
+    assert score(run, ests)['mu_cover'] >= 0.9
+    assert score(run, bests)['mu_cover'] < 0.8
+    # The control's theta ran away; the default's stayed near its prior (0.9).
+    assert min(e.theta for e in bests) < 0.75 < min(e.theta for e in ests)

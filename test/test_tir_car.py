@@ -161,10 +161,13 @@ def test_a_grippy_tyre_s_peak_read_on_table_2_stays_within_two_sigma():
     peak: mu comes out 0.39 low, a shape error (issue 3: up to about 0.2 mu from shape
     alone, more for a tyre this far from Table 2). The generic shape floor keeps the
     truth within 2 sigma at least 90 % of the time (1.00), erring low; at session 18's
-    0.12 (the control) 0.785 on this noise seed."""
+    0.12 (the control) 0.785 on this noise seed. The control also reads theta's gate at
+    the estimated slip angles alone, as session 18 did: the margin of one sigma(vy)
+    keeps theta a little less learned in the turn, which alone gives 0.93."""
     path = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
     run = sim.simulate(sim.scenarios()['brake_in_turn'], car=sim.tir_car(path), seed=1)
     s = score(run, run_estimator(run)[1])
-    ctl = score(run, run_estimator(run, tuning=FilterTuning(shape_uncertainty_generic=0.12))[1])
+    ctl = score(run, run_estimator(run, tuning=FilterTuning(shape_uncertainty_generic=0.12,
+                                                            theta_slip_angle_margin=0.0))[1])
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] < -0.2, s['mu_cover']
     assert ctl['mu_cover'] < 0.9, ctl['mu_cover']
