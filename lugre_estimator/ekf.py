@@ -513,7 +513,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dzx_vy, dzy_vy = (a[0] - b[0]) / ev, (a[1] - b[1]) / ev
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi + et, TP, SA, TN, TD, pg, yw)
             dzx_th, dzy_th = lf * (a[0] - b[0]) / et, lf * (a[1] - b[1]) / et
-            dzy_th_s, dzy_zy_s = dzy_th, -1.0      # -1: the relaxation at the estimate
+            dzy_th_s, dzy_zy_s = dzy_th, dzy_zy    # shifted: the relaxation at the estimate
             if dvy != 0.0:
                 vxs, vys = vrx1 - math.sin(d1) * dvy, vry1 - math.cos(d1) * dvy
                 bs = SK.step(zx, zy, vxs, vys, wr1, dt, thi, TP, SA, TN, TD, pg, yw)
@@ -525,8 +525,6 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dzx_ky, dzy_ky = (a[0] - b[0]) / ek, (a[1] - b[1]) / ek
             a = SK.step(zx, zy, vrx1, vry1, wr1, dt, thi, TP, SA, TN, TD, pg, yw + ev)
             dzx_r, dzy_r = (a[0] - b[0]) / ev, (a[1] - b[1]) / ev
-            if dzy_zy_s < 0.0:
-                dzy_zy_s = dzy_zy
         F[3 + i, 14], F[3 + i, 15] = dzx_kx, dzx_ky
         F[7 + i, 14], F[7 + i, 15] = dzy_kx, dzy_ky
         # Kinematics: d(v_rx, v_ry)/d(vx, vy, r) and /d(delta).

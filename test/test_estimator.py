@@ -96,6 +96,52 @@ def test_prediction_jacobian_matches_central_differences(model, loads):
     assert np.allclose(Q, Q.T) and np.all(np.linalg.eigvalsh(Q) >= -1e-18)
 
 
+@pytest.mark.parametrize('model', ['velenis2005', 'romano2023'])
+def test_theta_s_gate_reads_the_lateral_forces_at_slip_angles_sigma_vy_smaller(model):
+    """_predict's elasticity with TU[T_GVY] = theta_slip_angle_margin sigma(vy): its
+    lateral forces' part is the smaller of the one at the estimate and the one at vy
+    moved that much towards no mean lateral slip, never past it. Checked against
+    _predict at the moved state itself (margin 0): with a margin larger than the slip,
+    the lateral part is the one at no mean lateral slip (within 2 %, over a 1 us step, short
+    enough that the forces it is divided by are the estimate's in both); the
+    longitudinal part does not move; and with no lateral slip nothing moves."""
+    VP, TP, TU = _packed()
+    sp = _spin_off()
+    if model == 'romano2023':
+        est = ekf.LugreEstimator(tyre=dataclasses.replace(TyreParams(), model='romano2023'))
+        sp = (est._SA, est._TN, est._TD, est._PG)
+    x, u = _state()
+    n = ekf.N_STATE
+
+    def elast(x, margin_vy, dt=0.005):
+        tu = TU.copy()
+        tu[ekf.T_GVY] = margin_vy
+        return ekf._predict(x, u, u, dt, VP, TP, tu, np.empty(n), np.empty((n, n)),
+                            np.empty((n, n)), np.empty(4), *sp)
+
+    mvy = np.mean([V.k_relative_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, u[i], i,
+                                         VP)[1] for i in range(4)])
+    assert abs(mvy) > 0.1                          # the state is in a turn
+    e0, ex0 = elast(x, 0.0)
+    eh, exh = elast(x, 0.5 * abs(mvy))
+    eg, exg = elast(x, 10.0)                       # capped at the slip itself
+    assert ex0 == exh == exg
+    # (The lateral part need not fall monotonically: at no mean lateral slip the fronts
+    # and the rears still slip, in opposite senses.)
+    assert eh <= e0 and eg <= e0 and eg - exg < 0.5 * (e0 - ex0)
+    # At the moved state itself the forces after a 5 ms step are those of the new slips
+    # (the states relax within a few ms); over a 0.1 ms step they are the estimate's in
+    # both, and the lateral parts agree.
+    xs = x.copy()
+    xs[ekf.VY] += mvy                              # dv_ry / dvy = -cos(delta)
+    eg, exg = elast(x, 10.0, 1e-6)
+    es, exs = elast(xs, 0.0, 1e-6)
+    assert eg - exg == pytest.approx(es - exs, rel=0.02)
+    # Straight ahead, no lateral slip: no shift.
+    x[ekf.VY], x[ekf.R], u[4] = 0.0, 0.0, 0.0
+    assert elast(x, 10.0) == elast(x, 0.0)
+
+
 @pytest.mark.parametrize('v, slip', [(3.0, -0.10), (3.0, -0.04), (20.0, -0.08),
                                      (20.0, -0.02)])
 def test_elasticity_is_the_steady_state_s_and_not_one_step_s(v, slip):
