@@ -55,12 +55,11 @@ def test_a_noisier_imu_than_configured_keeps_mu_honest():
     confidently low (truth within 2 sigma 34 % of the time). Each of the two keeps it
     honest by itself: the noise measured, or the gate also read at slip angles one
     sigma(vy) smaller (theta_slip_angle_margin)."""
-    import dataclasses
     noise = dict(wheel=0.04, steer=0.0008, acc=0.2, gyro=0.0015, jitter=0.8e-3)
     run = sim.simulate(sim.scenarios()['step_steer'], noise=noise)
 
     def cover(**tuning):
-        est, ests, _ = run_estimator(run, tuning=dataclasses.replace(FilterTuning(), **tuning))
+        est, ests, _ = run_estimator(run, tuning=FilterTuning(**tuning))
         return est, score(run, ests)['mu_cover']
 
     est, default = cover()
@@ -92,15 +91,13 @@ def test_a_steady_turn_s_wandering_vy_does_not_open_theta_s_gate():
     still: theta 0.90 -> 0.69 in 0.5 s with mu's sigma halved, the truth 3.5 sigma away
     (coverage 0.72 with theta_slip_angle_margin 0). Read also at slip angles one
     sigma(vy) smaller, the gate stays shut and mu's prior stands."""
-    import dataclasses
     import os
     tir = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
     noise = dict(wheel=0.04, steer=0.0008, acc=0.2, gyro=0.0015, jitter=0.8e-3)
     run = sim.simulate(sim.scenarios()['step_steer'], None, sim.tir_car(tir), seed=1,
                        noise=noise)
     _, ests, _ = run_estimator(run)
-    _, bests, _ = run_estimator(run, tuning=dataclasses.replace(
-        FilterTuning(), theta_slip_angle_margin=0.0))
+    _, bests, _ = run_estimator(run, tuning=FilterTuning(theta_slip_angle_margin=0.0))
     assert score(run, ests)['mu_cover'] >= 0.9
     assert score(run, bests)['mu_cover'] < 0.8
     # The control's theta ran away; the default's stayed near its prior (0.9).
