@@ -1,7 +1,7 @@
 """Issue 3's criteria over five cars, both tyres and several noise seeds.
 
     python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--vehicle FILE] [--damper-body]
-                                     [--rates wheel=50,...] [--jobs N]
+                                     [--rates wheel=50,...] [--noise acc=0.2,...] [--jobs N]
 
 The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
 Formula tyres, and the two .tir files of test/data), each with the estimator on Table 2
@@ -22,8 +22,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from lugre_estimator import sim
-from lugre_estimator.evaluate import (fitted_tir, fitted_tyre, parse_rates, run_estimator,
-                                      score)
+from lugre_estimator.evaluate import (fitted_tir, fitted_tyre, parse_noise, parse_rates,
+                                      run_estimator, score)
 from lugre_estimator.params import VehicleParams, load_vehicle
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -49,10 +49,11 @@ def car_of(name, damper):
 
 
 def one(job):
-    name, own, scenario, seed, vehicle, damper, rates = job
+    name, own, scenario, seed, vehicle, damper, rates, noise = job
     car = car_of(name, damper)
     tp = (fitted_tir(TIRS[name]) if name in TIRS else fitted_tyre(car.tyre)) if own else None
-    run = sim.simulate(sim.scenarios()[scenario], vehicle, car, seed=seed, rates=rates)
+    run = sim.simulate(sim.scenarios()[scenario], vehicle, car, seed=seed, rates=rates,
+                       noise=noise)
     _, ests, wall = run_estimator(run, tyre=tp)
     s = score(run, ests, wall)
     figures = dict(fx=float(np.max(s['fx_err'])), cover=float(s['mu_cover']),
@@ -68,11 +69,15 @@ def main(argv=None):
                     help='the loads carry the body\'s damper force too (evaluate --damper-body)')
     ap.add_argument('--rates', type=parse_rates, default=None,
                     help='the simulated message rates, Hz (evaluate --rates), e.g. wheel=50')
+    ap.add_argument('--noise', type=parse_noise, default=None,
+                    help='the simulated sensors\' noise, one sigma (evaluate --noise), '
+                         'e.g. acc=0.2')
     ap.add_argument('--jobs', type=int, default=os.cpu_count())
     args = ap.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(',')]
     vehicle = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
-    jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates) for seed in seeds
+    jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates, args.noise)
+            for seed in seeds
             for c in CARS for own in (False, True) for sc in sim.scenarios()]
     with ProcessPoolExecutor(args.jobs) as ex:
         res = dict(ex.map(one, jobs, chunksize=4))

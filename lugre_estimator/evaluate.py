@@ -176,6 +176,28 @@ def parse_rates(text: str) -> dict:
     return out
 
 
+#: the simulator's sensor noise, one sigma (sim.simulate's noise): wheel speeds rad/s,
+#: steering rad, accelerometer m/s^2, gyro rad/s, stamp jitter s
+NOISE_KEYS = ('wheel', 'steer', 'acc', 'gyro', 'jitter')
+
+
+def parse_noise(text: str) -> dict:
+    """'acc=0.2,wheel=0.1' -> {'acc': 0.2, 'wheel': 0.1} (sim.simulate's noise)."""
+    out = {}
+    for item in filter(None, text.split(',')):
+        key, _, value = item.partition('=')
+        if key not in NOISE_KEYS or not value:
+            raise argparse.ArgumentTypeError(
+                f'{item!r}: expected KEY=SIGMA with KEY one of {", ".join(NOISE_KEYS)}')
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{item!r}: {value!r} is not a number') from None
+        if not out[key] >= 0:
+            raise argparse.ArgumentTypeError(f'{item!r}: a noise sigma is not negative')
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
@@ -213,6 +235,11 @@ def main(argv=None):
     ap.add_argument('--rates', type=parse_rates, default=None, metavar='KEY=HZ,...',
                     help='the simulated buses\' message rates, Hz, keys wheel, steer, imu '
                          '(default wheel=100,steer=50,imu=200), e.g. wheel=50')
+    ap.add_argument('--noise', type=parse_noise, default=None, metavar='KEY=SIGMA,...',
+                    help='the simulated sensors\' noise, one sigma, keys wheel (rad/s), '
+                         'steer (rad), acc (m/s^2), gyro (rad/s), jitter (s) (default '
+                         'wheel=0.04,steer=0.0008,acc=0.06,gyro=0.0015,jitter=0.0008), '
+                         'e.g. acc=0.2 for a noisier IMU than the parameters assume')
     ap.add_argument('--driven-wheels', choices=DRIVEN_WHEELS, default='auto',
                     help='the estimator\'s estimator.driven_wheels (the simulated car '
                          'drives its front wheels, or its rears with --rear-drive)')
@@ -243,7 +270,7 @@ def main(argv=None):
     vp = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     for name in names:
         run = sim.simulate(everything[name], vp, car, seed=args.seed, torques=args.torques,
-                           velocity=args.velocity, rates=args.rates)
+                           velocity=args.velocity, rates=args.rates, noise=args.noise)
         est, ests, wall = run_estimator(run, tyre=tp,
                                         tuning=FilterTuning(driven_wheels=args.driven_wheels))
         s = score(run, ests, wall)

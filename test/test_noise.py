@@ -102,3 +102,40 @@ def test_a_steady_turn_s_wandering_vy_does_not_open_theta_s_gate():
     assert score(run, bests)['mu_cover'] < 0.8
     # The control's theta ran away; the default's stayed near its prior (0.9).
     assert min(e.theta for e in bests) < 0.75 < min(e.theta for e in ests)
+
+
+def test_noise_is_parsed_strictly():
+    import argparse
+    from lugre_estimator.evaluate import parse_noise
+    assert parse_noise('acc=0.2,wheel=0.1') == dict(acc=0.2, wheel=0.1)
+    assert parse_noise('jitter=0') == dict(jitter=0.0)
+    for bad in ('imu=0.2', 'acc=', 'acc=-0.1', 'acc=loud'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            parse_noise(bad)
+
+
+def test_the_grid_and_evaluate_simulate_the_noise_asked(monkeypatch):
+    """criteria_grid --noise and evaluate --noise reach the simulator: the accelerometer
+    noise the filter measures from the messages is the one asked (0.2 m/s^2 against the
+    simulator's 0.06), the other sensors keep theirs."""
+    import os
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), 'examples'))
+    import criteria_grid
+    from lugre_estimator import evaluate
+    seen = []
+    real = evaluate.run_estimator
+
+    def spy(run, **kw):
+        out = real(run, **kw)
+        seen.append(out[0])
+        return out
+
+    monkeypatch.setattr(criteria_grid, 'run_estimator', spy)
+    monkeypatch.setattr(evaluate, 'run_estimator', spy)
+    criteria_grid.one(('table1', False, 'cruise', 0, None, False, None,
+                       evaluate.parse_noise('acc=0.2')))
+    evaluate.main(['cruise', '--noise', 'acc=0.2'])
+    for est in seen:
+        assert est._nf['accel'].sigma() == pytest.approx(0.2, rel=0.15)
+        assert est._nf['wheel'].sigma() == pytest.approx(0.04, rel=0.15)
