@@ -1720,6 +1720,22 @@ class LugreEstimator:
             return
         self.counters.torque_updates += 1
 
+    #: the nuisance states published on /diagnostics, by name (LugreEstimator.nuisance)
+    NUISANCE = (('stiffness_scale_x', KX), ('stiffness_scale_y', KY),
+                ('accel_bias_x', BAX), ('accel_bias_y', BAY), ('gyro_bias', BR))
+
+    def nuisance(self) -> dict:
+        """The slow states besides theta, each as (estimate, one sigma): the slip
+        stiffness scales k_x, k_y (-), the accelerometer biases (m/s^2) and the gyro bias
+        (rad/s). Empty before the filter starts. A stiffness scale's sigma stays at
+        stiffness_init_std until the tyres have worked in that direction (|a|/g above
+        stiffness_accel_off): the data have not told it."""
+        if not self._initialised:
+            return {}
+        x, P = np.ravel(self.kf.x), self.kf.P
+        return {name: (float(x[i]), math.sqrt(max(float(P[i, i]), 0.0)))
+                for name, i in self.NUISANCE}
+
     @property
     def driven_wheels(self) -> str:
         """The driven axle in use: estimator.driven_wheels, or with 'auto' the one

@@ -261,7 +261,12 @@ class EstimatorRunner:
         values['driven_wheels'] = self.est.driven_wheels
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
-                           'theta': f'{e.theta:.3f}', 'utilisation': f'{e.utilisation:.3f}'})
+                           'theta': f'{e.theta:.3f}', 'theta_sigma': f'{e.theta_sigma:.3f}',
+                           'utilisation': f'{e.utilisation:.3f}'})
+        # The slow nuisance states and their sigmas: stiffness scales, sensor biases.
+        for name, (v, sd) in self.est.nuisance().items():
+            values[name] = f'{v:.4g}'
+            values[f'{name}_sigma'] = f'{sd:.3g}'
         level = OK if e is not None else WARN
         statuses.append((level, f'{self.node_name}: filter',
                          'running' if e is not None else 'waiting for inputs', values))

@@ -4,6 +4,7 @@ import pytest
 
 from lugre_estimator import sim
 from lugre_estimator.evaluate import run_estimator
+from lugre_estimator.params import FilterTuning
 from lugre_estimator.runner import OK, WARN, EstimatorRunner
 
 C = sim.COLS
@@ -326,3 +327,30 @@ def test_a_frozen_wheel_speed_signal_is_replaced_and_counted(name, wheel):
     assert np.all(err < 0.04), err
     assert est.counters.divergence_resets == 0
     assert est.counters.wheel_frozen > 0.8 * (len(msgs) - 150 - 10)
+
+
+def test_the_slow_states_are_on_diagnostics_with_their_sigmas():
+    """The filter status carries theta's sigma and the nuisance states with theirs. After
+    the cruise (no manoeuvre) the accelerometer and gyro biases are the simulator's
+    (0.12, -0.08 m/s^2, 0.0015 rad/s) within 3 sigma, and tighter than their priors;
+    the stiffness scales are still their prior, 1 +- stiffness_init_std, since the tyres
+    never worked hard enough to tell them. A dry braking tells k_x (sigma below half
+    its prior) and leaves k_y."""
+    tu = FilterTuning()
+    filt = filter_diagnostics(sim.simulate(sim.scenarios()['cruise']))
+    f = {k: float(v) for k, v in filt.items()
+         if k.startswith(('accel_bias', 'gyro_bias', 'stiffness_scale', 'theta'))}
+    for name, truth, prior in (('accel_bias_x', 0.12, tu.accel_bias_init_std),
+                               ('accel_bias_y', -0.08, tu.accel_bias_init_std),
+                               ('gyro_bias', 0.0015, tu.gyro_bias_init_std)):
+        assert abs(f[name] - truth) <= 3 * f[f'{name}_sigma'], name
+        assert f[f'{name}_sigma'] < prior, name
+    for axis in 'xy':
+        assert f[f'stiffness_scale_{axis}'] == pytest.approx(1.0, abs=1e-3)
+        sigma = f[f'stiffness_scale_{axis}_sigma']
+        assert sigma == pytest.approx(tu.stiffness_init_std, rel=0.01)
+    assert 0 < f['theta_sigma'] <= tu.theta_init_std
+    braked = filter_diagnostics(sim.simulate(sim.scenarios()['brake_dry']))
+    assert float(braked['stiffness_scale_x_sigma']) < 0.5 * tu.stiffness_init_std
+    sigma_y = float(braked['stiffness_scale_y_sigma'])
+    assert sigma_y == pytest.approx(tu.stiffness_init_std, rel=0.01)
