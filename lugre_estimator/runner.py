@@ -238,7 +238,8 @@ class EstimatorRunner:
                   'velocity_updates': c.velocity_updates,
                   'velocity_rejected_gate': c.velocity_rejected_gate,
                   'velocity_radius_samples': c.velocity_radius_samples,
-                  'nis_last': f'{self.est.last_nis:.3f}', 'nis_mean': f'{mean_nis:.3f}',
+                  'nis_last': _finite(self.est.last_nis, '.3f'),
+                  'nis_mean': _finite(mean_nis, '.3f'),
                   'nis_dof': 3, 'theta_reopened': c.theta_reopened, 'resets': c.resets,
                   'slip_constraint': c.slip_constraint,
                   'standstill_updates': c.standstill_updates,
@@ -265,8 +266,8 @@ class EstimatorRunner:
                            'utilisation': f'{e.utilisation:.3f}'})
         # The slow nuisance states and their sigmas: stiffness scales, sensor biases.
         for name, (v, sd) in self.est.nuisance().items():
-            values[name] = f'{v:.4g}'
-            values[f'{name}_sigma'] = f'{sd:.3g}'
+            values[name] = _finite(v, '.4g')
+            values[f'{name}_sigma'] = _finite(sd, '.3g')
         level = OK if e is not None else WARN
         statuses.append((level, f'{self.node_name}: filter',
                          'running' if e is not None else 'waiting for inputs', values))
@@ -282,6 +283,12 @@ class EstimatorRunner:
                 'divergence_resets': self.est.counters.divergence_resets,
                 'rejected': {k: dict(s.rejected) for k, s in self.stats.items() if s.rejected},
                 'mu': None if e is None else e.mu, 'mu_sigma': None if e is None else e.mu_sigma}
+
+
+def _finite(v: float, fmt: str) -> str:
+    """A diagnostic value: the number, or 'unknown' where it is not finite (before the
+    first IMU update the NIS is nan; INTERFACE.md: every published number is finite)."""
+    return format(v, fmt) if math.isfinite(v) else 'unknown'
 
 
 def estimate_array(est) -> np.ndarray:

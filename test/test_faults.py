@@ -354,3 +354,28 @@ def test_the_slow_states_are_on_diagnostics_with_their_sigmas():
     assert float(braked['stiffness_scale_x_sigma']) < 0.5 * tu.stiffness_init_std
     sigma_y = float(braked['stiffness_scale_y_sigma'])
     assert sigma_y == pytest.approx(tu.stiffness_init_std, rel=0.01)
+
+
+def test_no_diagnostic_value_is_a_non_finite_number():
+    """INTERFACE.md: every published number is finite, /diagnostics included. Before the
+    first IMU message the NIS is not known (nan inside the filter): it reads 'unknown',
+    as does nothing else once the filter runs."""
+    def bad(r):
+        return [(name, k, v) for _, name, _, vals in r.diagnostic_statuses(r.newest_ns)
+                for k, v in vals.items()
+                if str(v).strip().lower() in ('nan', 'inf', '-inf', '+inf')]
+
+    msgs = _messages(sim.simulate(sim.scenarios()['cruise']))
+    r = EstimatorRunner()
+    for _, kind, m in msgs:
+        if kind != 'imu':
+            r.on_message(kind, m)
+    filt = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}[
+        'lugre_estimator: filter']
+    assert filt['nis_last'] == 'unknown' and filt['nis_mean'] == 'unknown'
+    assert bad(r) == []
+    r = EstimatorRunner()
+    for _, kind, m in msgs:
+        r.on_message(kind, m)
+    assert bad(r) == []
+    assert float(filt['nis_dof']) == 3
