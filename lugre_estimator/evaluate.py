@@ -163,17 +163,27 @@ def _range(a):
     return f'{a.min():.1f}-{a.max():.1f}'
 
 
-def parse_rates(text: str) -> dict:
-    """'wheel=50,imu=100' -> {'wheel': 50.0, 'imu': 100.0} (sim.simulate's rates)."""
+def _parse_pairs(text: str, keys: tuple, form: str, ok, why: str) -> dict:
+    """'a=1,b=2' -> {'a': 1.0, 'b': 2.0}, each key one of ``keys`` and each value
+    passing ``ok`` (else argparse's error, with ``form`` or ``why``)."""
     out = {}
     for item in filter(None, text.split(',')):
         key, _, value = item.partition('=')
-        if key not in ('wheel', 'steer', 'imu') or not value:
-            raise argparse.ArgumentTypeError(f'{item!r}: expected wheel=HZ, steer=HZ or imu=HZ')
-        out[key] = float(value)
-        if not out[key] > 0:
-            raise argparse.ArgumentTypeError(f'{item!r}: a rate is positive')
+        if key not in keys or not value:
+            raise argparse.ArgumentTypeError(f'{item!r}: expected {form}')
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{item!r}: {value!r} is not a number') from None
+        if not ok(out[key]):
+            raise argparse.ArgumentTypeError(f'{item!r}: {why}')
     return out
+
+
+def parse_rates(text: str) -> dict:
+    """'wheel=50,imu=100' -> {'wheel': 50.0, 'imu': 100.0} (sim.simulate's rates)."""
+    return _parse_pairs(text, ('wheel', 'steer', 'imu'), 'wheel=HZ, steer=HZ or imu=HZ',
+                        lambda v: v > 0, 'a rate is positive')
 
 
 #: the simulator's sensor noise, one sigma (sim.simulate's noise): wheel speeds rad/s,
@@ -183,19 +193,8 @@ NOISE_KEYS = ('wheel', 'steer', 'acc', 'gyro', 'jitter')
 
 def parse_noise(text: str) -> dict:
     """'acc=0.2,wheel=0.1' -> {'acc': 0.2, 'wheel': 0.1} (sim.simulate's noise)."""
-    out = {}
-    for item in filter(None, text.split(',')):
-        key, _, value = item.partition('=')
-        if key not in NOISE_KEYS or not value:
-            raise argparse.ArgumentTypeError(
-                f'{item!r}: expected KEY=SIGMA with KEY one of {", ".join(NOISE_KEYS)}')
-        try:
-            out[key] = float(value)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f'{item!r}: {value!r} is not a number') from None
-        if not out[key] >= 0:
-            raise argparse.ArgumentTypeError(f'{item!r}: a noise sigma is not negative')
-    return out
+    return _parse_pairs(text, NOISE_KEYS, f'KEY=SIGMA with KEY one of {", ".join(NOISE_KEYS)}',
+                        lambda v: v >= 0, 'a noise sigma is not negative')
 
 
 def main(argv=None):
