@@ -119,8 +119,8 @@ def test_the_grid_and_evaluate_simulate_the_noise_asked(monkeypatch):
     noise the filter measures from the messages is the one asked (0.2 m/s^2 against the
     simulator's 0.06), the other sensors keep theirs."""
     import os
-    import sys
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(__file__)), 'examples'))
+    monkeypatch.syspath_prepend(os.path.join(os.path.dirname(os.path.dirname(__file__)),
+                                             'examples'))
     import criteria_grid
     from lugre_estimator import evaluate
     seen = []
