@@ -378,4 +378,6 @@ def test_no_diagnostic_value_is_a_non_finite_number():
     for _, kind, m in msgs:
         r.on_message(kind, m)
     assert bad(r) == []
-    assert float(filt['nis_dof']) == 3
+    filt = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}[
+        'lugre_estimator: filter']
+    assert 0.0 < float(filt['nis_mean']) < 30.0 and filt['nis_dof'] == 3

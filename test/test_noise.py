@@ -136,6 +136,7 @@ def test_the_grid_and_evaluate_simulate_the_noise_asked(monkeypatch):
     criteria_grid.one(('table1', False, 'cruise', 0, None, False, None,
                        evaluate.parse_noise('acc=0.2')))
     evaluate.main(['cruise', '--noise', 'acc=0.2'])
+    assert len(seen) == 2                   # one run through each command line
     for est in seen:
         assert est._nf['accel'].sigma() == pytest.approx(0.2, rel=0.15)
         assert est._nf['wheel'].sigma() == pytest.approx(0.04, rel=0.15)
