@@ -133,6 +133,9 @@ _WHEEL_SETS = {tuple(i for i in range(4) if m >> i & 1): np.array(
 _ZERO_TORQUES = np.zeros(4)
 #: the axle that rolls free (0 front, 1 rear) for a driven axle
 _FREE_AXLE = {'front': 1, 'rear': 0}
+#: while the car is propelled with its driven axle unknown, k_x stays within this share
+#: of stiffness_init_std of its value when that began (LugreEstimator._hold_split_stiffness)
+SPLIT_KX_BAND = 0.5
 #: the front/rear radius calibration takes samples above this speed, m/s
 AXLE_CAL_SPEED = 5.0
 #: a steady turn gives radius-against-load samples after this long, s
@@ -1502,6 +1505,7 @@ class LugreEstimator:
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
         self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
+        self._kx_anchor = None                   # k_x when the unknown split began
         self._drive_spin = [0.0] * 6             # seconds of front, rear spin; slip;
         #                                          fast spin (_detect_drive)
         self._rec_t = None                       # reconciliation: last stamp, residual,
@@ -2390,6 +2394,37 @@ class LugreEstimator:
                       theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w, bx, by,
                       stale, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
         kf.y, kf.S, kf.K = y, S, Kg
+        self._hold_split_stiffness()
+
+    def _hold_split_stiffness(self) -> None:
+        """While the car is propelled (above FREE_ROLL_ACCEL) and its driven axle is not
+        known (driven_wheels auto before the axle is found, or unknown) nor told by fresh
+        wheel torques, k_x stays within SPLIT_KX_BAND * stiffness_init_std (0.15) of its
+        value when that began.
+
+        Until the axle is found the filter gives the free wheels force (500-700 N each,
+        on wheels carrying none, in the launch below), and k_x's gain is the small
+        difference of two terms that move with the tyre states, which at 2-3 m/s keep
+        each update's noise for a relaxation length: gain and innovation correlate, and
+        their product pulls k_x down by the more the noisier the IMU. A front-drive launch
+        from 2 m/s with a 0.2 m/s^2 IMU (the PAC2002 car, its own tyre) had k_x
+        1.00 -> 0.43 in the 0.4 s before the axle was found, and theta then went to its
+        bound: mu +0.44 while working hard (+0.16 with a 0.09 m/s^2 IMU, +0.37 with
+        0.12). Held within the band: -0.02 to -0.03 at all three. Frozen instead (no k_x
+        gain in that phase) the dry rear-drive launches below the limit with the car's
+        own tyre lost their coverage (0.11-0.14 on three of four noise seeds, against 1.00):
+        the little k_x learns there, 1.00 -> 0.84 at the simulator's noise, is what
+        keeps theta from sliding along the k_x/theta ridge once the force lands on the
+        driven wheels; the band leaves that."""
+        x = self.kf.x
+        if not (self._acc_f.item(0) > FREE_ROLL_ACCEL * V.G and
+                self.driven_wheels == 'unknown' and not self._torques_fresh()):
+            self._kx_anchor = None
+            return
+        if self._kx_anchor is None:
+            self._kx_anchor = float(x[KX])
+        band = SPLIT_KX_BAND * self.tu.stiffness_init_std
+        x[KX] = min(max(x[KX], self._kx_anchor - band), self._kx_anchor + band)
 
     def _learning_stale(self) -> bool:
         """Steering stale, or back for less than a second (see _update)."""
