@@ -1260,6 +1260,45 @@ def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx, drive
 
 
 @kernel
+def _ridge_theta(x, u, VP, TP, TU, fz, fw, i, kx, thetas):
+    """The theta at which wheel i's steady-state longitudinal force, with the slip
+    stiffness scale kx (and the filter's k_y), is its force fw[i, 0] at its present
+    relative velocity: the IMU model's force (_imu_model) with the tyre states at their
+    steady state (the model core's), its load factors (_wheel_tp, _load_factor), solved
+    on the grid thetas (linear between, the force's running maximum: past the peak it
+    may fall). thetas[-1] if no theta on the grid makes that force."""
+    TPi, _, _ = _wheel_tp(TP, kx, x[15], fz[i])
+    d = u[4] if i < 2 else 0.0
+    vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
+    lf = _load_factor(fz[i], TU)
+    target = abs(fw[i, 0])
+    best, prev = 0.0, thetas[0]
+    for j in range(thetas.size):
+        zx, zy, zh = K.steady_states(vrx, vry, wr, thetas[j] * lf, TPi)
+        f = abs(fz[i] * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+        if f >= target:
+            if j == 0 or f <= best:
+                return thetas[j]
+            return prev + (target - best) / (f - best) * (thetas[j] - prev)
+        if f > best:
+            best, prev = f, thetas[j]
+    return thetas[-1]
+
+
+#: the theta grid on which _ridge solves the steady state (theta's bounds and beyond)
+_RIDGE_THETAS = np.linspace(0.05, 2.5, 50)
+#: _ridge is taken every this many ns (20 Hz; its information-weighted mean every
+#: update), and sooner once theta's information has grown by RIDGE_INFO_STEP since
+#: (while theta converges, most of its information comes within 50 ms)
+RIDGE_PERIOD_NS = 50_000_000
+RIDGE_INFO_STEP = 1.1
+#: below this |Fx| / Fz or speed (m/s) the ridge is not taken (0): the linear range,
+#: where theta does not learn, or the slips are sensor noise
+RIDGE_MIN_USE = 0.1
+RIDGE_MIN_SPEED = 1.0
+
+
+@kernel
 def _fx_share(fz, free):
     """How the longitudinal sum splits where the slips cannot tell (below split_speed):
     by load, except that a propelled car with a known driven axle (free: the other axle,
@@ -1275,7 +1314,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap, theta_upper, past):
+             sigma_cap, theta_upper, past, ridge):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
@@ -1330,6 +1369,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
             shape += drive * max(far - shape, 0.0)
     # theta_upper: theta's bound (theta_max), the linearised peak there the upper one.
     upper = mu + dmu * (theta_upper - x[11]) if theta_upper < math.inf else math.inf
+    shape = math.hypot(shape, dmu * ridge)
     s_theta = _bounded_sigma(mu, dmu * theta_sigma, need, upper)
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
     mu_mean = mu
@@ -1554,6 +1594,8 @@ class LugreEstimator:
         self._v_theta = self.tu.mu_reference_speed
         self._d_theta = 0.0           # the share of theta's information from driving
         self._u_theta = 1.0
+        self._r_theta = 0.0           # theta's spread along the k_x ridge (_ridge)
+        self._ridge_now, self._ridge_t, self._ridge_p = 0.0, None, math.inf
         self._p_theta = 0.0           # the share of theta's information from past the peak
         self._mu_mean = self.tu.theta_init    # mu's posterior mean (before its quantile)
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
@@ -2135,6 +2177,45 @@ class LugreEstimator:
         self._u_theta += gain * p_after * (min(self._util, 1.0) - self._u_theta)
         if self.generic_tyre:
             self._p_theta += gain * p_after * (self._past_peak() - self._p_theta)
+        # and how far theta there depended on the stiffness assumed (_ridge).
+        if self._t_ns is not None and (self._ridge_t is None or
+                                       self._t_ns - self._ridge_t >= RIDGE_PERIOD_NS or
+                                       p_after * RIDGE_INFO_STEP < self._ridge_p):
+            self._ridge_t, self._ridge_p = self._t_ns, p_after
+            self._ridge_now = self._ridge()
+        self._r_theta += gain * p_after * (self._ridge_now - self._r_theta)
+
+    def _ridge(self) -> float:
+        """How far theta, told by the hardest-pulling or -braking wheel's force at its
+        slip, depends on the slip stiffness assumed: the steady-state theta at the
+        learned k_x against the one at the tyre block's own (k_x = 1), times k_x's sigma
+        over its prior's (what the data have not yet told of k_x; at most 1).
+
+        Below the limit one operating point (a force at a slip) does not separate theta
+        from k_x: a stiffer tyre at a lower theta makes the same force. The filter's
+        linearisation reads the information where the model sits, and at a point that
+        the model works near its own limit it is most; a filter that has slid along
+        that ridge to the saturated end is sure of a theta that the data do not tell. A
+        dry rear-drive launch at 62 % of the grip, the Table 1 tyre on Table 2's: theta
+        0.73 with k_x 1.12 (the model at 0.97 of its limit), the same force as theta 1.0
+        at k_x 1; with sigma from the filter alone the truth was within 2 sigma 62 % of
+        the time. Near the limit the force is theta's whatever the stiffness, and both
+        solutions meet. The wheel's force, load and relative velocity are the filter's;
+        the steady state is its model's (_ridge_theta)."""
+        x = self.kf.x
+        fx, fz = self._fw[:, 0], self._fz
+        i = int(np.argmax(np.abs(fx) / np.maximum(fz, 1.0)))
+        if not abs(fx[i]) > RIDGE_MIN_USE * fz[i] or abs(x[VX]) < RIDGE_MIN_SPEED:
+            return 0.0
+        d = float(self._u[4]) if i < 2 else 0.0
+        vrx = V.k_relative_velocity(x[VX], x[VY], x[R], d, self._u[i], i, self.VP)[0]
+        if vrx * fx[i] <= 0.0:
+            return 0.0                    # force and slip disagree: no steady state
+        at_k, at_1 = (_ridge_theta(x, self._u, self.VP, self.TP, self.TU, fz, self._fw, i,
+                                   k, _RIDGE_THETAS) for k in (float(x[KX]), 1.0))
+        told = min(math.sqrt(max(float(self.kf.P[KX, KX]), 0.0)) /
+                   self.tu.stiffness_init_std, 1.0)
+        return abs(at_1 - at_k) * told
 
     def _past_peak(self) -> float:
         """How far past the peak the wheels that work hard slip (0 to 1, the worst
@@ -2692,6 +2773,6 @@ class LugreEstimator:
             tu.shape_uncertainty_generic_slope if self.generic_tyre
             else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
-            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta)
+            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta)
         return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
                         theta_sigma, self.last_nis)

@@ -546,3 +546,26 @@ def test_a_noisy_imu_does_not_soften_the_tyre_before_the_driven_axle_is_found(ac
     assert est.noise_std['accel'] >= 0.8 * max(acc, FilterTuning().imu_accel_std)
     assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9
     assert s0['mu_err_hard'] > 0.1
+
+
+@pytest.mark.parametrize('ridge', [True, False], ids=['ridge', 'control'])
+def test_a_dry_launch_below_the_limit_carries_the_stiffness_ridge(ridge, monkeypatch):
+    """A full-throttle front-drive launch from 2 m/s on a dry road, the PAC2002 file's car
+    with its own (lugre-fit) tyre: the engine, not the road, limits, and the fronts work
+    below their grip. One force at one slip does not separate theta from k_x, and the
+    filter reads theta where its model works near its own limit: mu -0.37 while the
+    tyres work hard. Sigma carries theta's dependence on the stiffness assumed (theta at
+    the learned k_x against at the tyre block's, _ridge): the truth within 2 sigma at
+    least 90 % of the time (1.00, sigma/mu 0.24; the published lower quantile -0.42),
+    against 60 % without it (sigma/mu 0.15); the error stays low, not high."""
+    if not ridge:
+        monkeypatch.setattr(ekf.LugreEstimator, '_ridge', lambda self: 0.0)
+    from lugre_estimator.evaluate import fitted_tir
+    run = sim.simulate(sim.extra_scenarios()['launch_dry'],
+                       car=dataclasses.replace(sim.tir_car(_TIR52), load_transfer_damper=False))
+    est, ests, _ = run_estimator(run, tyre=fitted_tir(_TIR52))
+    s = score(run, ests)
+    assert est.driven_wheels == 'front'
+    assert s['mu_err_hard'] < -0.2
+    assert (s['mu_cover'] >= 0.9) == ridge
+    assert s['sig_hard'] <= 0.3

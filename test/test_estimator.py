@@ -894,15 +894,20 @@ def test_table_2_with_another_speed_or_road_rule_is_still_generic():
         stribeck_reference_above=1.0, mu_k_x=TyreParams().mu_k_x * 1.05)).generic_tyre
 
 
-@pytest.mark.parametrize('slope, honest',
-                         [(FilterTuning().shape_uncertainty_generic_slope, True), (0.0, False)],
-                         ids=['default', 'control'])
-def test_sigma_carries_a_generic_shape_s_extrapolation(slope, honest):
+@pytest.mark.parametrize('slope, ridge, honest',
+                         [(FilterTuning().shape_uncertainty_generic_slope, True, True),
+                          (0.0, True, True), (0.0, False, False)],
+                         ids=['default', 'ridge_alone', 'control'])
+def test_sigma_carries_a_generic_shape_s_extrapolation(slope, ridge, honest, monkeypatch):
     """A rear-drive launch on a dry road from 2 m/s: the Table 1 tyre works at 62 % of
     its grip (2.7 % slip), which Table 2's curve reads as 85 %, and theta learns a peak
     of 0.8 against 1.1. Sigma carries the shape's extrapolation from that far below the
     limit (shape_uncertainty_generic_slope): the truth within 2 sigma at least 90 % of
-    the time after the first second; with the slope at 0 (the control) 61 %."""
+    the time after the first second. So does the k_x ridge alone (the slope at 0: theta
+    at the learned stiffness against at the tyre block's, _ridge; 1.00). With neither
+    (the control) 62 %."""
+    if not ridge:
+        monkeypatch.setattr(ekf.LugreEstimator, '_ridge', lambda self: 0.0)
     scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=2.0,
                               mu_scale=lambda t: 1.0)
     run = sim.simulate(scn, car=dataclasses.replace(sim.CarTruth(), drive_front=False))
