@@ -1048,3 +1048,28 @@ def test_update_kernels_match_the_dense_formulas():
     S, nis, K = ekf._innovation_gain(np.eye(n), np.zeros((2, n)), np.array([1.0, -1.0]),
                                      np.ones(2))
     assert nis == np.inf and not K.any()
+
+
+@pytest.mark.parametrize('slip', [-0.05, 0.03, -0.2])
+@pytest.mark.parametrize('theta', [0.4, 0.9, 1.3])
+def test_the_ridge_solves_the_model_cores_steady_state(slip, theta):
+    """_ridge_theta finds the theta at which a wheel's steady-state force is the one it
+    is given: a wheel at 20 m/s and the given slip, its force from the model core's
+    steady state (tyre.steady_state_slip) at theta times the load factor, is solved back
+    to theta within the grid's linear interpolation (0.05 apart), braking and driving,
+    below and past the peak. (Without the load factor, 0.95 at this load, it is 5 % off.)"""
+    est = ekf.LugreEstimator()
+    vp = est.vp
+    x = np.zeros(ekf.N_STATE)
+    x[ekf.VX], x[ekf.KX], x[ekf.KY] = 20.0, 1.0, 1.0
+    u = est._u.copy()
+    w = float(tyre.wheel_speed_for_slip(slip, 20.0)) / vp.wheel_radius
+    u[0:4] = w
+    u[4] = 0.0
+    fz = np.full(4, 6000.0)                 # far from the static load: lf 0.95
+    fz_s = vp.mass * V.G / 4.0
+    lf = 1.0 + est.tp.load_sensitivity * (fz[0] / fz_s - 1.0)
+    fw = np.zeros((4, 2))
+    fw[0, 0] = float(tyre.steady_state_slip(slip, 0.0, 20.0, fz[0], est.tp, theta * lf).fx)
+    got = ekf._ridge_theta(x, u, est.VP, est.TP, est.TU, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
+    assert got == pytest.approx(theta, abs=0.01)
