@@ -1314,7 +1314,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap, theta_upper, past, ridge):
+             sigma_cap, theta_upper, past, ridge, lf_pub):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
@@ -1349,8 +1349,11 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
     mz = np.empty(4)
     _aligning_moments(x, u, zh, fz, VP, TP, TU, mz)
     theta_sigma = math.sqrt(max(p_theta, 0.0))
-    mu, dmu, mu_now = _interp_peak_two(thetas, speeds, kxs, table, x[11], v_theta,
+    # lf_pub: the friction's load factor at the static load per wheel, where mu is
+    # published (LugreEstimator.__init__)
+    mu, dmu, mu_now = _interp_peak_two(thetas, speeds, kxs, table, x[11] * lf_pub, v_theta,
                                        abs(x[0]), peak_kx, drive)
+    dmu *= lf_pub
     used = _largest_use(fx, fy, fz)
     util = used / max(mu, 1e-3)
     util_filter = _largest_use(fx_filter, fy, fz) / max(mu_now, 1e-3)
@@ -1493,7 +1496,13 @@ class LugreEstimator:
         self.TP = packed_tyre(self.tp, self.vp)
         self.TU = _pack_tuning(self.tu)
         self.TU[T_LS] = self.tp.load_sensitivity
-        self.TU[T_FZ0] = self.vp.mass * V.G / 4.0
+        # The friction's load factor is 1 where the tyre block holds: the load it was
+        # identified at when it says so (lugre-fit --tir writes its fit load), else the
+        # static load per wheel. So the block's curve is the fit's at the fit load. The
+        # published mu stays the peak at the static load per wheel: theta times that
+        # load's factor (_publish's lf_pub; 1 when the block holds there).
+        self.TU[T_FZ0] = self.tp.stiffness_reference_load or self.vp.mass * V.G / 4.0
+        self._lf_pub = float(_load_factor(self.vp.mass * V.G / 4.0, self.TU))
         self._peak_tab = peak_table(self.tp)      # build once, up front
         #: romano2023: the spin tables (computed once per tyre and cached on disk).
         self.spin_table = None
@@ -2617,8 +2626,9 @@ class LugreEstimator:
         if need <= 0.05:
             return
         th = self.kf.x[TH]
-        mu, dmu = _interp_peak(*self._peak_tab, th, abs(self.kf.x[VX]), self._peak_kx(),
-                               self._d_theta)
+        mu, dmu = _interp_peak(*self._peak_tab, th * self._lf_pub, abs(self.kf.x[VX]),
+                               self._peak_kx(), self._d_theta)
+        dmu *= self._lf_pub
         if mu < need and dmu > 0:
             self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
 
@@ -2775,6 +2785,6 @@ class LugreEstimator:
             tu.shape_uncertainty_generic_slope if self.generic_tyre
             else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
-            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta)
+            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta, self._lf_pub)
         return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
                         theta_sigma, self.last_nis)

@@ -146,9 +146,11 @@ class TyreParams:
                               'Body roll adds to it.', -0.5, 0.5)
     load_sensitivity: float = _f(-0.08, 'Load sensitivity of friction: a wheel carrying Fz '
                                  'grips with theta (1 + load_sensitivity (Fz / Fz_s - 1)), '
-                                 'Fz_s the static load per wheel (m g / 4), so the published '
-                                 'mu is the one at Fz_s. Real tyres grip less per newton the '
-                                 'more they carry; the default is generic (the Magic Formula '
+                                 'Fz_s the stiffness_reference_load (0: the static load per '
+                                 'wheel, m g / 4); the published mu is the one at the static '
+                                 'load per wheel. '
+                                 'Real tyres grip less per newton the more they carry; the '
+                                 'default is generic (the Magic Formula '
                                  'files in test/data have PDX2/PDX1 = -0.06 to -0.065 and '
                                  'PDY2/PDY1 = -0.12 to -0.14); lugre-fit --tir sets the '
                                  'file\'s own. 0: none (Velenis et al. 2005). -.', -0.5, 0.5)
@@ -172,10 +174,12 @@ class TyreParams:
                                              '(docs/estimator.md); lugre-fit --tir sets the '
                                              'file\'s own. 0: in proportion (Velenis et al. '
                                              '2005). -.', -0.9, 0.9)
-    stiffness_reference_load: float = _f(0.0, 'The load at which sigma_0x and sigma_0y '
-                                         'hold, N: Fz_s of the stiffness load '
-                                         'sensitivities. 0: the static load per wheel, m g / '
-                                         '4. lugre-fit --tir writes the load it fitted at.',
+    stiffness_reference_load: float = _f(0.0, 'The load at which the tyre block holds, '
+                                         'N: sigma_0x, sigma_0y and the friction levels, '
+                                         'Fz_s of the load sensitivities of the stiffness '
+                                         'and of friction. 0: the static load per wheel, m '
+                                         'g / 4. lugre-fit --tir writes the load it fitted '
+                                         'at.',
                                          0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '

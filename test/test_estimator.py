@@ -1050,6 +1050,61 @@ def test_update_kernels_match_the_dense_formulas():
     assert nis == np.inf and not K.any()
 
 
+#: a tyre block that holds at a load other than the car's static one per wheel (as
+#: lugre-fit --tir writes it: the file's FNOMIN), with a strong load sensitivity of
+#: friction so that the two references are far apart
+_AT_4500 = TyreParams(stiffness_reference_load=4500.0, load_sensitivity=-0.2)
+
+
+@pytest.mark.parametrize('slip', [-0.05, -0.2])
+def test_a_tyre_block_is_its_own_curve_at_the_load_it_holds_at(slip):
+    """The friction's load factor is 1 at the tyre block's reference load: a wheel at
+    4500 N (the block's load; the car's static load per wheel is 3679 N) makes the
+    model core's steady-state force of the block itself at theta 1
+    (tyre.steady_state_slip, no load factor), so _ridge_theta solves it back to 1. With
+    the factor taken about the static load (the filter before session 23) the wheel
+    grips 4.5 % less than the block at its own load, and theta comes out 1.047."""
+    est = ekf.LugreEstimator(tyre=_AT_4500)
+    assert abs(est.vp.mass * V.G / 4.0 - 4500.0) > 500.0
+    x = np.zeros(ekf.N_STATE)
+    x[ekf.VX], x[ekf.KX], x[ekf.KY] = 20.0, 1.0, 1.0
+    u = est._u.copy()
+    u[0:4] = float(tyre.wheel_speed_for_slip(slip, 20.0)) / est.vp.wheel_radius
+    u[4] = 0.0
+    fz = np.full(4, 4500.0)
+    fw = np.zeros((4, 2))
+    fw[0, 0] = float(tyre.steady_state_slip(slip, 0.0, 20.0, 4500.0, _AT_4500, 1.0).fx)
+    got = ekf._ridge_theta(x, u, est.VP, est.TP, est.TU, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
+    assert got == pytest.approx(1.0, abs=0.01)
+    static = est.TU.copy()
+    static[ekf.T_FZ0] = est.vp.mass * V.G / 4.0
+    old = ekf._ridge_theta(x, u, est.VP, est.TP, static, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
+    assert old > 1.03
+
+
+def test_mu_is_published_at_the_static_load_per_wheel():
+    """Whatever load the tyre block holds at, the published mu is the peak at the car's
+    static load per wheel (INTERFACE.md's one number; tyre.load_sensitivity): before any
+    excitation, the mean is the model core's peak (tyre.peak_friction, at the reference
+    speed 16.67 m/s) at theta times the friction's load factor there, 1 - 0.2 (3679 /
+    4500 - 1) = 1.036. Without that factor it would be the block's own load's, 3.5 %
+    lower."""
+    est = ekf.LugreEstimator(tyre=_AT_4500)
+    run = sim.simulate(sim.scenarios()['cruise'])
+    t, names, omega = run.wheel_msgs[0]
+    est.wheel_speeds(t, by_wheel(names, omega))
+    est.steering(*run.steer_msgs[0])
+    e = None
+    for t, *m in run.imu_msgs[:5]:
+        e = est.imu(t, m[0], m[1], m[5], az=m[2]) or e
+    assert e is not None
+    lf = 1.0 - 0.2 * (est.vp.mass * V.G / 4.0 / 4500.0 - 1.0)
+    theta = float(est.kf.x[ekf.TH])
+    want = tyre.peak_friction(_AT_4500, theta * lf, speed=16.67)[0]
+    assert est._mu_mean == pytest.approx(want, rel=3e-3)
+    assert tyre.peak_friction(_AT_4500, theta, speed=16.67)[0] < want / 1.03
+
+
 @pytest.mark.parametrize('slip', [-0.05, 0.03, -0.2])
 @pytest.mark.parametrize('theta', [0.4, 0.9, 1.3])
 def test_the_ridge_solves_the_model_cores_steady_state(slip, theta):
