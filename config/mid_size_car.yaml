@@ -310,6 +310,16 @@ lugre_estimator:
       # Sigma of that prior split besides, as a fraction of the wheel's load (rolling
       # resistance, drag on the wheels). -.
       split_prior_abs: 0.01
+      # Weight of one torque on both wheels of an axle in the published Fx: one brake line
+      # pressure and one open differential give an axle's two wheels the same torque, so
+      # their Fx differ by their spin inertia alone (tens of newtons outside anti-lock and
+      # traction-control cycles). 1: the published pair keeps the model's axle sum and
+      # shares it equally; 0: the model's own split. Only while both wheels of the axle roll
+      # smoothly (neither wheel-speed pre-filter in an anti-lock or traction-control cycle,
+      # which works on one wheel) and no wheel torques arrive. 0 for a limited-slip or
+      # locked differential, torque vectoring, or a stability control that brakes single
+      # wheels. -.
+      equal_axle_torque: 1.0
       # Below this speed, m/s, the published per-wheel forces move from the tyre model's
       # split to the load split of the same (IMU-anchored) sums, fully at half of it: the
       # wheel speeds cannot resolve the slips there (at 2 m/s, 0.01 rad/s of noise is 0.15 %

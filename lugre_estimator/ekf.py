@@ -112,6 +112,16 @@ BIAS_UTIL_HOLD = 1.0
 #: road) are at 0.88-0.99 of their peak at 4 kappa_lin, 0.77-0.92 at 8 and 0.70-0.85 at
 #: 16, where Table 2's LuGre curve below 10 m/s is still at 0.93-1.00 of its own.
 PAST_PEAK_START = 4.0
+#: an axle's published Fx pair takes one torque's difference (_equal_axle) while both
+#: its wheels slip less than EQUAL_SLIP_ON times kappa_lin, none from EQUAL_SLIP_OFF:
+#: anti-lock brakes and traction control work on single wheels near their peak (the
+#: touring car braking in a turn: its inner rear held at 2.4 kappa_lin by the ABS, 1100
+#: N against the outer's 1430; its inner front, on the same pressure as the outer, at
+#: 1.3)
+EQUAL_SLIP_ON = 1.2
+EQUAL_SLIP_OFF = 2.0
+#: seconds over which an axle's gate reopens after it shut (_equal_axle_weights)
+EQUAL_RECOVER = 1.0
 PAST_PEAK_SIGMA = 0.2
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
@@ -362,6 +372,50 @@ def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s
     _split_prior(fx, fz, TU[T_SWI:T_SWI + 4], k_slip, vx, r_w, inertia, w[:, 1], rel, floor,
                  free, s2, prior, p2)
     _noise_split(fx, prior, s2, p2)
+
+
+@kernel
+def _equal_axle(fx, eq):
+    """Each axle's published pair (in place) moved by eq[axle] (0 to 1) from the model's
+    difference to one torque's, none: with T_l = T_r, J w'_i = T_i - r Fx_i leaves Fx_l
+    - Fx_r = -(J / r) (w'_l - w'_r), and outside anti-lock and traction-control cycles
+    (which eq excludes) that is tens of newtons, less than the pre-filtered spin rates'
+    noise makes of it (with it the Table 1 car's step steer on Table 2 went 1.31 -> 1.64
+    % of Fz on its worst wheel, without it 1.31 -> 1.27). The axle's sum stays the
+    model's."""
+    for a in range(2):
+        if eq[a] <= 0.0:
+            continue
+        i, j = 2 * a, 2 * a + 1
+        s = fx[i] + fx[j]
+        d = (1.0 - eq[a]) * (fx[i] - fx[j])
+        fx[i] = 0.5 * (s + d)
+        fx[j] = 0.5 * (s - d)
+
+
+@kernel
+def _axle_gates(x, u, VP, r_w, eps, mu_mean, slip_stiffness, hold, dt, weight, out):
+    """Per axle (into out[0:2], times ``weight``), 1 while both its wheels roll smoothly
+    and below their peak, fading to 0: with either wheel-speed pre-filter's manoeuvre
+    level (its fading NIS) going 2 -> 8 (the range over which it turns to its fast
+    setting, _jerk_psd), and with either wheel's practical slip going EQUAL_SLIP_ON ->
+    EQUAL_SLIP_OFF times kappa_lin = mu / (C / Fz k_x) (as _past_peak takes it, over a
+    travel speed of at least 1 m/s). Once shut a gate reopens over EQUAL_RECOVER seconds
+    (``hold``, in place; ``dt`` since the last call): an anti-lock brake that has let a
+    wheel's pressure go keeps it apart from the other's after the wheel is back below
+    its peak."""
+    k_lin = max(mu_mean, 0.05) / max(slip_stiffness * max(x[14], 0.1), 1e-6)
+    step = min(max(dt, 0.0), EQUAL_RECOVER) / EQUAL_RECOVER
+    for a in range(2):
+        g = 1.0
+        for i in range(2 * a, 2 * a + 2):
+            g = min(g, 1.0 - min(max((eps[i] - 2.0) / 6.0, 0.0), 1.0))
+            v = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
+            kap = abs(u[i] * r_w - v) / max(abs(v), 1.0) / k_lin
+            g = min(g, min(max((EQUAL_SLIP_OFF - kap) / (EQUAL_SLIP_OFF - EQUAL_SLIP_ON),
+                               0.0), 1.0))
+        hold[a] = min(hold[a] + step, g)
+        out[a] = weight * hold[a]
 
 
 @kernel
@@ -1314,7 +1368,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
              mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
              split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
              drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap, theta_upper, past, ridge, lf_pub):
+             sigma_cap, theta_upper, past, ridge, lf_pub, eq):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
@@ -1346,6 +1400,8 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
             fx[i] = ws * fx[i] + (1.0 - ws) * sfx * fxs[i]
             fx_filter[i] = ws * fx_filter[i] + (1.0 - ws) * sff * fxs[i]
             fy[i] = ws * fy[i] + (1.0 - ws) * sfy * (fz[i] / sfz)
+    # one torque on an axle's two wheels (LugreEstimator._equal_axle_weights)
+    _equal_axle(fx, eq)
     mz = np.empty(4)
     _aligning_moments(x, u, zh, fz, VP, TP, TU, mz)
     theta_sigma = math.sqrt(max(p_theta, 0.0))
@@ -1544,6 +1600,9 @@ class LugreEstimator:
         self._nis_f = 0.0
         self.last_divergence = ''
         self._have_wheels = False
+        self._eq_hold = np.ones(2)        # _equal_axle_weights' gates, held
+        self._eq = np.zeros(2)
+        self._eq_t = 0
         self._w_raw = None                       # the last wheel message, as sent
         self._w_same = np.zeros(4, dtype=int)    # messages each wheel has repeated it
         self._frozen = np.zeros(4, dtype=np.bool_)   # which have repeated long enough
@@ -2737,6 +2796,23 @@ class LugreEstimator:
             free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G)
         return on, max(float(self.kf.x[KX]), 0.1) * self._slip_stiffness
 
+    def _equal_axle_weights(self) -> np.ndarray:
+        """Per axle (front, rear), how far the published Fx pair takes one torque's
+        difference (_equal_axle): estimator.equal_axle_torque while both its wheels roll
+        smoothly and below their peak (_axle_gates), where anti-lock brakes and traction
+        control, which work on single wheels, do not act. 0 while wheel torques arrive
+        (they tell each wheel's own)."""
+        eq = self._eq
+        if self.tu.equal_axle_torque <= 0.0 or self._torques_fresh():
+            eq[:] = 0.0
+            return eq
+        dt = (self._t_ns - self._eq_t) * 1e-9
+        self._eq_t = self._t_ns
+        _axle_gates(self.kf.x, self._u, self.VP, self.vp.wheel_radius, self._w_eps,
+                    self._mu_mean, self._slip_stiffness, self._eq_hold, dt,
+                    self.tu.equal_axle_torque, eq)
+        return eq
+
     def estimate(self, t_ns: int) -> Estimate:
         """The published estimate (_publish's arithmetic, in one compiled call): the
         model's forces reconciled with the IMU (_reconcile_inputs), their split weighed
@@ -2785,6 +2861,7 @@ class LugreEstimator:
             tu.shape_uncertainty_generic_slope if self.generic_tyre
             else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
             tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
-            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta, self._lf_pub)
+            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta, self._lf_pub,
+            self._equal_axle_weights())
         return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
                         theta_sigma, self.last_nis)

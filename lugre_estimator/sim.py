@@ -704,5 +704,20 @@ def extra_scenarios() -> dict[str, Scenario]:
         Scenario('parking_turn', 9.0, 2.5, lambda t: _ramp(t, 1.0, 2.5, 0.0, 0.5),
                  speed_target=lambda t: 2.5,
                  description='parking-speed turn at 2.5 m/s, full lock (radius about 5 m)'),
+        dataclasses.replace(scenarios()['brake_dry'], name='brake_dry_limit',
+                            brake_demand=lambda t: _pulse(t, 1.5, 1.9, 5.2, 12.0),
+                            description='straight braking on a dry road asking for more '
+                                        'than the road gives: ABS holds every car at its '
+                                        'limit (brake_dry asks 9.5 m/s^2, 0.84-0.9 of the '
+                                        'grip)'),
+        dataclasses.replace(scenarios()['step_steer'], name='step_steer_fast', v0=27.8,
+                            speed_target=lambda t: 27.8,
+                            description='the same step steer at 27.8 m/s (100 km/h, ISO '
+                                        "7401's speed): 0.8-0.9 g, the outer wheels at "
+                                        '1.6-1.8 times their static load'),
+        dataclasses.replace(scenarios()['sine_dwell'], name='sine_dwell_fast', v0=30.0,
+                            speed_target=lambda t: 30.0,
+                            description='the same sine with dwell at 30 m/s, to the '
+                                        'lateral limit'),
     ]
     return {x.name: x for x in s}

@@ -3,6 +3,7 @@ accuracy and honesty on simulated scenarios whose tyres are Magic Formula, not L
 import dataclasses
 import functools
 import math
+import os
 
 import numpy as np
 import pytest
@@ -271,8 +272,10 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
     innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.034 m/s, 3.6 %."""
     run = sim.simulate(sim.scenarios()['brake_in_turn'])
     # The control on the filter before session 17: with the held wheel speeds' sigma
-    # (the default) it gives 0.030 m/s and 3.5 %.
-    before = {} if turn > 0 else dict(held_speed_sigma=0.0)
+    # (the default) it gives 0.030 m/s and 3.5 %. Its forces on the model's own split
+    # (before session 23): the one torque an axle's pair shares takes the outer wheels'
+    # excess out of the published forces (2.8 % with the innovations' vx).
+    before = {} if turn > 0 else dict(held_speed_sigma=0.0, equal_axle_torque=0.0)
     est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn,
                                                           **before))
     s = score(run, ests)
@@ -1128,3 +1131,47 @@ def test_the_ridge_solves_the_model_cores_steady_state(slip, theta):
     fw[0, 0] = float(tyre.steady_state_slip(slip, 0.0, 20.0, fz[0], est.tp, theta * lf).fx)
     got = ekf._ridge_theta(x, u, est.VP, est.TP, est.TU, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
     assert got == pytest.approx(theta, abs=0.01)
+
+
+_PAC = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
+_MF61 = os.path.join(os.path.dirname(__file__), 'data', 'mf61_205_55R16.tir')
+
+
+@pytest.mark.parametrize('tir, name', [(_PAC, 'brake_in_turn'), (_MF61, 'sine_dwell')],
+                         ids=['pac2002-brake-in-turn', 'mf61-sine-with-dwell'])
+def test_one_torque_on_an_axle_shares_its_force_equally(tir, name):
+    """One brake line pressure and one open differential give an axle's two wheels the
+    same torque, so their Fx differ only by their spin inertia (the simulator's car has
+    both). The model's split of an axle follows each wheel's slip, which in a turn is
+    the loaded and the unloaded wheel's combined slip: braking in a turn on the PAC2002
+    file's car, Table 2's tyre, the worst wheel 3.37 % of Fz with the model's split,
+    1.40 % with the equal one; the sine with dwell on the MF 6.1 car 2.15 and 1.11 %
+    (equal_axle_torque; with 0 the filter before session 23)."""
+    run = sim.simulate(sim.scenarios()[name], car=sim.tir_car(tir))
+    s1 = score(run, run_estimator(run)[1])
+    s0 = score(run, run_estimator(run, tuning=FilterTuning(equal_axle_torque=0.0))[1])
+    assert np.max(s1['fx_err']) <= 0.02, s1['fx_err']
+    assert np.max(s1['fx_err']) < 0.6 * np.max(s0['fx_err']), (s1['fx_err'], s0['fx_err'])
+
+
+def test_an_anti_lock_wheel_keeps_its_own_force(monkeypatch):
+    """The touring car (brakes 60/40) braking in a turn, its own tyre: the anti-lock
+    brake lets the unloaded inner rear's pressure go (it holds 1100 N against the outer
+    rear's 1430, at 2.4 times kappa_lin), so the rear pair does not share one torque.
+    The gate (_axle_gates: the wheels below 1.2-2.0 kappa_lin and their pre-filters
+    smooth, reopening over a second) leaves that pair the model's: the inner rear 2.53
+    % of its load (2.71 % with the model's split everywhere); with the gate always open
+    it was 5.30 %."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.scenarios()['brake_in_turn'], car=car)
+    tp = fitted_tyre(sim.TOURING_TYRE)
+    gated = score(run, run_estimator(run, tyre=tp)[1])
+    model = score(run, run_estimator(run, tyre=tp,
+                                     tuning=FilterTuning(equal_axle_torque=0.0))[1])
+
+    def always(x, u, VP, r_w, eps, mu_mean, slip_stiffness, hold, dt, weight, out):
+        out[:] = weight
+    monkeypatch.setattr(ekf, '_axle_gates', always)
+    blind = score(run, run_estimator(run, tyre=tp)[1])
+    assert gated['fx_err'][2] <= model['fx_err'][2] and gated['fx_err'][2] < 0.03
+    assert blind['fx_err'][2] > 1.5 * gated['fx_err'][2], (blind['fx_err'], gated['fx_err'])

@@ -114,10 +114,11 @@ def test_a_known_free_axle_is_held_near_nil_when_propelled():
 
 
 @functools.lru_cache(maxsize=None)
-def _run(name, radii, calibrate=True, driven='unknown'):
+def _run(name, radii, calibrate=True, driven='unknown', equal=1.0):
     car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=radii)
     run = sim.simulate(sim.scenarios()[name], car=car)
-    tu = FilterTuning(calibrate_wheel_radii=1.0 if calibrate else 0.0, driven_wheels=driven)
+    tu = FilterTuning(calibrate_wheel_radii=1.0 if calibrate else 0.0, driven_wheels=driven,
+                      equal_axle_torque=equal)
     est, ests, _ = run_estimator(run, tuning=tu)
     return est, score(run, ests)
 
@@ -129,13 +130,17 @@ FRONT_SMALL = (0.995, 0.995, 1.0, 1.0)
 @pytest.mark.parametrize('name', ['cruise', 'step_steer'])
 def test_unequal_radii_left_and_right_are_learned(name):
     """Radii 0.3-0.4 % apart on each axle: learned within 0.02 % in the second before the
-    manoeuvre; per-wheel Fx within 3 % of Fz, where one radius for all gave 6-14 %."""
+    manoeuvre; per-wheel Fx within 3 % of Fz, where one radius for all gave 6-14 %. (The
+    contrast is on the model's own split, equal_axle_torque 0: since session 23 the
+    published pair of an axle shares one torque, which takes most of a left/right radius
+    error out of the published forces too, cruise 0.75 % uncalibrated against 0.62 %.)"""
     est, s = _run(name, LEFT_RIGHT)
     truth = [math.log(LEFT_RIGHT[0] / LEFT_RIGHT[1]), math.log(LEFT_RIGHT[2] / LEFT_RIGHT[3])]
     assert est.radii.log_ratio == pytest.approx(truth, abs=2e-4)
     assert np.all(s['fx_err'] < 0.03), s['fx_err']
-    _, s0 = _run(name, LEFT_RIGHT, calibrate=False)
-    assert np.max(s0['fx_err']) > 2.0 * np.max(s['fx_err'])
+    _, s1 = _run(name, LEFT_RIGHT, equal=0.0)
+    _, s0 = _run(name, LEFT_RIGHT, calibrate=False, equal=0.0)
+    assert np.max(s0['fx_err']) > 2.0 * np.max(s1['fx_err'])
 
 
 def test_front_wheels_smaller_than_the_rear_are_corrected():
@@ -190,16 +195,20 @@ def test_a_radius_that_shrinks_with_load_is_followed(name):
     """A Magic Formula 6.1 tyre's effective radius shrinks with its load
     (test/data/mf61_205_55R16.tir at 3.6 kN: -5.7e-7 m/N, which lugre-fit --tir writes).
     In the turns the outer wheels then seem to spin slower: per-wheel Fx 5-8 % of Fz
-    with a fixed radius, within 2 % with tyre.radius_load_slope set."""
+    with a fixed radius, within 2 % with tyre.radius_load_slope set. (The contrast is on
+    the model's own split, equal_axle_torque 0: the published pair sharing one torque,
+    session 23, leaves a fixed radius 1.2-1.6 % of Fz.)"""
     from lugre_estimator.params import TyreParams
     slope = -5.683e-07
     car = dataclasses.replace(sim.CarTruth(), radius_load_slope=slope)
     run = sim.simulate(sim.scenarios()[name], car=car)
-    fixed = score(run, run_estimator(run)[1])
+    model = FilterTuning(equal_axle_torque=0.0)
+    fixed = score(run, run_estimator(run, tuning=model)[1])
     tp = dataclasses.replace(TyreParams(), radius_load_slope=slope)
     told = score(run, run_estimator(run, tyre=tp)[1])
+    told0 = score(run, run_estimator(run, tyre=tp, tuning=model)[1])
     assert np.all(told['fx_err'] < 0.02), told['fx_err']
-    assert np.max(fixed['fx_err']) > 2.0 * np.max(told['fx_err'])
+    assert np.max(fixed['fx_err']) > 2.0 * np.max(told0['fx_err'])
 
 
 @pytest.mark.parametrize('slope', [-5.683e-07, 0.0], ids=['mf61', 'none'])
@@ -208,12 +217,16 @@ def test_the_radius_against_load_is_learned_in_a_steady_turn(slope):
     steady turn, from the rear axle (it carries almost no longitudinal force), 0.5 s into
     the turn: within 10 % of the simulator's; worst Fx 8.0 -> under 4 % of Fz. A car whose
     radius does not change learns (within 5e-8 m/N) nothing, and its forces stay those of
-    the estimator that does not learn (within 0.2 % of Fz)."""
+    the estimator that does not learn (within 0.2 % of Fz). The forces are compared on the
+    model's own split (equal_axle_torque 0): with the published pair sharing one torque
+    (session 23) the fixed radius is at 1.33 % and the learned one at 1.57 %, the slope
+    learned then costing the split a little while it still serves vx and the slips."""
     car = dataclasses.replace(sim.CarTruth(), radius_load_slope=slope)
     run = sim.simulate(sim.scenarios()['step_steer'], car=car)
-    est, ests, _ = run_estimator(run)
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(equal_axle_torque=0.0))
     learned = score(run, ests)
-    fixed = score(run, run_estimator(run, tuning=FilterTuning(learn_radius_load_slope=0.0))[1])
+    fixed = score(run, run_estimator(run, tuning=FilterTuning(learn_radius_load_slope=0.0,
+                                                              equal_axle_torque=0.0))[1])
     if slope:
         assert est.radii.load_slope == pytest.approx(slope, rel=0.1)
         assert np.max(learned['fx_err']) < 0.04
