@@ -381,7 +381,7 @@ def _equal_axle(fx, eq):
     - Fx_r = -(J / r) (w'_l - w'_r), and outside anti-lock and traction-control cycles
     (which eq excludes) that is tens of newtons, less than the pre-filtered spin rates'
     noise makes of it (with it the Table 1 car's step steer on Table 2 went 1.31 -> 1.64
-    % of Fz on its worst wheel, without it 1.31 -> 1.27). The axle's sum stays the
+    % of Fz on its worst wheel, without it 1.31 -> 1.61). The axle's sum stays the
     model's."""
     for a in range(2):
         if eq[a] <= 0.0:
