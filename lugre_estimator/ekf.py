@@ -112,8 +112,9 @@ BIAS_UTIL_HOLD = 1.0
 #: road) are at 0.88-0.99 of their peak at 4 kappa_lin, 0.77-0.92 at 8 and 0.70-0.85 at
 #: 16, where Table 2's LuGre curve below 10 m/s is still at 0.93-1.00 of its own.
 PAST_PEAK_START = 4.0
-#: an axle's published Fx pair takes one torque's difference (_equal_axle) while both
-#: its wheels slip less than EQUAL_SLIP_ON times kappa_lin, none from EQUAL_SLIP_OFF:
+PAST_PEAK_SIGMA = 0.2
+#: an axle's published Fx pair is shared as one torque shares it (_equal_axle) while
+#: both its wheels slip less than EQUAL_SLIP_ON times kappa_lin, none from EQUAL_SLIP_OFF:
 #: anti-lock brakes and traction control work on single wheels near their peak (the
 #: touring car braking in a turn: its inner rear held at 2.4 kappa_lin by the ABS, 1100
 #: N against the outer's 1430; its inner front, on the same pressure as the outer, at
@@ -122,7 +123,6 @@ EQUAL_SLIP_ON = 1.2
 EQUAL_SLIP_OFF = 2.0
 #: seconds over which an axle's gate reopens after it shut (_equal_axle_weights)
 EQUAL_RECOVER = 1.0
-PAST_PEAK_SIGMA = 0.2
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
@@ -377,7 +377,7 @@ def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s
 @kernel
 def _equal_axle(fx, eq):
     """Each axle's published pair (in place) moved by eq[axle] (0 to 1) from the model's
-    difference to one torque's, none: with T_l = T_r, J w'_i = T_i - r Fx_i leaves Fx_l
+    difference to one torque's, which is none: with T_l = T_r, J w'_i = T_i - r Fx_i leaves Fx_l
     - Fx_r = -(J / r) (w'_l - w'_r), and outside anti-lock and traction-control cycles
     (which eq excludes) that is tens of newtons, less than the pre-filtered spin rates'
     noise makes of it (with it the Table 1 car's step steer on Table 2 went 1.31 -> 1.64
@@ -2797,8 +2797,8 @@ class LugreEstimator:
         return on, max(float(self.kf.x[KX]), 0.1) * self._slip_stiffness
 
     def _equal_axle_weights(self) -> np.ndarray:
-        """Per axle (front, rear), how far the published Fx pair takes one torque's
-        difference (_equal_axle): estimator.equal_axle_torque while both its wheels roll
+        """Per axle (front, rear), how far the published Fx pair is shared as one torque
+        shares it (_equal_axle): estimator.equal_axle_torque while both its wheels roll
         smoothly and below their peak (_axle_gates), where anti-lock brakes and traction
         control, which work on single wheels, do not act. 0 while wheel torques arrive
         (they tell each wheel's own)."""
