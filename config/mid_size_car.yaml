@@ -315,10 +315,11 @@ lugre_estimator:
       # their Fx differ by their spin inertia alone (tens of newtons outside anti-lock and
       # traction-control cycles). 1: the published pair keeps the model's axle sum and
       # shares it equally; 0: the model's own split. Only while both wheels of the axle roll
-      # smoothly (neither wheel-speed pre-filter in an anti-lock or traction-control cycle,
-      # which works on one wheel) and no wheel torques arrive. 0 for a limited-slip or
-      # locked differential, torque vectoring, or a stability control that brakes single
-      # wheels. -.
+      # smoothly and below their peak (neither wheel-speed pre-filter in an anti-lock or
+      # traction-control cycle, which works on one wheel, and both slips under 1.2-2.0 times
+      # the linear range's reach; once shut, it reopens over 1 s) and no wheel torques
+      # arrive. 0 for a limited-slip or locked differential, torque vectoring, or a
+      # stability control that brakes single wheels. -.
       equal_axle_torque: 1.0
       # Below this speed, m/s, the published per-wheel forces move from the tyre model's
       # split to the load split of the same (IMU-anchored) sums, fully at half of it: the
