@@ -316,9 +316,9 @@ lugre_estimator:
       # traction-control cycles). 1: the published pair keeps the model's axle sum and
       # shares it equally; 0: the model's own split. Only while both wheels of the axle roll
       # smoothly and below their peak (neither wheel-speed pre-filter in an anti-lock or
-      # traction-control cycle, which works on one wheel, and both slips under 1.2-2.0 times
-      # the linear range's reach; once shut, it reopens over 1 s) and no wheel torques
-      # arrive. 0 for a limited-slip or locked differential, torque vectoring, or a
+      # traction-control cycle, which works on one wheel, both slips under 1.2-2.0 times the
+      # linear range's reach and of one sense; once shut, it reopens over 1 s) and no wheel
+      # torques arrive. 0 for a limited-slip or locked differential, torque vectoring, or a
       # stability control that brakes single wheels. -.
       equal_axle_torque: 1.0
       # Below this speed, m/s, the published per-wheel forces move from the tyre model's

@@ -121,6 +121,9 @@ PAST_PEAK_SIGMA = 0.2
 #: 1.3)
 EQUAL_SLIP_ON = 1.2
 EQUAL_SLIP_OFF = 2.0
+#: an axle's two wheels slipping in opposite senses, the smaller by more than
+#: EQUAL_SLIP_SIGN times kappa_lin (fully from twice that), do not share one torque
+EQUAL_SLIP_SIGN = 0.3
 #: seconds over which an axle's gate reopens after it shut (_equal_axle_weights)
 EQUAL_RECOVER = 1.0
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
@@ -406,14 +409,23 @@ def _axle_gates(x, u, VP, r_w, eps, mu_mean, slip_stiffness, hold, dt, weight, o
     its peak."""
     k_lin = max(mu_mean, 0.05) / max(slip_stiffness * max(x[14], 0.1), 1e-6)
     step = min(max(dt, 0.0), EQUAL_RECOVER) / EQUAL_RECOVER
+    kaps = np.empty(2)
     for a in range(2):
         g = 1.0
-        for i in range(2 * a, 2 * a + 2):
+        for k in range(2):
+            i = 2 * a + k
             g = min(g, 1.0 - min(max((eps[i] - 2.0) / 6.0, 0.0), 1.0))
             v = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
-            kap = abs(u[i] * r_w - v) / max(abs(v), 1.0) / k_lin
-            g = min(g, min(max((EQUAL_SLIP_OFF - kap) / (EQUAL_SLIP_OFF - EQUAL_SLIP_ON),
-                               0.0), 1.0))
+            kaps[k] = (u[i] * r_w - v) / max(abs(v), 1.0) / k_lin
+            g = min(g, min(max((EQUAL_SLIP_OFF - abs(kaps[k]))
+                               / (EQUAL_SLIP_OFF - EQUAL_SLIP_ON), 0.0), 1.0))
+        # One torque cannot make one wheel drive and the other brake: slips of opposite
+        # signs (a stability control braking one wheel) shut the gate once the smaller
+        # is clear of the wheel-speed noise.
+        if kaps[0] * kaps[1] < 0.0:
+            small = min(abs(kaps[0]), abs(kaps[1]))
+            g = min(g, min(max((2.0 * EQUAL_SLIP_SIGN - small) / EQUAL_SLIP_SIGN, 0.0),
+                           1.0))
         hold[a] = min(hold[a] + step, g)
         out[a] = weight * hold[a]
 

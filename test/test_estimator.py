@@ -1175,3 +1175,34 @@ def test_an_anti_lock_wheel_keeps_its_own_force(monkeypatch):
     blind = score(run, run_estimator(run, tyre=tp)[1])
     assert gated['fx_err'][2] <= model['fx_err'][2] and gated['fx_err'][2] < 0.03
     assert blind['fx_err'][2] > 1.5 * gated['fx_err'][2], (blind['fx_err'], gated['fx_err'])
+
+
+@pytest.mark.parametrize('front, gate', [((-0.6, -0.3), 1.0), ((0.3, 0.6), 1.0),
+                                         ((-0.9, 0.7), 0.0), ((-0.9, 0.0), 1.0),
+                                         ((-2.5, -2.5), 0.0)],
+                         ids=['both-braking', 'both-driving', 'one-brakes-one-drives',
+                              'one-brakes-one-rolls', 'both-past-the-peak'])
+def test_the_axle_gate_knows_what_one_torque_can_do(front, gate):
+    """_axle_gates on a straight run at 20 m/s, the front slips given in units of kappa_lin
+    (the slip where the linear force would reach mu: 0.030 for Table 2 at mu 1.1). One
+    torque on both wheels makes both brake or both drive, each at a slip its load sets:
+    two braking or two driving slips below the peak keep the gate open, as does a braked
+    wheel beside a free-rolling one. A wheel braking beside one that drives (a stability
+    control's single-wheel brake) cannot share its torque: the gate shuts once the
+    smaller slip is 0.6 kappa_lin clear of zero. Two wheels at 2.5 kappa_lin are past
+    where anti-lock brakes act (shut from 2.0)."""
+    est = ekf.LugreEstimator()
+    x = np.zeros(ekf.N_STATE)
+    x[ekf.VX], x[ekf.KX], x[ekf.KY], x[ekf.TH] = 20.0, 1.0, 1.0, 1.0
+    mu = 1.1
+    k_lin = mu / est._slip_stiffness
+    assert k_lin == pytest.approx(0.030, abs=0.002)
+    u = est._u.copy()
+    u[4] = 0.0
+    for i, k in enumerate(front + (0.0, 0.0)):
+        u[i] = 20.0 * (1.0 + k * k_lin) / est.vp.wheel_radius
+    out, hold = np.zeros(2), np.ones(2)
+    ekf._axle_gates(x, u, est.VP, est.vp.wheel_radius, np.zeros(4), mu, est._slip_stiffness,
+                    hold, 0.005, 1.0, out)
+    assert out[0] == pytest.approx(gate, abs=1e-9)
+    assert out[1] == 1.0                    # the rear pair rolls free
