@@ -212,6 +212,25 @@ def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.
     return sigma * math.sqrt(max(1.0 + (ta - tb) / z - lam * lam, 0.0))
 
 
+@kernel
+def _lateral_load_weight(fw, fz, fz_static, q_on, q_off):
+    """theta's share of the gain left by the lateral forces' loads: 1 - s d, with s the
+    lateral share of the wheels' force, sum |Fy| / sum |F|, and d rising from 0 to 1 as
+    the lateral load ratio q = sum |Fy| Fz / Fz_static / sum |Fy| goes from q_on to
+    q_off (theta_lateral_load_on, _off). Returns (weight, q)."""
+    lat, tot, qs = 0.0, 0.0, 0.0
+    for i in range(4):
+        fy = abs(fw[i, 1])
+        lat += fy
+        tot += math.hypot(fw[i, 0], fw[i, 1])
+        qs += fy * fz[i] / fz_static[i]
+    if not lat > 1.0:
+        return 1.0, 1.0
+    q = qs / lat
+    d = min(max((q - q_on) / (q_off - q_on), 0.0), 1.0)
+    return 1.0 - lat / tot * d, q
+
+
 def _speed_ramp(v: float, v_full: float) -> float:
     """0 below v_full / 2, 1 above v_full, linear between (1 when v_full <= 0)."""
     if v_full <= 0:
@@ -1604,6 +1623,7 @@ class LugreEstimator:
         self._u_prev = np.zeros(N_INPUT)
         self._util = 0.0
         self._util_hold = 0.0             # _util's peak, fading (_hold_util)
+        self._lat_load_w = 1.0            # _lateral_load_weight of the latest IMU cycle
         self._steer_t = None
         self._steer_recovered = None
         self._steer_stale = False
@@ -2129,6 +2149,9 @@ class LugreEstimator:
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg)
         self.last_nis = nis
+        self._lat_load_w = _lateral_load_weight(self._fw, self._fz, self._fz_static,
+                                                self.tu.theta_lateral_load_on,
+                                                self.tu.theta_lateral_load_off)[0]
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
@@ -2422,7 +2445,11 @@ class LugreEstimator:
         not)."""
         # Below theta_min_speed the slips are mostly sensor noise and the model works in
         # its static-friction regime, least like a tyre: the data do not move theta there.
-        return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]), self.tu.theta_min_speed)
+        # And nothing from lateral forces carried at loads far from the static ones
+        # (_lateral_load_weight): there the curve's load laws, not the road, set the
+        # force (theta_lateral_load_on).
+        return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]),
+                                                self.tu.theta_min_speed) * self._lat_load_w
 
     def _theta_gate(self) -> float:
         """_theta_weight before its speed ramp: the elasticity's part."""

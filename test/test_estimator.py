@@ -1206,3 +1206,56 @@ def test_the_axle_gate_knows_what_one_torque_can_do(front, gate):
                     hold, 0.005, 1.0, out)
     assert out[0] == pytest.approx(gate, abs=1e-9)
     assert out[1] == 1.0                    # the rear pair rolls free
+
+
+def test_the_lateral_load_weight_follows_the_lateral_forces_loads():
+    """_lateral_load_weight by hand: the |Fy|-weighted load ratio q against the static
+    loads, and the lateral share of the force. Lateral forces at the static loads, or
+    longitudinal forces at any load, leave theta its gain; lateral forces on wheels at
+    1.3 times their load (q past theta_lateral_load_off, 1.25) take it all; half-way
+    between on and off with half the force lateral, a quarter of it."""
+    st = np.full(4, 3600.0)
+    on, off = FilterTuning().theta_lateral_load_on, FilterTuning().theta_lateral_load_off
+    fw = np.zeros((4, 2))
+    fw[:, 1] = 2000.0
+    assert ekf._lateral_load_weight(fw, st, st, on, off) == (1.0, pytest.approx(1.0))
+    heavy = np.full(4, 1.3 * 3600.0)
+    w, q = ekf._lateral_load_weight(fw, heavy, st, on, off)
+    assert (w, q) == (pytest.approx(0.0), pytest.approx(1.3))
+    fx = np.zeros((4, 2))
+    fx[:, 0] = -3000.0
+    assert ekf._lateral_load_weight(fx, heavy, st, on, off)[0] == 1.0
+    half = np.zeros((4, 2))
+    half[:, 0] = half[:, 1] = 1000.0            # |F| = 1414 N, 0.707 of it lateral in sum
+    mid = np.full(4, 0.5 * (on + off) * 3600.0)
+    share = 4000.0 / (4 * math.hypot(1000.0, 1000.0))
+    assert ekf._lateral_load_weight(half, mid, st, on, off)[0] == \
+        pytest.approx(1.0 - 0.5 * share)
+
+
+@pytest.mark.parametrize('tyre_of', ['touring', 'table1'])
+def test_lateral_forces_at_far_loads_do_not_teach_theta(tyre_of):
+    """A step steer at 100 km/h (step_steer_fast, 0.8 g) with the car's own tyre: the
+    outer wheels carry up to 1.6 times their static load, where lugre-fit's one-load
+    curve and its linear load laws make too little lateral force, and a theta learned
+    there read the road high while the tyres worked hard: the touring car +0.075, the
+    Table 1 car +0.072 (theta_lateral_load_on moved out of reach). With the lateral load
+    weight theta keeps what the straight-ahead data and the |a|/g bound say: -0.051 and
+    -0.082, the truth within 2 sigma throughout, the worst wheel's Fy as before (6.4 and
+    7.1-7.3 % of Fz). The truth's own |Fy|-weighted load ratio shows that the run is
+    where the weight acts (it peaks at 1.31 and 1.33)."""
+    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE) \
+        if tyre_of == 'touring' else sim.CarTruth()
+    run = sim.simulate(sim.extra_scenarios()['step_steer_fast'], car=car)
+    tp = fitted_tyre(car.tyre)
+    tr = run.truth
+    fy, fz = np.abs(tr[:, C['fy']]), tr[:, C['fz']]
+    static = fz[tr[:, 0] < 1.0].mean(0)
+    q = np.sum(fy * fz / static, 1) / np.maximum(np.sum(fy, 1), 1.0)
+    assert np.max(q[tr[:, 0] > 1.0]) > FilterTuning().theta_lateral_load_off
+    s = score(run, run_estimator(run, tyre=tp)[1])
+    blind = score(run, run_estimator(run, tyre=tp, tuning=FilterTuning(
+        theta_lateral_load_on=10.0, theta_lateral_load_off=11.0))[1])
+    assert blind['mu_err_hard'] > 0.05, blind['mu_err_hard']
+    assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
+    assert s['sig_hard'] <= 0.3
