@@ -284,14 +284,13 @@ lugre_estimator:
       # [ADVANCED] With a fitted tyre, theta takes its full gain above this longitudinal
       # part of the elasticity.
       theta_elasticity_on_fitted: 0.6
-      # [ADVANCED] theta learns nothing from lateral forces carried at loads this far above
-      # the static ones and more (from here to theta_lateral_load_off its gain falls to 0,
-      # in proportion to the lateral share of the force): the load ratio Fz/Fz_static of the
-      # wheels weighted by their |Fy|. A curve fitted at one load and carried to 1.6-1.8
-      # times it by linear laws makes too little lateral force there, and theta learned from
-      # it reads the road 0.06-0.10 higher than it is (a step steer at 0.8 g, 100 km/h: the
-      # ratio reaches 1.26-1.29; the grid's at 0.6 g 1.15). docs/estimator.md, "At the
-      # lateral limit at high speed". -.
+      # [ADVANCED] Lateral load ratio (the wheels' Fz/Fz_static weighted by their |Fy|)
+      # above which theta's gain falls, to 0 at theta_lateral_load_off, in proportion to the
+      # lateral share of the force. A curve fitted at one load and carried to 1.6-1.8 times
+      # it by linear laws makes too little lateral force there, and a theta learned from it
+      # read the road up to 0.10 high (a step steer at 0.8 g and 100 km/h: the ratio reaches
+      # 1.26-1.29; the grid's at 0.6 g, 1.15). docs/estimator.md, "At the lateral limit at
+      # high speed". -.
       theta_lateral_load_on: 1.15
       # [ADVANCED] The lateral load ratio at and above which lateral forces do not move
       # theta (theta_lateral_load_on). -.
