@@ -56,7 +56,7 @@ lugre_estimator:
       load_sensitivity: -0.08  # -, friction per relative load (generic; lugre-fit --tir: the file's)
       stiffness_load_sensitivity_x: 0.0    # -, slip stiffness per relative load (lugre-fit --tir: the file's)
       stiffness_load_sensitivity_y: -0.15  # -, cornering stiffness per relative load (generic; --tir: the file's)
-      stiffness_reference_load: 0.0        # N, where sigma_0 holds (0: m g / 4; --tir: its fit load)
+      stiffness_reference_load: 0.0        # N, where sigma_0 holds (0: m g / 4; lugre-fit: its fit load)
       radius_load_slope: 0.0   # m/N, rolling radius against load (0: learned; lugre-fit --tir: the file's)
 
     # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.

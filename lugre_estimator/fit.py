@@ -680,6 +680,15 @@ def run(args) -> FitResult:
         result.curves = curves
         result.report = [curve_report(result.params, c) for c in curves]
         result.notes.append('Mz reported, not fitted (--mz-weight 0)')
+    # Curves of one load: the block holds at that load (the friction's and the
+    # stiffnesses' load factors are 1 there, tyre.stiffness_reference_load); --tir writes
+    # it with the file's load laws below. Curves of several loads say no one load.
+    loads = {round(float(v), 1) for c in curves for v in np.unique(c.fz)}
+    if len(loads) == 1 and not args.tir:
+        (fz_one,) = loads
+        result.params = dataclasses.replace(result.params, stiffness_reference_load=fz_one)
+        extra.append(f'the block holds at {fz_one:g} N, the load fitted at '
+                     '(stiffness_reference_load)')
     if args.tir:
         # The load sensitivity is the file's (the LuGre curves of one load cannot tell it).
         ls = min(max(tir_load_sensitivity(src, fz), -0.5), 0.5)

@@ -178,8 +178,9 @@ class TyreParams:
                                          'N: sigma_0x, sigma_0y and the friction levels, '
                                          'Fz_s of the load sensitivities of the stiffness '
                                          'and of friction. 0: the static load per wheel, m '
-                                         'g / 4. lugre-fit --tir writes the load it fitted '
-                                         'at.',
+                                         'g / 4. lugre-fit writes the load it fitted at '
+                                         '(curves of one load: --tir, --mf, or points '
+                                         'at one load).',
                                          0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '

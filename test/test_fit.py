@@ -400,3 +400,33 @@ def test_rated_load_scaling_written_either_way(tmp_path):
         assert peak == pytest.approx((1.2541 - 0.0812 * dfz) * 5000 + abs(-1.2e-5 * 5000),
                                      rel=1e-4), key
         assert 'LFZ0' not in str(mf.ignored_coefficients(t))
+
+
+@pytest.mark.parametrize('fz', [2000.0, 4500.0])
+def test_a_fit_at_one_load_holds_at_that_load(tmp_path, fz):
+    """Curves of one load (--mf at --fz, or measured points at one load) give a block that
+    holds at that load: stiffness_reference_load is written, so the estimator's friction
+    and stiffness load factors are 1 there, not at the car's static load per wheel (3679
+    N for the default car; lugre-fit --tir did so already). Points at two loads name no
+    one load and leave the base's reference (0: the static load)."""
+    code, out = run_fit(tmp_path, '--mf', TABLE1, '--fz', str(fz), '--speed', '16.67',
+                        '--band', 'none')
+    assert code == 0
+    assert load_tyre(str(out)).stiffness_reference_load == fz
+    assert f'holds at {fz:g} N' in out.read_text()
+    rows = []
+    for load in (3000.0, 5000.0):
+        for s in np.linspace(-0.3, 0.0, 31):
+            f = tyre.steady_state_slip(s, 0.0, 16.67, load, TyreParams())
+            rows.append(dict(slip=s, alpha_rad=0.0, fz=load, speed=16.67, fx=float(f.fx)))
+        for a in np.linspace(0.0, 0.25, 26):
+            f = tyre.steady_state_slip(0.0, a, 16.67, load, TyreParams())
+            rows.append(dict(slip=0.0, alpha_rad=a, fz=load, speed=16.67, fy=float(f.fy)))
+    data = tmp_path / 'two_loads.csv'
+    with open(data, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=['slip', 'alpha_rad', 'fz', 'speed', 'fx', 'fy'])
+        w.writeheader()
+        w.writerows(rows)
+    code, out = run_fit(tmp_path, '--csv', str(data), name='two.yaml')
+    assert code == 0
+    assert load_tyre(str(out)).stiffness_reference_load == 0.0
