@@ -236,6 +236,26 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
 
 
 @kernel
+def step_jacobian_y_theta(zx, zy, vrx, vry, wr, h, theta, P):
+    """(dzy1/dzy, cy dzy1/dcy, d ln C0 / d ln theta) of :func:`step_jacobian` alone, by
+    the same arithmetic, without the relative velocity's central differences (four C0
+    evaluations) that its other entries take."""
+    cx, cy, dlt = c0_log_theta(vrx, vry, wr, theta, P)
+    ax, ay = rates_xy(cx, cy, wr, P)
+    cmax = cx if cx > cy else cy
+    if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
+        sy = 1.0
+    else:
+        xy = cy / wr
+        s3y = _s3(xy, P)
+        sy = -_s3p(xy, P) / (s3y * s3y)
+    uy = ay * h
+    ey = math.exp(-uy)
+    gy = (-h * zy * ey + vry * h * h * phi1p(uy)) * sy
+    return ey, gy * cy, dlt
+
+
+@kernel
 def rates_xy(cx, cy, wr, P):
     """(a_x, a_y) of :func:`rates` alone (the aligning rate b needs S4, three more
     exponentials, which the bristle states do not)."""

@@ -124,7 +124,7 @@ EQUAL_SLIP_OFF = 2.0
 #: an axle's two wheels slipping in opposite senses, the smaller by more than
 #: EQUAL_SLIP_SIGN times kappa_lin (fully from twice that), do not share one torque
 EQUAL_SLIP_SIGN = 0.3
-#: seconds over which an axle's gate reopens after it shut (_equal_axle_weights)
+#: seconds over which an axle's gate reopens after it shut (_axle_gates)
 EQUAL_RECOVER = 1.0
 #: time constant of the low-passed IMU residual the published Fx are reconciled with, s
 RECONCILE_TIME = 0.05
@@ -141,8 +141,8 @@ _FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
 # The wheel updates' index arrays, by the tuple of wheels they measure, and the free
 # axle's torques (_torque_update).
-_WHEEL_SETS = {tuple(i for i in range(4) if m >> i & 1): np.array(
-    [i for i in range(4) if m >> i & 1], dtype=np.int64) for m in range(1, 16)}
+_WHEEL_SETS = {m: np.array([i for i in range(4) if m >> i & 1], dtype=np.int64)
+               for m in range(1, 16)}
 _ZERO_TORQUES = np.zeros(4)
 #: the axle that rolls free (0 front, 1 rear) for a driven axle
 _FREE_AXLE = {'front': 1, 'rear': 0}
@@ -579,9 +579,9 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dzx_th, dzy_th = lf * gcx * dlt / thi, lf * gcy * dlt / thi
             dzy_th_s, dzy_zy_s = dzy_th, dzy_zy
             if dvy != 0.0:
-                sj = K.step_jacobian(zx, zy, vrx1 - math.sin(d1) * dvy,
-                                     vry1 - math.cos(d1) * dvy, wr1, dt, thi, TP)
-                dzy_th_s, dzy_zy_s = lf * sj[7] * sj[8] / thi, sj[1]
+                sj = K.step_jacobian_y_theta(zx, zy, vrx1 - math.sin(d1) * dvy,
+                                             vry1 - math.cos(d1) * dvy, wr1, dt, thi, TP)
+                dzy_th_s, dzy_zy_s = lf * sj[1] * sj[2] / thi, sj[0]
             dzx_kx, dzy_kx = gcx / kxs, 0.0
             dzx_ky, dzy_ky = 0.0, gcy / kys
         else:
@@ -1242,13 +1242,16 @@ def _ramp(v, v_full):
 
 
 @kernel
-def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, J, r, rel, abs_,
-                  wrel, gate, free_roll, fixed, free_rel, lateral, gate_speed, tw_e, v_theta,
-                  wkx, wky, elasticity, bx, by, stale, theta_min, theta_max, bias_max):
+def _wheel_update(x, P, u, VP, TP, TU, hx, Hi, fz, fw, w, wP, on, torques, free_roll, fixed,
+                  lateral, tw_e, wkx, wky, elasticity, bx, by, stale, WC):
     """The wheels' own force measurement and, when they roll free, their speeds, in one
     call (see LugreEstimator._torque_update; the same arithmetic as two steps through
-    LugreEstimator._update). Returns 0 gated, 1 the force update, 2 the speed update
-    too."""
+    LugreEstimator._update). WC: the constants of the car and the tuning
+    (LugreEstimator._pack_wheel_update). Returns 0 gated, 1 the force update, 2 the speed
+    update too."""
+    (J, r, rel, abs_, wrel, gate, free_rel, gate_speed, v_theta, theta_min, theta_max,
+     bias_max) = (WC[0], WC[1], WC[2], WC[3], WC[4], WC[5], WC[6], WC[7], WC[8], WC[9],
+                  WC[10], WC[11])
     n = on.size
     _imu_model(x, u, VP, TP, hx, Hi, fz, fw)
     y, H, rd = np.empty(n), np.zeros((n, x.size)), np.empty(n)
@@ -1396,17 +1399,28 @@ def _fx_share(fz, free):
 
 @kernel
 def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, rec_f,
-             mass, noise_accel, rec_rel, free, split_on, k_slip, r_w, inertia, w, split_rel,
-             split_abs, s2, prior, p2, split_speed, thetas, speeds, kxs, table, v_theta,
-             drive, peak_kx, generic, generic_slope, u_theta, shape_limit, shape_rel, need, mu_z,
-             sigma_cap, theta_upper, past, ridge, lf_pub, eq):
+             noise_accel, free, split_on, k_slip, w, s2, prior, p2, thetas, speeds, kxs, table,
+             v_theta, drive, peak_kx, u_theta, need, past, ridge, eq_on, eq_dt, eps, eq_hold,
+             mu_prev, eq, PC):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
-    (_split_by_noise), the load split below split_speed, the aligning moments, the peak
-    and its sigma. Returns (fx, fy, fz, mz, the residual's low-passed value, the filter's
-    own utilisation, mu, mu_sigma, the published utilisation, theta's sigma, the mean
-    mu, vx, vy, r, theta and the covariance of (vx, vy, r), a copy of P's)."""
+    (_split_by_noise), the load split below split_speed, the axles' equal-torque weights
+    (into eq: _axle_gates with the wheels' manoeuvre levels eps, the held gates eq_hold
+    and the last mean mu, or 0 unless eq_on), the aligning moments, the peak and its
+    sigma. PC: the constants of the car and the tuning (_pack_publish). Returns
+    (fx, fy, fz, mz, the residual's low-passed value, the filter's own utilisation, mu,
+    mu_sigma, the published utilisation, theta's sigma, the mean mu, vx, vy, r, theta and
+    the covariance of (vx, vy, r), a copy of P's)."""
+    (mass, rec_rel, r_w, inertia, split_rel, split_abs, split_speed, generic, generic_slope,
+     shape_limit, shape_rel, mu_z, sigma_cap, theta_upper, lf_pub, slip_stiffness,
+     eq_weight) = (PC[0], PC[1], PC[2], PC[3], PC[4], PC[5], PC[6], PC[7] > 0.5, PC[8],
+                   PC[9], PC[10], PC[11], PC[12], PC[13], PC[14], PC[15], PC[16])
+    if eq_on:
+        _axle_gates(x, u, VP, r_w, eps, mu_prev, slip_stiffness, eq_hold, eq_dt, eq_weight,
+                    eq)
+    else:
+        eq[:] = 0.0
     p_theta = P[11, 11]
     _imu_model(x, u, VP, TP, hx, H, fzb, fwb)
     fz = fzb.copy()
@@ -1431,7 +1445,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
             fx[i] = ws * fx[i] + (1.0 - ws) * sfx * fxs[i]
             fx_filter[i] = ws * fx_filter[i] + (1.0 - ws) * sff * fxs[i]
             fy[i] = ws * fy[i] + (1.0 - ws) * sfy * (fz[i] / sfz)
-    # one torque on an axle's two wheels (LugreEstimator._equal_axle_weights)
+    # one torque on an axle's two wheels (LugreEstimator._equal_axle_inputs)
     _equal_axle(fx, eq)
     mz = np.empty(4)
     _aligning_moments(x, u, zh, fz, VP, TP, TU, mz)
@@ -1632,7 +1646,7 @@ class LugreEstimator:
         self._nis_f = 0.0
         self.last_divergence = ''
         self._have_wheels = False
-        self._eq_hold = np.ones(2)        # _equal_axle_weights' gates, held
+        self._eq_hold = np.ones(2)        # _axle_gates' gates, held
         self._eq = np.zeros(2)
         self._eq_t = 0
         self._w_raw = None                       # the last wheel message, as sent
@@ -1653,6 +1667,7 @@ class LugreEstimator:
         self._rec_ax = None
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
+        self._set_accel_weights()
         self._split_work = np.empty((3, 4))      # the noise-weighted split's scratch
         self._lt = None                          # load-transfer lag state (value, rate) x 2
         self._torque = None                      # newest wheel torques (N m) and stamp
@@ -1699,6 +1714,12 @@ class LugreEstimator:
         self._p_theta = 0.0           # the share of theta's information from past the peak
         self._mu_mean = self.tu.theta_init    # mu's posterior mean (before its quantile)
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
+        self._PC = self._pack_publish()
+        tu = self.tu
+        self._WC = np.array([self.vp.wheel_inertia, self.vp.wheel_radius, tu.torque_rel_std,
+                             tu.torque_abs_std, tu.torque_wdot_rel, tu.torque_gate_nis,
+                             tu.free_roll_speed_std, tu.gate_nis, tu.theta_min_speed,
+                             tu.theta_min, tu.theta_max, tu.accel_bias_max], dtype=float)
         self._innov_f = np.zeros(2)
 
     # ---- inputs ----------------------------------------------------------------------
@@ -1823,11 +1844,13 @@ class LugreEstimator:
             free_roll = True
         else:
             return
-        r, J = self.vp.wheel_radius, self.vp.wheel_inertia
         # Only turning wheels: on a stopped or locked wheel the brake holds with whatever
         # torque it takes, not the one it was asked for, and J w' = T - r Fx says nothing.
-        u, v_min = self._u.tolist(), self.tu.torque_min_speed
-        on = tuple([i for i in wheels if abs(u[i]) * r > v_min])
+        u, v_min, r = self._u.tolist(), self.tu.torque_min_speed, self.vp.wheel_radius
+        on = 0
+        for i in wheels:
+            if abs(u[i]) * r > v_min:
+                on |= 1 << i
         if not on:
             return
         # The split between the wheels: the update moves their longitudinal tyre states
@@ -1851,16 +1874,11 @@ class LugreEstimator:
         # in one compiled call (_wheel_update).
         wkx, wky = self._stiffness_accel()
         bx, by = self._bias_weights()
-        tu = self.tu
         status = _wheel_update(
             self.kf.x, self.kf.P, self._u, self.VP, self.TP, self.TU, self._hx, self._H,
-            self._fz, self._fw, self._w, self._wP, _WHEEL_SETS[on],
-            np.asarray(torques, dtype=float), J, r, tu.torque_rel_std, tu.torque_abs_std,
-            tu.torque_wdot_rel, tu.torque_gate_nis, free_roll,
-            _FREE_FIXED if free_roll else _TORQUE_FIXED, tu.free_roll_speed_std, _LATERAL,
-            tu.gate_nis, self._theta_gate(), tu.theta_min_speed, wkx, wky,
-            float(self.elasticity), bx, by, self._learning_stale(), tu.theta_min,
-            tu.theta_max, tu.accel_bias_max)
+            self._fz, self._fw, self._w, self._wP, _WHEEL_SETS[on], torques, free_roll,
+            _FREE_FIXED if free_roll else _TORQUE_FIXED, _LATERAL, self._theta_gate(), wkx,
+            wky, float(self.elasticity), bx, by, self._learning_stale(), self._WC)
         if status == 0:
             self.counters.torque_rejected_gate += 1
             return
@@ -2182,6 +2200,7 @@ class LugreEstimator:
         else:
             self._gated_since = None
             _imu_accept(self._acc_f, acc_new, self._u, self._u_prev, u_try, ax, ay)
+            self._set_accel_weights()
             # The lag's new state is the buffer just written; the old one becomes the
             # next cycle's buffer.
             self._lt, self._imu_buf[1] = lt_new, self._lt
@@ -2481,11 +2500,20 @@ class LugreEstimator:
 
     def _stiffness_accel(self):
         """The stiffness scales' weights from the force in each direction alone (0 to 1)."""
+        return self._acc_w[0], self._acc_w[1]
+
+    def _set_accel_weights(self) -> None:
+        """The weights that follow the filtered specific force alone: the stiffness
+        scales' (_stiffness_accel) and the biases' acceleration fades (_bias_weights).
+        Set wherever _acc_f changes (an accepted IMU sample), read several times a cycle."""
         lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
         a_x, a_y = self._acc_f.tolist()
         wx = (abs(a_x) / V.G - lo) / (hi - lo)
         wy = (abs(a_y) / V.G - lo) / (hi - lo)
-        return min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0)
+        bx = 1.0 - (abs(a_x) / V.G - 0.1) / 0.2
+        by = 1.0 - (abs(a_y) / V.G - 0.1) / 0.2
+        self._acc_w = (min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0),
+                       min(max(bx, 0.0), 1.0), min(max(by, 0.0), 1.0))
 
     def _vx_weight(self) -> float:
         """Share of the IMU's force innovations vx may take. The tyre model ties vx to the
@@ -2549,12 +2577,9 @@ class LugreEstimator:
         updates at a time, each of which had the bias take the model's error at the limit
         in full (from 0.05 to 0.56 m/s^2 in 2.5 s, truth 0.12; mu followed it down, 0.32
         -> 0.21, truth 0.33, the truth within 2 sigma 63 % of the time; now 100 %)."""
-        a_x, a_y = self._acc_f.tolist()
-        wx = 1.0 - (abs(a_x) / V.G - 0.1) / 0.2
-        wy = 1.0 - (abs(a_y) / V.G - 0.1) / 0.2
         lo, hi = self.tu.bias_trust_util_on, self.tu.bias_trust_util_off
         wu = min(max((hi - self._util_hold) / (hi - lo), 0.0), 1.0)
-        return min(max(wx, 0.0), 1.0) * wu, min(max(wy, 0.0), 1.0) * wu
+        return self._acc_w[2] * wu, self._acc_w[3] * wu
 
     def _hold_util(self, dt: float) -> None:
         """The utilisation's peak, fading with BIAS_UTIL_HOLD (the biases' fade,
@@ -2626,9 +2651,11 @@ class LugreEstimator:
         """A persistent innovation while the tyres work near their limit means the road
         has changed: reopen theta's variance so that it can follow (fading memory)."""
         f = self._innov_f
-        f[0] += 0.08 * (min(max(y[0] / math.sqrt(S[0, 0]), -10.0), 10.0) - f[0])
-        f[1] += 0.08 * (min(max(y[1] / math.sqrt(S[1, 1]), -10.0), 10.0) - f[1])
-        if max(abs(f[0]), abs(f[1])) > 1.5 and self._theta_weight() > 0.5:
+        f0, f1 = f.tolist()
+        f0 += 0.08 * (min(max(y.item(0) / math.sqrt(S.item(0, 0)), -10.0), 10.0) - f0)
+        f1 += 0.08 * (min(max(y.item(1) / math.sqrt(S.item(1, 1)), -10.0), 10.0) - f1)
+        f[0], f[1] = f0, f1
+        if max(abs(f0), abs(f1)) > 1.5 and self._theta_weight() > 0.5:
             kf = self.kf
             add = self.tu.theta_reopen_std ** 2
             if kf.P[TH, TH] < add:
@@ -2835,22 +2862,30 @@ class LugreEstimator:
             free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G)
         return on, max(float(self.kf.x[KX]), 0.1) * self._slip_stiffness
 
-    def _equal_axle_weights(self) -> np.ndarray:
-        """Per axle (front, rear), how far the published Fx pair is shared as one torque
-        shares it (_equal_axle): estimator.equal_axle_torque while both its wheels roll
-        smoothly and below their peak (_axle_gates), where anti-lock brakes and traction
-        control, which work on single wheels, do not act. 0 while wheel torques arrive
-        (they tell each wheel's own)."""
-        eq = self._eq
+    def _equal_axle_inputs(self):
+        """(on, dt since the last) of the axles' equal-torque weights (_axle_gates, in
+        _publish): per axle (front, rear), how far the published Fx pair is shared as one
+        torque shares it (_equal_axle): estimator.equal_axle_torque while both its wheels
+        roll smoothly and below their peak, where anti-lock brakes and traction control,
+        which work on single wheels, do not act. Off (0) while wheel torques arrive (they
+        tell each wheel's own)."""
         if self.tu.equal_axle_torque <= 0.0 or self._torques_fresh():
-            eq[:] = 0.0
-            return eq
+            return False, 0.0
         dt = (self._t_ns - self._eq_t) * 1e-9
         self._eq_t = self._t_ns
-        _axle_gates(self.kf.x, self._u, self.VP, self.vp.wheel_radius, self._w_eps,
-                    self._mu_mean, self._slip_stiffness, self._eq_hold, dt,
-                    self.tu.equal_axle_torque, eq)
-        return eq
+        return True, dt
+
+    def _pack_publish(self) -> np.ndarray:
+        """_publish's constants in one vector (fewer arguments to dispatch each cycle)."""
+        tu = self.tu
+        slope = tu.shape_uncertainty_generic_slope if self.generic_tyre \
+            else tu.shape_uncertainty_driving_slope
+        return np.array([self.vp.mass, tu.force_reconcile_rel, self.vp.wheel_radius,
+                         self.vp.wheel_inertia, tu.split_prior_rel, tu.split_prior_abs,
+                         tu.split_speed, float(self.generic_tyre), slope, self._shape_limit,
+                         tu.shape_uncertainty, self._mu_z, tu.mu_sigma_cap, tu.theta_max,
+                         self._lf_pub, self._slip_stiffness, tu.equal_axle_torque],
+                        dtype=float)
 
     def estimate(self, t_ns: int) -> Estimate:
         """The published estimate (_publish's arithmetic, in one compiled call): the
@@ -2884,23 +2919,18 @@ class LugreEstimator:
         (INTERFACE.md)."""
         kf = self.kf
         x = kf.x
-        tu = self.tu
         free = self._free_axle()
         rec_on, rec_dt, rec_ax = self._reconcile_inputs(t_ns)
+        eq_on, eq_dt = self._equal_axle_inputs()
         split_on, k_slip = self._split_inputs(free)
         s2, prior, p2 = self._split_work
         (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util, theta_sigma,
          self._mu_mean, vx, vy, r, theta, cov) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
             self._zh, np.ascontiguousarray(kf.P), rec_on, rec_dt, rec_ax, self._rec_f,
-            self.vp.mass, self.noise_std['accel'], tu.force_reconcile_rel, free, split_on,
-            k_slip, self.vp.wheel_radius, self.vp.wheel_inertia, self._w, tu.split_prior_rel,
-            tu.split_prior_abs, s2, prior, p2, tu.split_speed, *self._peak_tab,
-            self._v_theta, self._d_theta, self._peak_kx(), self.generic_tyre,
-            tu.shape_uncertainty_generic_slope if self.generic_tyre
-            else tu.shape_uncertainty_driving_slope, self._u_theta, self._shape_limit,
-            tu.shape_uncertainty, self._mu_need(), self._mu_z, tu.mu_sigma_cap,
-            tu.theta_max, PAST_PEAK_SIGMA * self._p_theta, self._r_theta, self._lf_pub,
-            self._equal_axle_weights())
+            self.noise_std['accel'], free, split_on, k_slip, self._w, s2, prior, p2,
+            *self._peak_tab, self._v_theta, self._d_theta, self._peak_kx(), self._u_theta,
+            self._mu_need(), PAST_PEAK_SIGMA * self._p_theta, self._r_theta, eq_on, eq_dt,
+            self._w_eps, self._eq_hold, self._mu_mean, self._eq, self._PC)
         return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
                         theta_sigma, self.last_nis)

@@ -4,7 +4,9 @@ import dataclasses
 import functools
 import math
 import os
+import types
 
+import numba
 import numpy as np
 import pytest
 
@@ -1169,9 +1171,14 @@ def test_an_anti_lock_wheel_keeps_its_own_force(monkeypatch):
     model = score(run, run_estimator(run, tyre=tp,
                                      tuning=FilterTuning(equal_axle_torque=0.0))[1])
 
+    # The control: _publish compiled again with a gate that is always open.
+    @numba.njit
     def always(x, u, VP, r_w, eps, mu_mean, slip_stiffness, hold, dt, weight, out):
         out[:] = weight
-    monkeypatch.setattr(ekf, '_axle_gates', always)
+    py = ekf._publish.py_func
+    blind_globals = {**vars(ekf), '_axle_gates': always}
+    blind_publish = numba.njit(types.FunctionType(py.__code__, blind_globals))
+    monkeypatch.setattr(ekf, '_publish', blind_publish)
     blind = score(run, run_estimator(run, tyre=tp)[1])
     assert gated['fx_err'][2] <= model['fx_err'][2] and gated['fx_err'][2] < 0.03
     assert blind['fx_err'][2] > 1.5 * gated['fx_err'][2], (blind['fx_err'], gated['fx_err'])

@@ -277,3 +277,7 @@ def test_step_jacobian_matches_central_differences(table2, road_scaling, referen
                 np.testing.assert_allclose(g, ref[k], rtol=1e-5,
                                            atol=1e-7 * max(np.abs(ref[k]).max(), h),
                                            err_msg=f'{k} at {(vrx, vry, wr, h)}')
+            # The lateral-and-theta variant (the EKF's elasticity at a shifted v_y) is
+            # the same arithmetic: its entries equal step_jacobian's bit for bit.
+            assert K.step_jacobian_y_theta(zx, zy, vrx, vry, wr, h, theta, P) == \
+                (j[1], j[7], j[8])
