@@ -887,13 +887,15 @@ def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
 
 @kernel
 def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
-                           yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg):
+                           yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg,
+                           fz_static, q_on, q_off):
     """The IMU update's load-transfer inputs and its innovation in one call: the
     bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
     through the body's second-order lag (lt_new, from lt), the held inputs with the
     loads' accelerations replaced (u_try), then _imu_innovation on them. Into the
-    buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS. acc_f, lt
-    and u are left as they are."""
+    buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS and theta's
+    lateral load weight of the model's forces and loads (_lateral_load_weight with
+    fz_static, q_on, q_off). acc_f, lt and u are left as they are."""
     acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
     acc_new[1] = acc_f[1] + 0.5 * ((ay - x[13]) - acc_f[1])
     lt_new[:, :] = lt
@@ -907,19 +909,34 @@ def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax
     S[:, :] = S1
     y[:] = y1
     Kg[:, :] = K1
-    return nis
+    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0]
 
 
 @kernel
-def _imu_accept(acc_f, acc_new, u, u_prev, u_try, ax, ay):
+def _imu_accept(acc_f, acc_new, u, u_prev, u_try, ax, ay, lo, hi):
     """An accepted IMU update's inputs, in place: the low-passed specific forces
     (acc_f from acc_new), the loads' accelerations (u and u_prev[5:7] from u_try) and
-    the measured a_x, a_y that the next interval holds (u and u_prev[7:9])."""
+    the measured a_x, a_y that the next interval holds (u and u_prev[7:9]). Returns the
+    new specific forces' weights (_accel_weights with lo, hi)."""
     acc_f[0], acc_f[1] = acc_new[0], acc_new[1]
     u[5], u[6] = u_try[5], u_try[6]
     u_prev[5], u_prev[6] = u_try[5], u_try[6]
     u[7] = u_prev[7] = ax
     u[8] = u_prev[8] = ay
+    return _accel_weights(acc_f[0], acc_f[1], lo, hi)
+
+
+@kernel
+def _accel_weights(a_x, a_y, lo, hi):
+    """The weights that follow the filtered specific force (a_x, a_y) alone: the
+    stiffness scales' (0 below lo g, 1 above hi g in each direction; _stiffness_accel)
+    and the biases' acceleration fades (1 below 0.1 g, 0 above 0.3 g; _bias_weights)."""
+    wx = (abs(a_x) / V.G - lo) / (hi - lo)
+    wy = (abs(a_y) / V.G - lo) / (hi - lo)
+    bx = 1.0 - (abs(a_x) / V.G - 0.1) / 0.2
+    by = 1.0 - (abs(a_y) / V.G - 0.1) / 0.2
+    return (min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0),
+            min(max(bx, 0.0), 1.0), min(max(by, 0.0), 1.0))
 
 
 @kernel
@@ -2161,15 +2178,14 @@ class LugreEstimator:
         H, hx = self._H, self._hx
         # Its outputs go to buffers (a fresh gain each cycle: _update scales it in place).
         acc_new, lt_new, u_try, S, y, Kg = self._imu_buf
-        nis = _imu_inputs_innovation(
+        # and theta's lateral load weight (_lateral_load_weight) of its forces and loads
+        nis, self._lat_load_w = _imu_inputs_innovation(
             kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
             2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
-            H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg)
+            H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
+            self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off)
         self.last_nis = nis
-        self._lat_load_w = _lateral_load_weight(self._fw, self._fz, self._fz_static,
-                                                self.tu.theta_lateral_load_on,
-                                                self.tu.theta_lateral_load_off)[0]
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
@@ -2199,8 +2215,9 @@ class LugreEstimator:
                 return self.estimate(t_ns)
         else:
             self._gated_since = None
-            _imu_accept(self._acc_f, acc_new, self._u, self._u_prev, u_try, ax, ay)
-            self._set_accel_weights()
+            self._acc_w = _imu_accept(self._acc_f, acc_new, self._u, self._u_prev, u_try, ax,
+                                      ay, self.tu.stiffness_accel_off,
+                                      self.tu.stiffness_accel_on)
             # The lag's new state is the buffer just written; the old one becomes the
             # next cycle's buffer.
             self._lt, self._imu_buf[1] = lt_new, self._lt
@@ -2503,17 +2520,12 @@ class LugreEstimator:
         return self._acc_w[0], self._acc_w[1]
 
     def _set_accel_weights(self) -> None:
-        """The weights that follow the filtered specific force alone: the stiffness
-        scales' (_stiffness_accel) and the biases' acceleration fades (_bias_weights).
-        Set wherever _acc_f changes (an accepted IMU sample), read several times a cycle."""
-        lo, hi = self.tu.stiffness_accel_off, self.tu.stiffness_accel_on
-        a_x, a_y = self._acc_f.tolist()
-        wx = (abs(a_x) / V.G - lo) / (hi - lo)
-        wy = (abs(a_y) / V.G - lo) / (hi - lo)
-        bx = 1.0 - (abs(a_x) / V.G - 0.1) / 0.2
-        by = 1.0 - (abs(a_y) / V.G - 0.1) / 0.2
-        self._acc_w = (min(max(wx, 0.0), 1.0), min(max(wy, 0.0), 1.0),
-                       min(max(bx, 0.0), 1.0), min(max(by, 0.0), 1.0))
+        """The weights that follow the filtered specific force alone (_accel_weights):
+        the stiffness scales' (_stiffness_accel) and the biases' acceleration fades
+        (_bias_weights). Set wherever _acc_f changes (an accepted IMU sample, in
+        _imu_accept), read several times a cycle."""
+        self._acc_w = _accel_weights(float(self._acc_f[0]), float(self._acc_f[1]),
+                                     self.tu.stiffness_accel_off, self.tu.stiffness_accel_on)
 
     def _vx_weight(self) -> float:
         """Share of the IMU's force innovations vx may take. The tyre model ties vx to the
