@@ -4,10 +4,11 @@
     python benchmarks/bench_estimator.py [SCENARIO ...] [--model velenis2005|romano2023]
 
 Prints, on one run (by default for braking in a turn and for a launch, the costliest):
-the cost of one IMU cycle (predict to the stamp, update, build the
-estimate) in us; the real-time factor of the core filter over a whole simulated scenario
-(bag time / wall time, messages already decoded); and that of lugre-replay on the same
-scenario's bag (decoding, validation, estimation and writing every output).
+the cost of one IMU cycle (predict to the stamp, update, build the estimate) in us; the
+real-time factor of the core filter over a whole simulated scenario (bag time / wall
+time, messages already decoded; the fastest of RUNS runs spread over a few seconds, and
+their median); and that of lugre-replay on the same scenario's bag (decoding, validation,
+estimation and writing every output).
 """
 import os
 import sys
@@ -20,6 +21,8 @@ from lugre_estimator import make_bags, sim
 from lugre_estimator.evaluate import run_estimator
 from lugre_estimator.params import TyreParams
 from lugre_estimator.replay import replay
+
+RUNS = 15
 
 
 def main():
@@ -37,17 +40,22 @@ def bench(name, model):
     tp = TyreParams(model=model)
     run = sim.simulate({**sim.scenarios(), **sim.extra_scenarios()}[name])
     run_estimator(run, tyre=tp)              # warm-up: compiled kernels, peak table
+    # This machine's speed varies by 20-50 % from second to second (a shared host): the
+    # fastest of RUNS spread over a few seconds is the code's cost, the median what a
+    # busy moment gives.
     walls = []
-    for _ in range(6):                       # min of 6: this machine varies by 20-40 %
+    for _ in range(RUNS):
         est, ests, wall = run_estimator(run, tyre=tp)
         walls.append(wall)
-    wall = min(walls)
+        time.sleep(0.05)
+    wall, median = min(walls), float(np.median(walls))
     n_imu = len(run.imu_msgs)
     n_all = n_imu + len(run.wheel_msgs) + len(run.steer_msgs)
     print(f'scenario {name}, tyre.model {model}: {run.scenario.duration:.1f} s, {n_all} '
           f'messages ({n_imu} IMU updates)')
-    print(f'core filter: {wall / n_imu * 1e6:.0f} us per IMU cycle (all messages included), '
-          f'real-time factor {run.scenario.duration / wall:.0f}x')
+    print(f'core filter: {wall / n_imu * 1e6:.0f} us per IMU cycle (all messages included; '
+          f'fastest of {RUNS} runs, median {median / n_imu * 1e6:.0f}), real-time factor '
+          f'{run.scenario.duration / wall:.0f}x (median {run.scenario.duration / median:.0f}x)')
     # One cycle in isolation, on the warmed-up filter's state.
     t, *m = run.imu_msgs[-1]
     reps = 2000
