@@ -139,8 +139,8 @@ VX_NIS = 9.0
 _TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
 _LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
-# The wheel updates' index arrays, by the tuple of wheels they measure, and the free
-# axle's torques (_torque_update).
+# The wheel updates' index arrays, by the bit mask of the wheels they measure (bit i:
+# wheel i), and the free axle's torques (_torque_update).
 _WHEEL_SETS = {m: np.array([i for i in range(4) if m >> i & 1], dtype=np.int64)
                for m in range(1, 16)}
 _ZERO_TORQUES = np.zeros(4)
@@ -1732,11 +1732,7 @@ class LugreEstimator:
         self._mu_mean = self.tu.theta_init    # mu's posterior mean (before its quantile)
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._PC = self._pack_publish()
-        tu = self.tu
-        self._WC = np.array([self.vp.wheel_inertia, self.vp.wheel_radius, tu.torque_rel_std,
-                             tu.torque_abs_std, tu.torque_wdot_rel, tu.torque_gate_nis,
-                             tu.free_roll_speed_std, tu.gate_nis, tu.theta_min_speed,
-                             tu.theta_min, tu.theta_max, tu.accel_bias_max], dtype=float)
+        self._WC = self._pack_wheel_update()
         self._innov_f = np.zeros(2)
 
     # ---- inputs ----------------------------------------------------------------------
@@ -2898,6 +2894,14 @@ class LugreEstimator:
                          tu.shape_uncertainty, self._mu_z, tu.mu_sigma_cap, tu.theta_max,
                          self._lf_pub, self._slip_stiffness, tu.equal_axle_torque],
                         dtype=float)
+
+    def _pack_wheel_update(self) -> np.ndarray:
+        """_wheel_update's constants in one vector (as _pack_publish)."""
+        tu = self.tu
+        return np.array([self.vp.wheel_inertia, self.vp.wheel_radius, tu.torque_rel_std,
+                         tu.torque_abs_std, tu.torque_wdot_rel, tu.torque_gate_nis,
+                         tu.free_roll_speed_std, tu.gate_nis, tu.theta_min_speed,
+                         tu.theta_min, tu.theta_max, tu.accel_bias_max], dtype=float)
 
     def estimate(self, t_ns: int) -> Estimate:
         """The published estimate (_publish's arithmetic, in one compiled call): the
