@@ -303,6 +303,26 @@ def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
 
 
 @kernel
+def step_h(zy, zh, vrx, vry, wr, h, theta, P):
+    """zhat_y of :func:`step` alone, by the same arithmetic, without the bristle states'
+    steps and the longitudinal rate that it does not need."""
+    cx, cy = c0(vrx, vry, wr, theta, P)
+    cmax = cx if cx > cy else cy
+    if wr <= 1e-12 * P[L] * cmax or wr == 0.0:
+        ay, b = cy, cy
+    else:
+        xy = cy / wr
+        s3y = _s3(xy, P)
+        ay, b = wr / s3y, wr * (P[G] + s3y) / _s4(xy, P)
+    zy_ss = vry / ay if ay > 0.0 else 0.0
+    lo = ay if ay < b else b
+    dd = h * math.exp(-lo * h) * phi1(abs(b - ay) * h)
+    hb = h * phi1(b * h)
+    return (zh * math.exp(-b * h) + P[G] / P[L] * vry * hb
+            + wr / P[L] * (zy_ss * hb + (zy - zy_ss) * dd))
+
+
+@kernel
 def step_linear(zx, zy, zh, vrx0, vry0, wr0, vrx1, vry1, wr1, h, n, theta, P):
     """First-order hold: inputs move linearly from (vrx0, ...) to (vrx1, ...) over h; n
     exact substeps, each frozen at the interpolated input of its midpoint."""

@@ -1105,8 +1105,8 @@ def _aligning_step(x, u, zh, dt, VP, TP, TU):
         TPk = _wheel_tp(TP, x[14], x[15], fz[i])[0]
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
-        zh[i] = K.step(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, dt,
-                       x[11] * _load_factor(fz[i], TU), TPk)[2]
+        zh[i] = K.step_h(x[7 + i], zh[i], vrx, vry, wr, dt, x[11] * _load_factor(fz[i], TU),
+                         TPk)
 
 
 @kernel

@@ -281,3 +281,7 @@ def test_step_jacobian_matches_central_differences(table2, road_scaling, referen
             # the same arithmetic: its entries equal step_jacobian's bit for bit.
             assert K.step_jacobian_y_theta(zx, zy, vrx, vry, wr, h, theta, P) == \
                 (j[1], j[7], j[8])
+            # So is the aligning state's step alone (the EKF's open-loop zhat_y).
+            zh = 0.5 * zy
+            assert K.step_h(zy, zh, vrx, vry, wr, h, theta, P) == \
+                K.step(zx, zy, zh, vrx, vry, wr, h, theta, P)[2]
