@@ -295,6 +295,13 @@ lugre_estimator:
       # [ADVANCED] The lateral load ratio at and above which lateral forces do not move
       # theta (theta_lateral_load_on). -.
       theta_lateral_load_off: 1.25
+      # [ADVANCED] Table 2's generic tyre only: for this long, s, from the start of a spell
+      # in which the wheels that work hard slip past the model's peak (from 4 kappa_lin),
+      # theta takes 1 - 2 p of its gain (none from 6 kappa_lin) and vx as little of the
+      # force innovations. The generic curve's sliding branch is least like a tyre's:
+      # learned from wheels locked to 20-50 % slip after a friction drop, theta undershot to
+      # 0.45 of a 0.6 road. 0: off. docs/estimator.md, "Past the peak". -.
+      theta_past_peak_hold: 0.6
       # Divergence: when every IMU update is rejected by the gate for this long, s, the
       # filter has left the data and restarts its fast states (counted as
       # divergence_resets).

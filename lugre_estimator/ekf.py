@@ -113,6 +113,9 @@ BIAS_UTIL_HOLD = 1.0
 #: 16, where Table 2's LuGre curve below 10 m/s is still at 0.93-1.00 of its own.
 PAST_PEAK_START = 4.0
 PAST_PEAK_SIGMA = 0.2
+#: a least-slipping wheel seen diving into an anti-lock cycle keeps the least-slip pull
+#: off for this long, s, or until it is back within max_least_slip (_least_slip_constraint)
+DIVE_HOLD = 0.5
 #: an axle's published Fx pair is shared as one torque shares it (_equal_axle) while
 #: both its wheels slip less than EQUAL_SLIP_ON times kappa_lin, none from EQUAL_SLIP_OFF:
 #: anti-lock brakes and traction control work on single wheels near their peak (the
@@ -1655,11 +1658,14 @@ class LugreEstimator:
         self._util = 0.0
         self._util_hold = 0.0             # _util's peak, fading (_hold_util)
         self._lat_load_w = 1.0            # _lateral_load_weight of the latest IMU cycle
+        self._pp_w = 1.0                  # _past_peak_weight of the latest IMU cycle
+        self._pp_since = None             # stamp its spell past the peak began
         self._steer_t = None
         self._steer_recovered = None
         self._steer_stale = False
         self._gated_since = None
         self._slip_odd_since = None
+        self._dive_since = None
         self._nis_f = 0.0
         self.last_divergence = ''
         self._have_wheels = False
@@ -2042,6 +2048,7 @@ class LugreEstimator:
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
         self._rec_t, self._rec_f, self._rec_ax = None, 0.0, None
+        self._pp_since = None
         self.attitude.reset()
         self.counters.resets += int(count)
 
@@ -2182,6 +2189,7 @@ class LugreEstimator:
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
             self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off)
         self.last_nis = nis
+        self._pp_w = self._past_peak_weight()
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
@@ -2259,6 +2267,7 @@ class LugreEstimator:
             self._zh[:] = 0.0
         self._gated_since = None
         self._slip_odd_since = None
+        self._dive_since = None
         self._nis_f = 0.0
         self.counters.divergence_resets += 1
         self.last_divergence = why
@@ -2388,6 +2397,8 @@ class LugreEstimator:
                 return
         else:
             self._slip_odd_since = None
+        if abs(s) <= smax:
+            self._dive_since = None
         if abs(s) <= smax or abs(s) > 0.5:
             # Beyond 50 % the least-slipping wheel is locked or spinning freely: no ABS
             # or traction control acts, and the accelerometer is the only speed reference.
@@ -2398,8 +2409,15 @@ class LugreEstimator:
         # anti-lock cycle (after a friction drop all four lock to 20-50 % within 0.1 s):
         # that slip is real, not vx's error. (Spinning back up towards rolling is not;
         # nor is the end of a stop, below 5 m/s, where the pull ends a locked slide.)
+        # Nor is the slip it dived to, for DIVE_HOLD or until it is back within smax:
+        # once the wheels have locked their spins no longer part from the body, and the
+        # pull had taken vx 0.22 m/s low in 40 ms after the Table 1 car's friction drop.
         apart = self._w[iw, 1] * self.vp.wheel_radius - (self._u[7] - x[BAX])
         if apart * math.copysign(1.0, s) > 0.3 * V.G and abs(vx) > 5.0:
+            if self._dive_since is None:
+                self._dive_since = self._t_ns
+            return
+        if self._dive_since is not None and (self._t_ns - self._dive_since) * 1e-9 < DIVE_HOLD:
             return
         # Speed of the wheel centre (along its heading) at which |slip| = smax.
         target_vwx = wr / (1.0 - smax) if s < 0 else wr * (1.0 - smax)
@@ -2479,9 +2497,34 @@ class LugreEstimator:
         # its static-friction regime, least like a tyre: the data do not move theta there.
         # And nothing from lateral forces carried at loads far from the static ones
         # (_lateral_load_weight): there the curve's load laws, not the road, set the
-        # force (theta_lateral_load_on).
+        # force (theta_lateral_load_on). Nor, with the generic tyre, from the first
+        # theta_past_peak_hold seconds of a spell past the peak (_past_peak_weight).
+        return self._theta_base_weight() * self._pp_w
+
+    def _theta_base_weight(self) -> float:
+        """_theta_weight before the past-peak spell's weight: what the stiffness scales'
+        share and theta's reopening read (near the limit, past the peak or not)."""
         return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]),
                                                 self.tu.theta_min_speed) * self._lat_load_w
+
+    def _past_peak_weight(self) -> float:
+        """theta's weight in a spell past the peak (theta_past_peak_hold), Table 2's
+        generic tyre only: 1 - 2 p, at least 0, for the first theta_past_peak_hold seconds
+        of a spell in which _past_peak's p is above 0 (the wheels that work hard slip
+        more than PAST_PEAK_START kappa_lin; none from 1.5 times that), 1 otherwise.
+        Read once per IMU cycle, before its update, from the model's forces there."""
+        hold = self.tu.theta_past_peak_hold
+        if hold <= 0.0 or not self.generic_tyre:
+            return 1.0
+        p = self._past_peak()
+        if not p > 0.0:
+            self._pp_since = None
+            return 1.0
+        if self._pp_since is None:
+            self._pp_since = self._t_ns
+        if (self._t_ns - self._pp_since) * 1e-9 >= hold:
+            return 1.0
+        return max(1.0 - 2.0 * p, 0.0)
 
     def _theta_gate(self) -> float:
         """_theta_weight before its speed ramp: the elasticity's part."""
@@ -2494,8 +2537,8 @@ class LugreEstimator:
 
     def _gain_weights(self):
         """(theta's weight, the stiffness scales' weights) for an update."""
-        tw = self._theta_weight()
-        return tw, self._stiffness_weights(tw)
+        tw = self._theta_base_weight()
+        return tw * self._pp_w, self._stiffness_weights(tw)
 
     def _stiffness_weights(self, theta_weight: float | None = None):
         """Shares of the gain the stiffness scales take, from the force the IMU shows in
@@ -2507,7 +2550,7 @@ class LugreEstimator:
         # force: while the fronts cycle in ABS, the rears at 2 % slip still tell it
         # (sport car, wet braking: the rears' Fx 5.7 -> 5.4 % of their load; own tyre
         # 4.4 -> 3.9 %).
-        tw = self._theta_weight() if theta_weight is None else theta_weight
+        tw = self._theta_base_weight() if theta_weight is None else theta_weight
         lin = max(1.0 - tw, 1.0 - self.elasticity)
         return wx * lin, wy * lin
 
@@ -2543,7 +2586,10 @@ class LugreEstimator:
         a_x, a_y = self._acc_f.tolist()
         if turn > 0.0 and a_x < -0.1 * V.G:
             w *= min(max(2.0 * (turn - abs(a_y)) / turn, 0.0), 1.0)
-        return w
+        # In a spell past the peak where theta learns nothing (_past_peak_weight) the
+        # model's utilisation is that of a theta the wheels have just left: the tyres are
+        # at their limit, and vx follows the accelerometer as there.
+        return w * self._pp_w
 
     def _free_roll_measured(self) -> bool:
         """Whether the free-rolling axle's wheel speeds measure vx this cycle
@@ -2658,6 +2704,11 @@ class LugreEstimator:
     def _watch_innovation(self, y, S) -> None:
         """A persistent innovation while the tyres work near their limit means the road
         has changed: reopen theta's variance so that it can follow (fading memory)."""
+        if self._pp_w < 1.0:
+            # theta learns nothing in this spell past the peak (_past_peak_weight): the
+            # innovations are the model's there, not a changed road's (reopened then,
+            # theta fell to half the road's on the sport car's snow braking).
+            return
         f = self._innov_f
         f0, f1 = f.tolist()
         f0 += 0.08 * (min(max(y.item(0) / math.sqrt(S.item(0, 0)), -10.0), 10.0) - f0)

@@ -452,14 +452,17 @@ def test_a_theta_told_past_the_generic_peak_is_honest(car, monkeypatch):
     whose control without it gives 0.54 and 0.69; with the held wheel speeds' sigma the
     control gives 0.59 and 0.97). The control runs with the shape floor of that filter
     (shape_uncertainty_generic 0.12): session 19's 0.16 alone covers the PAC2002 car
-    (0.998 without the mechanism), the sport car not."""
+    (0.998 without the mechanism), the sport car not. Nor had that filter session 26's
+    past-peak hold (theta_past_peak_hold), which keeps theta from learning the first
+    0.6 s of each spell past the peak and so covers both without the mechanism too."""
     if car == 'pac2002':
         truth = sim.tir_car(os.path.join(os.path.dirname(__file__), 'data',
                                          'pac2002_225_45R17.tir'))
     else:
         truth = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE, drive_front=False)
     run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=truth)
-    before = FilterTuning(**BEFORE_HELD_SIGMA, shape_uncertainty_generic=0.12)
+    before = FilterTuning(**BEFORE_HELD_SIGMA, shape_uncertainty_generic=0.12,
+                          theta_past_peak_hold=0.0)
     cover = score(run, run_estimator(run)[1])['mu_cover']
     cover_before = score(run, run_estimator(run, tuning=before)[1])['mu_cover']
     monkeypatch.setattr(ekf, 'PAST_PEAK_SIGMA', 0.0)

@@ -354,10 +354,19 @@ def test_a_bound_barely_crossed_at_the_end_of_a_stop_keeps_vx_open(monkeypatch):
     uncertain enough for the IMU to correct it: no divergence restart, and the worst
     wheel is within 2 % of its load (1.2 %). As a plain pull to the bound (the
     control) it took vx's sigma to 0.015 m/s without moving vx; the IMU updates were
-    then gated until a divergence restart, and the worst wheel read 3.5 %."""
+    then gated until a divergence restart, and the worst wheel read 3.5 %.
+
+    vx ran low there because the least-slip pull acted on the slips the wheels had
+    dived to in the ABS cycles. Held off those (ekf.DIVE_HOLD, session 26) vx stays
+    within 0.07 m/s, no wheel reaches the bound and the worst wheel is at 1.1 %: the
+    bound's treatment is tested with that hold off, as on the filter it was built on."""
     car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
     run = sim.simulate(sim.scenarios()['brake_wet'], car=car, seed=12)
     tp = fitted_tyre(sim.TOURING_TYRE)
+    est, ests, _ = run_estimator(run, tyre=tp)
+    assert est.counters.divergence_resets == 0 and est.counters.slip_constraint == 0
+    assert np.max(score(run, ests)['fx_err']) < 0.02
+    monkeypatch.setattr(ekf, 'DIVE_HOLD', 0.0)
     est, ests, _ = run_estimator(run, tyre=tp)
     assert est.counters.divergence_resets == 0
     assert np.max(score(run, ests)['fx_err']) < 0.02
@@ -408,12 +417,16 @@ def test_the_wheels_at_their_limit_take_the_force_innovation():
     the same error), and while all wheels grip (slip 1-5 %) it is no worse than the
     control's + 0.3 %. Both on the filter before session 17: with the held wheel speeds'
     sigma (the default), which also sends the ABS cycles' slip error to the fronts'
-    tyre states, the gain's part is 0-0.6 % (4.6-7.7 % against 5.2-7.7 %)."""
+    tyre states, the gain's part is 0-0.6 % (4.6-7.7 % against 5.2-7.7 %). And both
+    without session 26's past-peak hold (theta_past_peak_hold), which keeps theta from
+    learning the fronts' deepest slips and so takes part of the same error: with it the
+    rears' margin is 0.5 % (6.8 against 7.2 %)."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
     rms = []
     for gain in (FilterTuning().force_model_limit_gain, 0.0):
         ests = run_estimator(run, tuning=FilterTuning(force_model_limit_gain=gain,
-                                                      held_speed_sigma=0.0))[1]
+                                                      held_speed_sigma=0.0,
+                                                      theta_past_peak_hold=0.0))[1]
         tr = run.truth_at(np.array([e.stamp_ns for e in ests]) - run.t0_ns)
         err = (np.array([e.fx for e in ests]) - tr[:, C['fx']]) / tr[:, C['fz']].mean(0)
         slip = np.min(tr[:, C['kappa']], 1)
@@ -624,6 +637,49 @@ def test_mu_follows_a_friction_drop_while_braking(own, delay):
     mu = np.array([e.mu for e in ests])
     j = np.searchsorted(t, 3.0 + delay)
     assert mu_t[j] < 0.7 and abs(mu[j] - mu_t[j]) <= 0.1
+
+
+@functools.lru_cache(maxsize=None)
+def _sport_drop(hold):
+    """The sport car's friction drop on Table 2: (times, mu, true mu)."""
+    run = sim.simulate(sim.scenarios()['mu_drop_brake'],
+                       car=sim.CarTruth(tyre=sim.SPORT_TYRE))
+    _, ests, _ = run_estimator(run, tuning=FilterTuning(theta_past_peak_hold=hold))
+    t = (np.array([e.stamp_ns for e in ests]) - run.t0_ns) * 1e-9
+    idx = np.clip(np.searchsorted(run.truth[:, 0], t, side='right') - 1, 0, len(run.truth) - 1)
+    return t, np.array([e.mu for e in ests]), run.mu_peak[idx]
+
+
+def test_a_friction_drop_on_table_2_is_not_learned_from_the_locked_wheels():
+    """After the sport car's drop every wheel locks to 20-50 % slip within 0.1 s, where
+    Table 2's curve is on the sliding branch least like a Magic Formula tyre's. theta
+    learns little from such a spell's first theta_past_peak_hold seconds (the anti-lock
+    brake brings the wheels back to their peak within it, and that teaches theta): mu is
+    within issue 3's 0.1 of the new road 2.5 s later. Learned from the locked wheels (the
+    control, no hold) it undershoots by 0.14."""
+    tu = FilterTuning()
+    assert tu.theta_past_peak_hold > 0.0
+    for hold, ok in ((tu.theta_past_peak_hold, True), (0.0, False)):
+        t, mu, mu_t = _sport_drop(hold)
+        j = np.searchsorted(t, 3.0 + 2.5)
+        assert mu_t[j] < 0.7
+        assert (abs(mu[j] - mu_t[j]) <= 0.1) == ok, (hold, mu[j] - mu_t[j])
+
+
+def test_the_past_peak_hold_ends():
+    """A wheel spinning free on snow (no traction control, Table 2) is past the peak for
+    seconds, and those data are all there is: theta learns from them after
+    theta_past_peak_hold, and mu errs low, not high (median signed error while working
+    hard <= +0.05, issue 3). Held for as long as the spin lasts (the control) theta
+    never leaves the dry prior: +0.3 or more."""
+    run = sim.simulate(sim.extra_scenarios()['launch_spin'])
+    assert run.truth[:, C['kappa']].max() > 20.0                   # the wheels spin freely
+    for hold, ok in ((FilterTuning().theta_past_peak_hold, True), (1e6, False)):
+        _, ests, _ = run_estimator(run, tuning=FilterTuning(theta_past_peak_hold=hold))
+        s = score(run, ests)
+        assert (s['mu_err_hard'] <= 0.05) == ok, (hold, s['mu_err_hard'])
+        if ok:
+            assert s['mu_cover'] >= 0.9
 
 
 @pytest.mark.parametrize('own', [False, True], ids=['table2', 'own'])
@@ -840,7 +896,7 @@ def test_bounded_sigma_on_both_sides_is_the_two_sided_truncated_normal_sigma():
 
 
 @pytest.mark.parametrize('d_mu', [-0.06, 0.0])
-def test_an_anti_lock_dive_does_not_drag_vx(d_mu):
+def test_an_anti_lock_dive_does_not_drag_vx(d_mu, monkeypatch):
     """After the friction drop every wheel dives to 20-50 % slip for about 0.15 s. That
     is not a drift of vx: neither the least-slip constraint nor the IMU's large
     innovations may pull vx after the wheels (it went 0.42-0.44 m/s low before), on the
@@ -854,6 +910,14 @@ def test_an_anti_lock_dive_does_not_drag_vx(d_mu):
     vx = np.array([e.vx for e in ests])[k]
     assert np.abs(vx - tr[k][:, C['vx']]).max() <= 0.3
     assert est.counters.divergence_resets == 0
+    # Once locked the wheels' spins no longer part from the body; the least-slip pull
+    # stays off for the slip they dived to (ekf.DIVE_HOLD). Without that (the control)
+    # it took vx 0.22-0.24 m/s low within 0.15 s.
+    assert (vx - tr[k][:, C['vx']]).min() >= -0.1
+    monkeypatch.setattr(ekf, 'DIVE_HOLD', 0.0)
+    _, ests_ctl, _ = run_estimator(run)
+    vx_ctl = np.array([e.vx for e in ests_ctl])[k]
+    assert (vx_ctl - tr[k][:, C['vx']]).min() < -0.2
 
 
 def test_accelerometer_bias_is_learned_while_cruising():
