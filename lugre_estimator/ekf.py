@@ -2189,7 +2189,7 @@ class LugreEstimator:
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
             self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off)
         self.last_nis = nis
-        self._pp_w = self._past_peak_weight()
+        self._pp_w = self._past_peak_weight(y, S, ax)
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
@@ -2507,12 +2507,20 @@ class LugreEstimator:
         return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]),
                                                 self.tu.theta_min_speed) * self._lat_load_w
 
-    def _past_peak_weight(self) -> float:
+    def _past_peak_weight(self, y, S, ax: float) -> float:
         """theta's weight in a spell past the peak (theta_past_peak_hold), Table 2's
         generic tyre only: 1 - 2 p, at least 0, for the first theta_past_peak_hold seconds
         of a spell in which _past_peak's p is above 0 (the wheels that work hard slip
         more than PAST_PEAK_START kappa_lin; none from 1.5 times that), 1 otherwise.
-        Read once per IMU cycle, before its update, from the model's forces there."""
+        Read once per IMU cycle, before its update, from the model's forces there and
+        the a_x innovation y[0] (variance S[0, 0]) of the measured ax.
+
+        Not held while the model's force exceeds the IMU's by more than
+        theta_past_peak_excess sigma along the measured acceleration: then theta is far
+        above the road (a friction drop), not read off the sliding branch. With wheel
+        speeds at 50 Hz the dive after a drop passes the peak between two messages, and
+        held from there theta kept the dry road's value for the dive's 0.15 s (the Table
+        1 car's worst wheel 3.4 -> 4.0 % of Fz, the MF 6.1 car's 3.1 -> 4.8 %)."""
         hold = self.tu.theta_past_peak_hold
         if hold <= 0.0 or not self.generic_tyre:
             return 1.0
@@ -2523,6 +2531,8 @@ class LugreEstimator:
         if self._pp_since is None:
             self._pp_since = self._t_ns
         if (self._t_ns - self._pp_since) * 1e-9 >= hold:
+            return 1.0
+        if -y[0] * math.copysign(1.0, ax) > self.tu.theta_past_peak_excess * math.sqrt(S[0, 0]):
             return 1.0
         return max(1.0 - 2.0 * p, 0.0)
 

@@ -666,6 +666,20 @@ def test_a_friction_drop_on_table_2_is_not_learned_from_the_locked_wheels():
         assert (abs(mu[j] - mu_t[j]) <= 0.1) == ok, (hold, mu[j] - mu_t[j])
 
 
+def test_a_friction_drop_between_slow_wheel_messages_is_still_learned():
+    """Wheel speeds at 50 Hz: after the drop the wheels pass their peak between two
+    messages, so the dive is past the peak from its first sample. The hold does not hold
+    theta while the model's force exceeds the IMU's by more than theta_past_peak_excess
+    sigma (theta far above the road): the worst wheel is at least 0.5 % of its load
+    better than with that exemption off (the control, 3.3 against 4.0 %), which kept the
+    dry theta through the dive's 0.15 s."""
+    run = sim.simulate(sim.scenarios()['mu_drop_brake'], rates=dict(wheel=50.0))
+    worst = [score(run, run_estimator(run, tuning=FilterTuning(
+        theta_past_peak_excess=x))[1])['fx_err'].max()
+        for x in (FilterTuning().theta_past_peak_excess, 1e9)]
+    assert worst[0] < worst[1] - 0.005, worst
+
+
 def test_the_past_peak_hold_ends():
     """A wheel spinning free on snow (no traction control, Table 2) is past the peak for
     seconds, and those data are all there is: theta learns from them after
