@@ -2513,14 +2513,16 @@ class LugreEstimator:
         of a spell in which _past_peak's p is above 0 (the wheels that work hard slip
         more than PAST_PEAK_START kappa_lin; none from 1.5 times that), 1 otherwise.
         Read once per IMU cycle, before its update, from the model's forces there and
-        the a_x innovation y[0] (variance S[0, 0]) of the measured ax.
+        the a_x innovation y[0] of the measured ax (S, its variance, is not read).
 
         Not held while the model's force exceeds the IMU's by more than
-        theta_past_peak_excess sigma along the measured acceleration: then theta is far
-        above the road (a friction drop), not read off the sliding branch. With wheel
-        speeds at 50 Hz the dive after a drop passes the peak between two messages, and
-        held from there theta kept the dry road's value for the dive's 0.15 s (the Table
-        1 car's worst wheel 3.4 -> 4.0 % of Fz, the MF 6.1 car's 3.1 -> 4.8 %)."""
+        theta_past_peak_excess of the measured acceleration: then theta is far above the
+        road (a friction drop), not read off the sliding branch. With wheel speeds at
+        50 Hz the dive after a drop passes the peak between two messages, and held from
+        there theta kept the dry road's value for the dive's 0.15 s (the Table 1 car's
+        worst wheel 3.4 -> 4.0 % of Fz, the MF 6.1 car's 3.1 -> 4.8 %). A bound in
+        sigma of the innovation instead (4) missed it with the IMU at 100 Hz, whose
+        wider S left the MF 6.1 car's dive at 2.4 sigma for a 42 % excess."""
         hold = self.tu.theta_past_peak_hold
         if hold <= 0.0 or not self.generic_tyre:
             return 1.0
@@ -2532,7 +2534,7 @@ class LugreEstimator:
             self._pp_since = self._t_ns
         if (self._t_ns - self._pp_since) * 1e-9 >= hold:
             return 1.0
-        if -y[0] * math.copysign(1.0, ax) > self.tu.theta_past_peak_excess * math.sqrt(S[0, 0]):
+        if -y[0] * math.copysign(1.0, ax) > self.tu.theta_past_peak_excess * abs(ax):
             return 1.0
         return max(1.0 - 2.0 * p, 0.0)
 

@@ -532,13 +532,16 @@ class FilterTuning:
                                      '20-50 % slip after a friction drop, theta undershot '
                                      'to 0.45 of a 0.6 road. 0: off. docs/estimator.md, '
                                      '"Past the peak". -.', 0.0)
-    theta_past_peak_excess: float = _f(4.0, '[ADVANCED] The past-peak hold '
+    theta_past_peak_excess: float = _f(0.35, '[ADVANCED] The past-peak hold '
                                        '(theta_past_peak_hold) does not hold theta while '
                                        'the model\'s longitudinal force exceeds the IMU\'s '
-                                       'by more than this many sigma of the a_x '
-                                       'innovation, along the measured acceleration: '
-                                       'theta is then far above the road (a friction '
-                                       'drop). -.', 0.0, lo_open=True)
+                                       'by more than this fraction of the measured '
+                                       'acceleration: theta is then far above the road (a '
+                                       'friction drop), not read off the sliding branch '
+                                       '(0.25-0.4 alike on the friction drops at 50 and '
+                                       '100 Hz wheel speeds and a 100 Hz IMU; 0.5 misses '
+                                       'the drops with the IMU at 100 Hz). -.', 0.0,
+                                       lo_open=True)
     divergence_time: float = _f(0.5, 'Divergence: when every IMU update is rejected by the '
                                 'gate for this long, s, the filter has left the data and '
                                 'restarts its fast states (counted as divergence_resets).',

@@ -670,9 +670,9 @@ def test_a_friction_drop_between_slow_wheel_messages_is_still_learned():
     """Wheel speeds at 50 Hz: after the drop the wheels pass their peak between two
     messages, so the dive is past the peak from its first sample. The hold does not hold
     theta while the model's force exceeds the IMU's by more than theta_past_peak_excess
-    sigma (theta far above the road): the worst wheel is at least 0.5 % of its load
-    better than with that exemption off (the control, 3.3 against 4.0 %), which kept the
-    dry theta through the dive's 0.15 s."""
+    of the measured acceleration (theta far above the road): the worst wheel is at least
+    0.5 % of its load better than with that exemption off (the control, 3.25 against
+    4.02 %), which kept the dry theta through the dive's 0.15 s."""
     run = sim.simulate(sim.scenarios()['mu_drop_brake'], rates=dict(wheel=50.0))
     worst = [score(run, run_estimator(run, tuning=FilterTuning(
         theta_past_peak_excess=x))[1])['fx_err'].max()
@@ -683,15 +683,21 @@ def test_a_friction_drop_between_slow_wheel_messages_is_still_learned():
 def test_the_past_peak_hold_ends():
     """A wheel spinning free on snow (no traction control, Table 2) is past the peak for
     seconds, and those data are all there is: theta learns from them after
-    theta_past_peak_hold, and mu errs low, not high (median signed error while working
-    hard <= +0.05, issue 3). Held for as long as the spin lasts (the control) theta
-    never leaves the dry prior: +0.3 or more."""
+    theta_past_peak_hold, or as soon as the model's force exceeds the IMU's by more than
+    theta_past_peak_excess, and mu errs low, not high (median signed error while working
+    hard <= +0.05, issue 3). Either suffices (+0.024 held throughout with the
+    exemption). Held throughout without it (the control) theta never leaves the dry
+    prior: +0.3 or more."""
     run = sim.simulate(sim.extra_scenarios()['launch_spin'])
     assert run.truth[:, C['kappa']].max() > 20.0                   # the wheels spin freely
-    for hold, ok in ((FilterTuning().theta_past_peak_hold, True), (1e6, False)):
-        _, ests, _ = run_estimator(run, tuning=FilterTuning(theta_past_peak_hold=hold))
+    tu = FilterTuning()
+    for hold, excess, ok in ((tu.theta_past_peak_hold, tu.theta_past_peak_excess, True),
+                             (tu.theta_past_peak_hold, 1e9, True),
+                             (1e6, tu.theta_past_peak_excess, True), (1e6, 1e9, False)):
+        _, ests, _ = run_estimator(run, tuning=FilterTuning(
+            theta_past_peak_hold=hold, theta_past_peak_excess=excess))
         s = score(run, ests)
-        assert (s['mu_err_hard'] <= 0.05) == ok, (hold, s['mu_err_hard'])
+        assert (s['mu_err_hard'] <= 0.05) == ok, (hold, excess, s['mu_err_hard'])
         if ok:
             assert s['mu_cover'] >= 0.9
 
