@@ -300,7 +300,8 @@ lugre_estimator:
       # theta takes 1 - 2 p of its gain (none from 6 kappa_lin) and vx as little of the
       # force innovations. The generic curve's sliding branch is least like a tyre's:
       # learned from wheels locked to 20-50 % slip after a friction drop, theta undershot to
-      # 0.45 of a 0.6 road. 0: off. docs/estimator.md, "Past the peak". -.
+      # 0.45 of a 0.6 road. 0: off. docs/estimator.md, "Measurements", theta's gain share.
+      # -.
       theta_past_peak_hold: 0.6
       # [ADVANCED] The past-peak hold (theta_past_peak_hold) does not hold theta while the
       # model's longitudinal force exceeds the IMU's by more than this fraction of the

@@ -2189,7 +2189,7 @@ class LugreEstimator:
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
             self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off)
         self.last_nis = nis
-        self._pp_w = self._past_peak_weight(y, S, ax)
+        self._pp_w = self._past_peak_weight(y, ax)
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
@@ -2507,13 +2507,13 @@ class LugreEstimator:
         return self._theta_gate() * _speed_ramp(float(self.kf.x[VX]),
                                                 self.tu.theta_min_speed) * self._lat_load_w
 
-    def _past_peak_weight(self, y, S, ax: float) -> float:
+    def _past_peak_weight(self, y, ax: float) -> float:
         """theta's weight in a spell past the peak (theta_past_peak_hold), Table 2's
         generic tyre only: 1 - 2 p, at least 0, for the first theta_past_peak_hold seconds
         of a spell in which _past_peak's p is above 0 (the wheels that work hard slip
         more than PAST_PEAK_START kappa_lin; none from 1.5 times that), 1 otherwise.
         Read once per IMU cycle, before its update, from the model's forces there and
-        the a_x innovation y[0] of the measured ax (S, its variance, is not read).
+        the a_x innovation y[0] of the measured ax.
 
         Not held while the model's force exceeds the IMU's by more than
         theta_past_peak_excess of the measured acceleration: then theta is far above the

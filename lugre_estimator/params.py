@@ -531,7 +531,7 @@ class FilterTuning:
                                      'least like a tyre\'s: learned from wheels locked to '
                                      '20-50 % slip after a friction drop, theta undershot '
                                      'to 0.45 of a 0.6 road. 0: off. docs/estimator.md, '
-                                     '"Past the peak". -.', 0.0)
+                                     '"Measurements", theta\'s gain share. -.', 0.0)
     theta_past_peak_excess: float = _f(0.35, '[ADVANCED] The past-peak hold '
                                        '(theta_past_peak_hold) does not hold theta while '
                                        'the model\'s longitudinal force exceeds the IMU\'s '
