@@ -19,7 +19,6 @@ import argparse
 import contextlib
 import dataclasses
 import io
-import math
 import os
 import tempfile
 import time
@@ -46,12 +45,21 @@ def _lugre_fit(args, what: str) -> TyreParams:
 
 
 def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
-    """lugre-fit (default options) on a simulated Magic Formula tyre's pure-slip curves at
-    its nominal load and 60 km/h, in Table 1's form (slip in %, slip angle in deg)."""
-    args = (f'{mf.bx / 100},{mf.cx},{mf.mux * mf.fz0},{mf.ex};'
-            f'{mf.by * math.pi / 180},{mf.cy},{mf.muy * mf.fz0},{mf.ey}')
-    return _lugre_fit(['--mf', args, '--fz', str(mf.fz0), '--speed', '16.67'],
-                      'the simulated tyre')
+    """lugre-fit (default options) on a simulated Magic Formula tyre's own pure-slip curves
+    (sim.pure_slip_forces) at its nominal load and 60 km/h, given as measured points
+    (--csv) on lugre-fit's own grids for a Magic Formula source: slip 0 to -1 in 201
+    points, slip angle 0-15 deg in 151."""
+    slip = -np.linspace(0.0, 1.0, 201)
+    alpha = np.radians(np.linspace(0.0, 15.0, 151))
+    fx, fy = sim.pure_slip_forces(mf, slip, alpha, mf.fz0)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, 'curves.csv')
+        with open(path, 'w', encoding='utf-8') as out:
+            out.write('slip,alpha_rad,fx,fy\n')
+            out.writelines(f'{k:.17g},0.0,{f:.17g},\n' for k, f in zip(slip, fx))
+            out.writelines(f'0.0,{a:.17g},,{f:.17g}\n' for a, f in zip(alpha, fy))
+        return _lugre_fit(['--csv', path, '--fz', str(mf.fz0), '--speed', '16.67'],
+                          'the simulated tyre')
 
 
 def fitted_tir(path: str) -> TyreParams:

@@ -488,6 +488,22 @@ def _pack_tyre(t: MFTyre | TirTruthTyre):
                      0.0, 0.0, 0.0, 0.0, t.trail]), _NO_TABLE
 
 
+def pure_slip_forces(tyre: MFTyre | TirTruthTyre, kappa, alpha, fz: float,
+                     lam: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The simulated tyre's own steady-state pure-slip curves: Fx over the practical slip
+    ``kappa`` (alpha = 0) and Fy over the slip angle ``alpha`` (rad, kappa = 0), N at the
+    load ``fz`` on a road ``lam``, INTERFACE.md signs. These are the car's curves as a
+    tyre rig would measure them: an MFTyre's pure braking curve is its Magic Formula at
+    the theoretical slip kappa / (1 + kappa) (_tyre_forces), not at kappa as the Table 1
+    form writes it, which reads a locked wheel's friction 12-20 % higher."""
+    T, tab = _pack_tyre(tyre)
+    kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
+    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
+    fx = np.array([_tyre_forces(k, 0.0, fz, lam, T, *tab)[0] for k in kappa])
+    fy = np.array([_tyre_forces(0.0, math.tan(a), fz, lam, T, *tab)[1] for a in alpha])
+    return fx, fy
+
+
 def peak_mu(tyre: MFTyre | TirTruthTyre, lam: float, fz: float | None = None) -> float:
     """The road's peak friction coefficient for this tyre: max |Fx| / Fz over slip."""
     fz = tyre.fz0 if fz is None else fz

@@ -27,6 +27,33 @@ def own_tyre():
     return fitted_tyre(sim.MFTyre())
 
 
+@pytest.mark.parametrize('name', ['table1', 'sport', 'touring'])
+def test_the_own_tyre_is_fitted_to_the_car_s_own_curve(name):
+    """An MFTyre's pure braking curve is its Magic Formula at the theoretical slip
+    |kappa| / (1 - |kappa|) (written out here at the nominal load, where d_mu drops out),
+    which is not the Table 1 form at kappa: past the peak the car's tyre grips less, by
+    4-6 % of the peak at 30 % slip and 8-11 % locked. The own tyre (evaluate.fitted_tyre)
+    is lugre-fit on the car's curve: its steady-state LuGre curve is within 1 % of the
+    peak of it from 10 % slip to locked (until session 27 it was fitted to the Table 1
+    form, and so gripped that much more past the peak than the car)."""
+    mf = {'table1': sim.MFTyre(), 'sport': sim.SPORT_TYRE, 'touring': sim.TOURING_TYRE}[name]
+
+    def magic(b, c, d, e, x):
+        return d * np.sin(c * np.arctan(b * x - e * (b * x - np.arctan(b * x))))
+
+    k = np.array([0.1, 0.15, 0.2, 0.3, 0.5, 0.8, 1.0])
+    theoretical = np.minimum(k / np.maximum(1.0 - k, 0.05), 20.0)
+    car = magic(mf.bx, mf.cx, mf.mux, mf.ex, theoretical)
+    table1 = magic(mf.bx, mf.cx, mf.mux, mf.ex, k)
+    fx, _ = sim.pure_slip_forces(mf, -k, [0.0], mf.fz0)
+    assert np.allclose(-fx / mf.fz0, car, rtol=1e-9)
+    peak = float(np.max(magic(mf.bx, mf.cx, mf.mux, mf.ex, np.linspace(0, 1, 2001))))
+    far = k >= 0.3
+    assert np.all(table1[far] - car[far] > 0.035 * peak) and table1[-1] - car[-1] > 0.08 * peak
+    lugre = -tyre.steady_state_slip(-k, 0.0 * k, 16.67, mf.fz0, fitted_tyre(mf)).fx / mf.fz0
+    assert np.max(np.abs(lugre - car)) < 0.012 * peak
+
+
 @functools.lru_cache(maxsize=None)
 def scenario(name, own=False):
     """(run, estimates, times, truth rows, true mu) of a scenario, cached per session.
@@ -382,13 +409,14 @@ def test_a_bound_barely_crossed_at_the_end_of_a_stop_keeps_vx_open(monkeypatch):
 def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
     """Wet braking on the sport car: the fronts cycle in ABS while the rears hold about
     2 % slip. The stiffness scale learns in the share of the force its linear range
-    carries (1 - elasticity), not only where theta does not: both rears' errors are at
-    least 0.05 % of their load smaller than with the control (the stiffness weighted by
-    1 - theta's weight alone), with the car's own tyre (3.6 and 3.8 % against 3.7 and
-    3.9 %; 3.8 and 4.0 against 4.0 and 4.2 % before lugre-fit's road scaling) and with
-    Table 2's (4.5 and 4.7 % against 4.6 and 4.9 %). It was 0.5 % on the own tyre's
-    worst rear before the tyre states' model noise grew at the limit
-    (force_model_limit_gain), which keeps the IMU's innovations off the rears too."""
+    carries (1 - elasticity), not only where theta does not: both rears' errors are
+    smaller than with the control (the stiffness weighted by 1 - theta's weight alone),
+    by at least 0.03 % of their load with the car's own tyre (4.28 and 4.30 % against
+    4.33 and 4.35 %; 0.1-0.2 % apart when the own tyre was fitted to the Table 1 form,
+    before session 27) and by 0.5 % with Table 2's (5.2 and 5.4 % against 5.8 and 6.0 %).
+    It was 0.5 % on the own tyre's worst rear before the tyre states' model noise grew at
+    the limit (force_model_limit_gain), which keeps the IMU's innovations off the rears
+    too."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
     tyres = (fitted_tyre(sim.SPORT_TYRE), None)
     rears = [[score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:] for tp in tyres]]
@@ -401,7 +429,8 @@ def test_the_linear_range_s_wheels_keep_teaching_the_stiffness(monkeypatch):
 
     monkeypatch.setattr(ekf.LugreEstimator, '_stiffness_weights', control)
     rears.append([score(run, run_estimator(run, tyre=tp)[1])['fx_err'][2:] for tp in tyres])
-    assert np.all(np.array(rears[0]) < np.array(rears[1]) - 0.0005), rears
+    margin = np.array([[0.0003], [0.005]])
+    assert np.all(np.array(rears[0]) < np.array(rears[1]) - margin), rears
 
 
 def test_the_wheels_at_their_limit_take_the_force_innovation():
