@@ -495,7 +495,7 @@ def pure_slip_forces(tyre: MFTyre | TirTruthTyre, kappa, alpha, fz: float,
     load ``fz`` on a road ``lam``, INTERFACE.md signs. These are the car's curves as a
     tyre rig would measure them: an MFTyre's pure braking curve is its Magic Formula at
     the theoretical slip kappa / (1 + kappa) (_tyre_forces), not at kappa as the Table 1
-    form writes it, which reads a locked wheel's friction 12-20 % higher."""
+    form writes it, which reads a locked wheel's friction 11-20 % higher."""
     T, tab = _pack_tyre(tyre)
     kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
     alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
@@ -507,9 +507,8 @@ def pure_slip_forces(tyre: MFTyre | TirTruthTyre, kappa, alpha, fz: float,
 def peak_mu(tyre: MFTyre | TirTruthTyre, lam: float, fz: float | None = None) -> float:
     """The road's peak friction coefficient for this tyre: max |Fx| / Fz over slip."""
     fz = tyre.fz0 if fz is None else fz
-    s = np.linspace(0.0, 1.0, 4001)
-    T, tab = _pack_tyre(tyre)
-    return max(abs(_tyre_forces(k, 0.0, fz, lam, T, *tab)[0]) for k in -s) / fz
+    fx, _ = pure_slip_forces(tyre, -np.linspace(0.0, 1.0, 4001), (), fz, lam)
+    return float(np.max(np.abs(fx))) / fz
 
 
 @dataclass
