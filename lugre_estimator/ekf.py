@@ -105,6 +105,8 @@ DRIVE_SPEED_FLOOR = 0.5
 #: the accelerometer biases fade with the utilisation's peak over this long, s
 #: (_bias_weights)
 BIAS_UTIL_HOLD = 1.0
+#: above this acceleration, m/s^2, its direction says how combined the slip is (_theta_gate)
+COMBINED_MIN_ACCEL = 0.5
 #: Table 2's generic shape past its peak: a theta learned from wheels slipping more than
 #: PAST_PEAK_START times the slip kappa_lin = mu / (C / Fz) at which the linear force
 #: reaches the peak carries up to PAST_PEAK_SIGMA of mu in sigma, at twice that slip
@@ -2539,12 +2541,25 @@ class LugreEstimator:
         return max(1.0 - 2.0 * p, 0.0)
 
     def _theta_gate(self) -> float:
-        """_theta_weight before its speed ramp: the elasticity's part."""
+        """_theta_weight before its speed ramp: the elasticity's part.
+
+        With a fitted tyre the longitudinal forces' part opens the gate from lower on
+        (theta_elasticity_off_fitted): lugre-fit fitted the car's pure braking curve.
+        In combined slip the curve is the model's own, so that part fades with the
+        lateral share of the acceleration, 1 - |a_y| / |a| (none in a steady turn):
+        braking in a turn on the sport car's own tyre it had theta learned high at the
+        onset, mu +0.050 while working hard (+0.010 to +0.039 on seeds 1-4), now +0.022
+        (-0.025 to +0.022)."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
         if not self.generic_tyre:
             f0, f1 = self.tu.theta_elasticity_off_fitted, self.tu.theta_elasticity_on_fitted
-            w = max(w, min(max((self.elasticity_x - f0) / (f1 - f0), 0.0), 1.0))
+            wf = min(max((self.elasticity_x - f0) / (f1 - f0), 0.0), 1.0)
+            a_x, a_y = self._acc_f.tolist()
+            a = math.hypot(a_x, a_y)
+            if a > COMBINED_MIN_ACCEL:
+                wf *= 1.0 - abs(a_y) / a
+            w = max(w, wf)
         return w
 
     def _gain_weights(self):

@@ -747,6 +747,24 @@ def test_mu_errs_low_when_working_hard(name, own):
     assert np.median((mu - mu_t)[hard]) <= 0.05
 
 
+def test_a_fitted_tyre_s_longitudinal_gate_fades_in_combined_slip(monkeypatch):
+    """lugre-fit fits the car's pure braking curve, and with it theta learns from the
+    longitudinal forces from lower on (theta_elasticity_off_fitted). In combined slip the
+    curve is the model's own: braking in a turn on the sport car's own tyre (a_x -5,
+    a_y 4.3 m/s^2) theta was learned high at the braking's onset, mu +0.050 while the
+    tyres work hard against issue 3's +0.05 for erring low. With that part of the gate
+    fading with the lateral share of the acceleration: +0.022, the truth within 2 sigma
+    throughout."""
+    car = sim.CarTruth(tyre=sim.SPORT_TYRE)
+    run = sim.simulate(sim.scenarios()['brake_in_turn'], car=car)
+    tp = fitted_tyre(sim.SPORT_TYRE)
+    s = score(run, run_estimator(run, tyre=tp)[1])
+    monkeypatch.setattr(ekf, 'COMBINED_MIN_ACCEL', math.inf)
+    s0 = score(run, run_estimator(run, tyre=tp)[1])
+    assert s['mu_err_hard'] < 0.035 and s['mu_cover'] >= 0.9
+    assert s0['mu_err_hard'] > s['mu_err_hard'] + 0.02
+
+
 def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():
     """The touring car (a soft tyre none of the tuning saw, 60/40 brakes) in a dry ABS
     braking with its own fitted tyre: at the onset theta is learned high (0.9 -> 1.2 in
