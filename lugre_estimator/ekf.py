@@ -2549,7 +2549,7 @@ class LugreEstimator:
         lateral share of the acceleration, 1 - |a_y| / |a| (none in a steady turn):
         braking in a turn on the sport car's own tyre it had theta learned high at the
         onset, mu +0.050 while working hard (+0.010 to +0.039 on seeds 1-4), now +0.022
-        (-0.025 to +0.022)."""
+        (-0.060 to +0.022)."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
         if not self.generic_tyre:
