@@ -560,6 +560,87 @@ def _band_curves(src, fz, speeds, args):
     return curves
 
 
+def _law(pairs, ref):
+    """The slope c of v(Fz) / v(ref) = 1 + c (Fz / ref - 1), by least squares through the
+    reference, from (Fz, v) pairs that include the reference load's."""
+    v_ref = dict(pairs)[ref]
+    d = np.array([fz / ref - 1.0 for fz, _ in pairs])
+    y = np.array([v / v_ref - 1.0 for _, v in pairs])
+    return float(np.sum(d * y) / np.sum(d * d))
+
+
+def csv_reference_load(curves, fz=None) -> float | None:
+    """The load a block fitted to points at several loads holds at: the one nearest
+    ``fz`` (--fz; it must be one of them), else the one nearest the loads' mean. None
+    when the force curves span less than 10 % of load (one load, as far as laws go)."""
+    loads = sorted({float(np.median(c.fz)) for c in curves if c.component in ('fx', 'fy')})
+    if len(loads) < 2 or loads[-1] < 1.1 * loads[0]:
+        return None
+    target = fz if fz is not None else float(np.mean(loads))
+    ref = min(loads, key=lambda f: (abs(f - target), f))
+    if fz is not None and abs(ref - fz) > 0.01 * fz:
+        raise FitError(f'--fz {fz:g}: with points at several loads it names the load the '
+                       'block holds at, and must be one of them ('
+                       + ', '.join(f'{f:g}' for f in loads) + ' N)')
+    return ref
+
+
+def csv_load_laws(curves, ref: float):
+    """The load laws of measured curves at several loads, about the load ``ref``, as
+    --tir takes them from its file: friction's, the relative change of the peak |F|/Fz
+    per relative change of load (mean of Fx and Fy where both are measured at several
+    loads), and each slip stiffness's, that of the initial slope per unit load (a line
+    through the origin over the points up to 30 % of the curve's peak, or the two of
+    least slip if fewer are and those are below 60 %). Each load's curve
+    is the one nearest the reference load's speed. Returns (friction or None, x or None,
+    y or None, notes); None where the data cannot tell."""
+    notes = []
+    at_ref = [c for c in curves if abs(float(np.median(c.fz)) - ref) < 0.5]
+    v_ref = min(float(np.median(c.speed)) for c in at_ref) if at_ref else 0.0
+    peaks, slopes = {}, {}
+    for comp in ('fx', 'fy'):
+        by_load = {}
+        for c in curves:
+            if c.component != comp:
+                continue
+            load = float(np.median(c.fz))
+            key = round(load, 1)
+            dv = abs(float(np.median(c.speed)) - v_ref)
+            if key not in by_load or dv < by_load[key][0]:
+                by_load[key] = (dv, load, c)
+        if len(by_load) < 2 or round(ref, 1) not in by_load:
+            continue
+        pk, sl = [], []
+        for _, load, c in by_load.values():
+            if c.has_peak():
+                pk.append((load, c.scale))
+            x = np.abs(c.slip) if comp == 'fx' else np.abs(c.alpha)
+            f = np.abs(c.value)
+            lin = (x > 0) & (f <= 0.3 * np.max(f))
+            if np.count_nonzero(lin) < 2:
+                # sparse near zero slip: the two smallest slips, if still below 60 %
+                first = np.argsort(np.where(x > 0, x, np.inf))[:2]
+                lin = np.zeros_like(lin)
+                if np.all(x[first] > 0) and np.all(f[first] <= 0.6 * np.max(f)):
+                    lin[first] = True
+            if np.count_nonzero(lin) >= 2:
+                sl.append((load, float(np.sum(x[lin] * f[lin]) / np.sum(x[lin] ** 2))
+                           / load))
+        loads_pk = [f for f, _ in pk]
+        if len(pk) >= 2 and any(abs(f - ref) < 0.5 for f in loads_pk):
+            peaks[comp] = _law([(ref if abs(f - ref) < 0.5 else f, v) for f, v in pk], ref)
+        else:
+            notes.append(f'{comp}: fewer than two loads with a peak, or none at {ref:g} N: '
+                         'its friction\'s load law not measured')
+        if len(sl) >= 2 and any(abs(f - ref) < 0.5 for f, _ in sl):
+            slopes[comp] = _law([(ref if abs(f - ref) < 0.5 else f, v) for f, v in sl], ref)
+        else:
+            notes.append(f'{comp}: fewer than two loads with two points below 60 % of the '
+                         f'peak: its slip stiffness\'s load law not measured')
+    friction = float(np.mean(list(peaks.values()))) if peaks else None
+    return friction, slopes.get('fx'), slopes.get('fy'), notes
+
+
 def tir_load_sensitivity(src: TirTyre, fz: float) -> float:
     """The file's load sensitivity of friction about ``fz``: the relative change of the
     peak |Fx|/Fz (pure braking) and of the peak |Fy|/Fz (pure cornering) per relative
@@ -606,6 +687,7 @@ def tir_radius_load_slope(src: TirTyre, fz: float) -> float | None:
 def run(args) -> FitResult:
     base = load_tyre(args.base) if args.base else TyreParams()
     ignored = None
+    csv_ref = None
     if args.fz is not None and not (args.fz > 0 and math.isfinite(args.fz)):
         raise FitError('--fz must be > 0')
     if args.mz_weight < 0:
@@ -639,6 +721,14 @@ def run(args) -> FitResult:
         curves = read_csv_curves(args.csv, args.fz, speed)
         source = f'{args.csv}'
         extra = []
+        # Points at several loads: the block is fitted to the reference load's curves and
+        # carried to the others by the load laws measured across them, as --tir does.
+        csv_ref = csv_reference_load(curves, args.fz)
+        if csv_ref is not None:
+            csv_laws = csv_load_laws(curves, csv_ref)
+            others = len({round(float(np.median(c.fz)), 1) for c in curves}) - 1
+            curves = [c for c in curves if abs(float(np.median(c.fz)) - csv_ref) < 0.5]
+            source += f' at Fz = {csv_ref:g} N ({others} other load(s) give the load laws)'
     for c in curves:
         if c.component == 'mz':
             c.weight *= args.mz_weight
@@ -682,13 +772,34 @@ def run(args) -> FitResult:
         result.notes.append('Mz reported, not fitted (--mz-weight 0)')
     # Curves of one load: the block holds at that load (the friction's and the
     # stiffnesses' load factors are 1 there, tyre.stiffness_reference_load); --tir writes
-    # it with the file's load laws below. Curves of several loads say no one load.
+    # it with the file's load laws below, and so does --csv with points at loads 10 % or
+    # more apart (the reference load's curves fitted, above). Loads closer than that
+    # name no one load.
     loads = {round(float(v), 1) for c in curves for v in np.unique(c.fz)}
     if len(loads) == 1 and not args.tir:
         (fz_one,) = loads
         result.params = dataclasses.replace(result.params, stiffness_reference_load=fz_one)
         extra.append(f'the block holds at {fz_one:g} N, the load fitted at '
                      '(stiffness_reference_load)')
+    if not args.tir and not args.mf and csv_ref is not None:
+        ls, cx, cy, law_notes = csv_laws
+        kw = {'stiffness_reference_load': float(csv_ref)}
+        if ls is not None:
+            kw['load_sensitivity'] = round(min(max(ls, -0.5), 0.5), 4)
+            extra.append(f'load sensitivity of friction from the points at several loads: '
+                         f'{kw["load_sensitivity"]:+.4f} (relative peak per relative load)')
+        for axis, c in (('x', cx), ('y', cy)):
+            if c is not None:
+                kw[f'stiffness_load_sensitivity_{axis}'] = round(min(max(c, -0.9), 0.9), 4)
+        if cx is not None or cy is not None:
+            extra.append('load sensitivity of the slip stiffness from the points at several '
+                         'loads: ' + ', '.join(
+                             f'{kw[f"stiffness_load_sensitivity_{a}"]:+.4f} ({n})'
+                             for a, n in (('x', 'longitudinal'), ('y', 'cornering'))
+                             if f'stiffness_load_sensitivity_{a}' in kw)
+                         + f', per relative load about {csv_ref:g} N')
+        extra.extend(law_notes)
+        result.params = dataclasses.replace(result.params, **kw)
     if args.tir:
         # The load sensitivity is the file's (the LuGre curves of one load cannot tell it).
         ls = min(max(tir_load_sensitivity(src, fz), -0.5), 0.5)

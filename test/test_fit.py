@@ -407,8 +407,10 @@ def test_a_fit_at_one_load_holds_at_that_load(tmp_path, fz):
     """Curves of one load (--mf at --fz, or measured points at one load) give a block that
     holds at that load: stiffness_reference_load is written, so the estimator's friction
     and stiffness load factors are 1 there, not at the car's static load per wheel (3679
-    N for the default car; lugre-fit --tir did so already). Points at two loads name no
-    one load and leave the base's reference (0: the static load)."""
+    N for the default car; lugre-fit --tir did so already). Points at loads 10 % or more
+    apart are fitted at one of them, the one nearest their mean (the lower on a tie), and
+    carry the load laws measured across them (test_csv_points_at_several_loads_give_the_
+    load_laws): the LuGre model's own curves scale with the load, so those are 0."""
     code, out = run_fit(tmp_path, '--mf', TABLE1, '--fz', str(fz), '--speed', '16.67',
                         '--band', 'none')
     assert code == 0
@@ -429,4 +431,78 @@ def test_a_fit_at_one_load_holds_at_that_load(tmp_path, fz):
         w.writerows(rows)
     code, out = run_fit(tmp_path, '--csv', str(data), name='two.yaml')
     assert code == 0
-    assert load_tyre(str(out)).stiffness_reference_load == 0.0
+    two = load_tyre(str(out))
+    assert two.stiffness_reference_load == 3000.0
+    assert abs(two.load_sensitivity) < 1e-3
+    assert abs(two.stiffness_load_sensitivity_x) < 1e-3
+    assert abs(two.stiffness_load_sensitivity_y) < 1e-3
+
+
+def _mf_points(path, loads, d_mu, slips, angles, fz0=4000.0):
+    """Pure-slip points of a Magic Formula tyre at several loads, written out here: the
+    peak D = mu (1 + d_mu dfz) Fz, dfz = (Fz - fz0) / fz0, at a shape (B per unit slip, C,
+    E) that does not change with the load, so that the peak per unit load and the slip
+    stiffness per unit load B C D / Fz both change by 1 + d_mu dfz: about fz0 each law
+    is d_mu exactly."""
+    with open(path, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=['slip', 'alpha_deg', 'fz', 'speed', 'fx', 'fy'])
+        w.writeheader()
+        for fz in loads:
+            scale = 1.0 + d_mu * (fz - fz0) / fz0
+            for s in slips:
+                w.writerow(dict(slip=-s, alpha_deg=0.0, fz=fz, speed=20.0,
+                                fx=-magic_formula(100 * s, 0.2, 1.6, 1.1 * scale * fz, 0.4)))
+            for a in angles:
+                w.writerow(dict(slip=0.0, alpha_deg=a, fz=fz, speed=20.0,
+                                fy=-magic_formula(a, 0.25, 1.4, 1.0 * scale * fz, -0.2)))
+
+
+def test_csv_points_at_several_loads_give_the_load_laws(tmp_path):
+    """Measured points at several loads (a tyre rig's sweeps) carry what one load cannot
+    tell, as a .tir file does: the block is fitted at the reference load (--fz, else the
+    load nearest their mean) and its friction and slip-stiffness load laws are those
+    measured across the loads. On a Magic Formula tyre whose peak and slip stiffness per
+    unit load both fall by 12 % per unit relative load, all three laws come out -0.12."""
+    data = tmp_path / 'rig.csv'
+    _mf_points(data, (2500.0, 4000.0, 5500.0), -0.12, np.linspace(0.0, 1.0, 201),
+               np.linspace(0.0, 15.0, 151))
+    code, out = run_fit(tmp_path, '--csv', str(data))
+    assert code == 0
+    tp = load_tyre(str(out))
+    assert tp.stiffness_reference_load == 4000.0
+    for v in (tp.load_sensitivity, tp.stiffness_load_sensitivity_x,
+              tp.stiffness_load_sensitivity_y):
+        assert v == pytest.approx(-0.12, abs=0.002)
+    text = out.read_text()
+    assert 'from the points at several loads' in text and '2 other load(s)' in text
+    # the block is the one fitted to the reference load's curves alone
+    one = tmp_path / 'one.csv'
+    _mf_points(one, (4000.0,), -0.12, np.linspace(0.0, 1.0, 201), np.linspace(0.0, 15.0, 151))
+    code, out_one = run_fit(tmp_path, '--csv', str(one), name='one.yaml')
+    assert code == 0
+    assert load_tyre(str(out_one)).sigma0_x == pytest.approx(tp.sigma0_x, rel=1e-9)
+    # --fz picks the reference among the loads, and must be one of them
+    code, out_fz = run_fit(tmp_path, '--csv', str(data), '--fz', '5500', name='fz.yaml')
+    assert code == 0 and load_tyre(str(out_fz)).stiffness_reference_load == 5500.0
+    # about 5500 N the same tyre's law is -0.12 / (1 - 0.12 * 0.375) in the estimator's form
+    assert load_tyre(str(out_fz)).load_sensitivity == pytest.approx(
+        -0.12 * 5500 / 4000 / (1 - 0.12 * 1500 / 4000), abs=0.003)
+    assert fit_cli.main(['--csv', str(data), '--fz', '3000', '--output',
+                         str(tmp_path / 'bad.yaml')]) == 2
+    assert not (tmp_path / 'bad.yaml').exists()
+
+
+def test_sparse_points_do_not_invent_a_stiffness_law(tmp_path):
+    """Sweeps too coarse to show the slope at zero slip (every 5 % of slip, where the
+    first point is already near the peak) give the friction's law but leave the base
+    set's slip-stiffness law, and say so."""
+    data = tmp_path / 'coarse.csv'
+    _mf_points(data, (2500.0, 4000.0, 5500.0), -0.12, np.linspace(0.0, 1.0, 21),
+               np.linspace(0.0, 15.0, 151))
+    code, out = run_fit(tmp_path, '--csv', str(data))
+    assert code == 0
+    tp = load_tyre(str(out))
+    assert tp.load_sensitivity == pytest.approx(-0.12, abs=0.01)
+    assert tp.stiffness_load_sensitivity_x == TyreParams().stiffness_load_sensitivity_x
+    assert tp.stiffness_load_sensitivity_y == pytest.approx(-0.12, abs=0.002)
+    assert "slip stiffness's load law not measured" in out.read_text()
