@@ -46,18 +46,23 @@ def _lugre_fit(args, what: str) -> TyreParams:
 
 def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
     """lugre-fit (default options) on a simulated Magic Formula tyre's own pure-slip curves
-    (sim.pure_slip_forces) at its nominal load and 60 km/h, given as measured points
-    (--csv) on lugre-fit's own grids for a Magic Formula source: slip 0 to -1 in 201
-    points, slip angle 0-15 deg in 151."""
+    (sim.pure_slip_forces) at 60 km/h, given as measured points (--csv) on lugre-fit's own
+    grids for a Magic Formula source (slip 0 to -1 in 201 points, slip angle 0-15 deg in
+    151) at 0.6, 1 and 1.4 times its nominal load: the block is fitted at the nominal load
+    (--fz) and carries the tyre's load laws, measured across the three, as --tir takes a
+    file's."""
     slip = -np.linspace(0.0, 1.0, 201)
     alpha = np.radians(np.linspace(0.0, 15.0, 151))
-    fx, fy = sim.pure_slip_forces(mf, slip, alpha, mf.fz0)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, 'curves.csv')
         with open(path, 'w', encoding='utf-8') as out:
-            out.write('slip,alpha_rad,fx,fy\n')
-            out.writelines(f'{k:.17g},0.0,{f:.17g},\n' for k, f in zip(slip, fx))
-            out.writelines(f'0.0,{a:.17g},,{f:.17g}\n' for a, f in zip(alpha, fy))
+            out.write('slip,alpha_rad,fz,fx,fy\n')
+            for share in (0.6, 1.0, 1.4):
+                fz = share * mf.fz0
+                fx, fy = sim.pure_slip_forces(mf, slip, alpha, fz)
+                out.writelines(f'{k:.17g},0.0,{fz:.17g},{f:.17g},\n' for k, f in zip(slip, fx))
+                out.writelines(f'0.0,{a:.17g},{fz:.17g},,{f:.17g}\n'
+                               for a, f in zip(alpha, fy))
         return _lugre_fit(['--csv', path, '--fz', str(mf.fz0), '--speed', '16.67'],
                           'the simulated tyre')
 

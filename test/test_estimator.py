@@ -1371,21 +1371,26 @@ def test_the_lateral_load_weight_follows_the_lateral_forces_loads():
         pytest.approx(1.0 - 0.5 * share)
 
 
-@pytest.mark.parametrize('tyre_of', ['touring', 'table1'])
-def test_lateral_forces_at_far_loads_do_not_teach_theta(tyre_of):
-    """A step steer at 100 km/h (step_steer_fast, 0.8 g) with the car's own tyre: the
-    outer wheels carry up to 1.6 times their static load, where lugre-fit's one-load
-    curve and its linear load laws make too little lateral force, and a theta learned
-    there read the road high while the tyres worked hard: the touring car +0.075, the
-    Table 1 car +0.072 (theta_lateral_load_on moved out of reach). With the lateral load
-    weight theta keeps what the straight-ahead data and the |a|/g bound say: -0.051 and
-    -0.082, the truth within 2 sigma throughout, the worst wheel's Fy as before (6.4 and
-    7.1-7.3 % of Fz). The truth's own |Fy|-weighted load ratio shows that the run is
-    where the weight acts (it peaks at 1.31 and 1.33)."""
-    car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE) \
-        if tyre_of == 'touring' else sim.CarTruth()
-    run = sim.simulate(sim.extra_scenarios()['step_steer_fast'], car=car)
-    tp = fitted_tyre(car.tyre)
+@pytest.mark.parametrize('car_of, scenario', [('touring', 'step_steer_fast'),
+                                              ('mf61', 'sine_dwell_fast')])
+def test_lateral_forces_at_far_loads_do_not_teach_theta(car_of, scenario):
+    """At the lateral limit at high speed (the step steer at 100 km/h, the sine with dwell
+    at 30 m/s; 0.8-0.9 g) with the car's own tyre, the outer wheels carry up to 1.6-1.8
+    times their static load, where a LuGre curve fitted at one load and carried to others
+    by linear load laws makes too little lateral force (its bend cannot change with the
+    load), and a theta learned there read the road high while the tyres worked hard
+    (theta_lateral_load_on moved out of reach): the touring car's step steer +0.067, the
+    MF 6.1 car's sine with dwell +0.078. With the lateral load weight theta keeps what the
+    straight-ahead data and the |a|/g bound say: -0.068 and -0.166, the truth within 2
+    sigma throughout. (The Table 1 car's step steer, +0.072 without the weight when its
+    own tyre was fitted at one load with the generic load laws, is at +0.034 since
+    lugre-fit measures its laws across three loads, session 28: it no longer shows the
+    case. The touring car's was +0.075, its worst wheel's Fy 6.4 % of Fz, now 4.1 %.) The
+    truth's own |Fy|-weighted load ratio shows that the runs are where the weight acts."""
+    car = sim.tir_car(_MF61) if car_of == 'mf61' else sim.CarTruth(
+        tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    run = sim.simulate(sim.extra_scenarios()[scenario], car=car)
+    tp = fitted_tir(_MF61) if car_of == 'mf61' else fitted_tyre(car.tyre)
     tr = run.truth
     fy, fz = np.abs(tr[:, C['fy']]), tr[:, C['fz']]
     static = fz[tr[:, 0] < 1.0].mean(0)
