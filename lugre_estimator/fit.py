@@ -59,6 +59,13 @@ class Curve:
     value: np.ndarray                # N, or N m for mz
     label: str = ''
     weight: float = 1.0
+    nominal_load: float | None = None   # N, the sweep's set load (default: median of fz)
+
+    @property
+    def load(self) -> float:
+        """The sweep's load, N: what tells the curves of one load from another's."""
+        return self.nominal_load if self.nominal_load is not None else float(
+            np.median(self.fz))
 
     @property
     def x(self):
@@ -207,22 +214,42 @@ def read_csv_curves(path, fz=None, speed=None):
 
     fzs = column_or('fz', fz, '--fz')
     speeds = column_or('speed', speed, '--speed')
+    # A rig's load and speed wander about their set points from point to point: points
+    # within 5 % of load (and 5 % or 0.5 m/s of speed) are one sweep, each point fitted
+    # at its own load and speed.
+    load_of = _clusters(fzs, lambda v: 0.05 * v)
+    speed_of = _clusters(speeds, lambda v: max(0.5, 0.05 * v))
     curves = []
     for comp in ('fx', 'fy', 'mz'):
         if comp not in col:
             continue
         ok = np.isfinite(col[comp])
-        keys = sorted(set(zip(np.round(fzs[ok], 0), np.round(speeds[ok], 2))))
-        for kfz, kv in keys:
-            sel = ok & (np.round(fzs, 0) == kfz) & (np.round(speeds, 2) == kv)
+        for kfz, kv in sorted(set(zip(load_of[ok], speed_of[ok]))):
+            sel = ok & (load_of == kfz) & (speed_of == kv)
             if sel.sum() < 3:
                 continue
+            load = float(np.median(fzs[load_of == kfz]))     # over every component's points
             curves.append(Curve(comp, slip[sel], alpha[sel], speeds[sel], fzs[sel],
-                                col[comp][sel], f'{comp.capitalize()} measured, Fz = {kfz:g} N, '
-                                f'v = {kv:g} m/s'))
+                                col[comp][sel], f'{comp.capitalize()} measured, Fz = '
+                                f'{load:.5g} N, v = {float(np.median(speeds[sel])):.4g} m/s',
+                                nominal_load=load))
     if not curves:
         raise FitError(f'{path}: no curve with at least 3 points')
     return curves
+
+
+def _clusters(values, width):
+    """Each value's cluster, an integer: sorted, a value more than width(start) above
+    the start of the current cluster starts the next one."""
+    order = np.argsort(values, kind='stable')
+    out = np.empty(len(values), dtype=int)
+    k, start = -1, -math.inf
+    for i in order:
+        v = float(values[i])
+        if v > start + width(start if k >= 0 else v):
+            k, start = k + 1, v
+        out[i] = k
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -573,7 +600,7 @@ def csv_reference_load(curves, fz=None) -> float | None:
     """The load a block fitted to points at several loads holds at: the one nearest
     ``fz`` (--fz; it must be one of them), else the one nearest the loads' mean. None
     when the force curves span less than 10 % of load (one load, as far as laws go)."""
-    loads = sorted({float(np.median(c.fz)) for c in curves if c.component in ('fx', 'fy')})
+    loads = sorted({c.load for c in curves if c.component in ('fx', 'fy')})
     if len(loads) < 2 or loads[-1] < 1.1 * loads[0]:
         return None
     target = fz if fz is not None else float(np.mean(loads))
@@ -590,12 +617,12 @@ def csv_load_laws(curves, ref: float):
     --tir takes them from its file: friction's, the relative change of the peak |F|/Fz
     per relative change of load (mean of Fx and Fy where both are measured at several
     loads), and each slip stiffness's, that of the initial slope per unit load (a line
-    through the origin over the points up to 30 % of the curve's peak, or the two of
-    least slip if fewer are and those are below 60 %). Each load's curve
-    is the one nearest the reference load's speed. Returns (friction or None, x or None,
+    through the origin of |F| / Fz over the points up to 30 % of the curve's peak, or
+    the two of least slip if fewer are and those are below 60 %). Each load's curve is
+    the one nearest the reference load's speed. Returns (friction or None, x or None,
     y or None, notes); None where the data cannot tell."""
     notes = []
-    at_ref = [c for c in curves if abs(float(np.median(c.fz)) - ref) < 0.5]
+    at_ref = [c for c in curves if abs(c.load - ref) < 0.5]
     v_ref = min(float(np.median(c.speed)) for c in at_ref) if at_ref else 0.0
     peaks, slopes = {}, {}
     for comp in ('fx', 'fy'):
@@ -603,7 +630,7 @@ def csv_load_laws(curves, ref: float):
         for c in curves:
             if c.component != comp:
                 continue
-            load = float(np.median(c.fz))
+            load = c.load
             key = round(load, 1)
             dv = abs(float(np.median(c.speed)) - v_ref)
             if key not in by_load or dv < by_load[key][0]:
@@ -615,7 +642,7 @@ def csv_load_laws(curves, ref: float):
             if c.has_peak():
                 pk.append((load, c.scale))
             x = np.abs(c.slip) if comp == 'fx' else np.abs(c.alpha)
-            f = np.abs(c.value)
+            f = np.abs(c.value) / c.fz                # per unit load, point by point
             lin = (x > 0) & (f <= 0.3 * np.max(f))
             if np.count_nonzero(lin) < 2:
                 # sparse near zero slip: the two smallest slips, if still below 60 %
@@ -624,8 +651,7 @@ def csv_load_laws(curves, ref: float):
                 if np.all(x[first] > 0) and np.all(f[first] <= 0.6 * np.max(f)):
                     lin[first] = True
             if np.count_nonzero(lin) >= 2:
-                sl.append((load, float(np.sum(x[lin] * f[lin]) / np.sum(x[lin] ** 2))
-                           / load))
+                sl.append((load, float(np.sum(x[lin] * f[lin]) / np.sum(x[lin] ** 2))))
         loads_pk = [f for f, _ in pk]
         if len(pk) >= 2 and any(abs(f - ref) < 0.5 for f in loads_pk):
             peaks[comp] = _law([(ref if abs(f - ref) < 0.5 else f, v) for f, v in pk], ref)
@@ -726,8 +752,8 @@ def run(args) -> FitResult:
         csv_ref = csv_reference_load(curves, args.fz)
         if csv_ref is not None:
             csv_laws = csv_load_laws(curves, csv_ref)
-            others = len({round(float(np.median(c.fz)), 1) for c in curves}) - 1
-            curves = [c for c in curves if abs(float(np.median(c.fz)) - csv_ref) < 0.5]
+            others = len({round(c.load, 1) for c in curves}) - 1
+            curves = [c for c in curves if abs(c.load - csv_ref) < 0.5]
             source += f' at Fz = {csv_ref:g} N ({others} other load(s) give the load laws)'
     for c in curves:
         if c.component == 'mz':
@@ -775,7 +801,7 @@ def run(args) -> FitResult:
     # it with the file's load laws below, and so does --csv with points at loads 10 % or
     # more apart (the reference load's curves fitted, above). Loads closer than that
     # name no one load.
-    loads = {round(float(v), 1) for c in curves for v in np.unique(c.fz)}
+    loads = {round(c.load, 1) for c in curves}
     if len(loads) == 1 and not args.tir:
         (fz_one,) = loads
         result.params = dataclasses.replace(result.params, stiffness_reference_load=fz_one)

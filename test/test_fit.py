@@ -506,3 +506,39 @@ def test_sparse_points_do_not_invent_a_stiffness_law(tmp_path):
     assert tp.stiffness_load_sensitivity_x == TyreParams().stiffness_load_sensitivity_x
     assert tp.stiffness_load_sensitivity_y == pytest.approx(-0.12, abs=0.002)
     assert "slip stiffness's load law not measured" in out.read_text()
+
+
+def test_a_rig_s_wandering_load_and_speed_make_one_sweep(tmp_path):
+    """A rig holds its load and speed only about their set points: per point they wander
+    (here +-2 % of load, +-0.2 m/s). Points within 5 % of load and 0.5 m/s of speed are
+    one sweep, each fitted at its own load and speed; the laws and the reference load
+    come out as with exact set points (the sweep's median load)."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for set_fz in (2500.0, 4000.0, 5500.0):
+        for comp, xs in (('fx', np.linspace(0.0, 1.0, 201)), ('fy', np.linspace(0.0, 15.0, 151))):
+            for x in xs:
+                fz = set_fz * (1.0 + rng.uniform(-0.02, 0.02))
+                v = 20.0 + rng.uniform(-0.2, 0.2)
+                scale = 1.0 - 0.12 * (fz - 4000.0) / 4000.0
+                row = dict(slip=0.0, alpha_deg=0.0, fz=fz, speed=v, fx='', fy='')
+                if comp == 'fx':
+                    row.update(slip=-x,
+                               fx=-magic_formula(100 * x, 0.2, 1.6, 1.1 * scale * fz, 0.4))
+                else:
+                    row.update(alpha_deg=x, fy=-magic_formula(x, 0.25, 1.4, scale * fz, -0.2))
+                rows.append(row)
+    data = tmp_path / 'wander.csv'
+    with open(data, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=['slip', 'alpha_deg', 'fz', 'speed', 'fx', 'fy'])
+        w.writeheader()
+        w.writerows(rows)
+    curves = fit_cli.read_csv_curves(str(data))
+    assert sorted(c.component for c in curves) == ['fx'] * 3 + ['fy'] * 3
+    code, out = run_fit(tmp_path, '--csv', str(data))
+    assert code == 0
+    tp = load_tyre(str(out))
+    assert abs(tp.stiffness_reference_load - 4000.0) < 40.0
+    for v in (tp.load_sensitivity, tp.stiffness_load_sensitivity_x,
+              tp.stiffness_load_sensitivity_y):
+        assert v == pytest.approx(-0.12, abs=0.01)
