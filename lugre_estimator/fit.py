@@ -11,7 +11,9 @@ curves. The longitudinal parameters (sigma0_x, mu_k_x, mu_s_x) follow Fx, the la
 ones (sigma0_y, mu_k_y, mu_s_y) follow Fy and Mz, and the Stribeck velocity and exponent,
 which the paper chose by trial and error, are fitted to all curves together; with
 ``--fit-shape`` so are the trapezoid's zeta_L/L and zeta_R/L (and the patch length L when
-Mz is fitted: the forces alone see only sigma0 L).
+Mz is fitted: the forces alone see only sigma0 L). The curves are fitted at one load; how
+friction and the slip stiffnesses change with load (the estimator's load laws) comes from
+a ``.tir`` file's formulas, or from ``--csv`` points at several loads.
 
 The output is a ROS 2 parameters file with a ``tyre`` block (the rest copied from
 ``--base`` when given) that the node, ``lugre-replay`` and ``lugre-curves`` read. The
@@ -512,8 +514,11 @@ def build_parser():
     src.add_argument('--mf', help='Table 1 form: B,C,D,E for Fx[;Fy[;Mz]] (Fx over slip in '
                      '%%, Fy and Mz over slip angle in deg, D in N or N m at --fz)')
     src.add_argument('--csv', help='measured points: slip, alpha_rad|alpha_deg, fz, speed, '
-                     'fx, fy, mz columns (INTERFACE.md signs)')
-    p.add_argument('--fz', type=float, help='normal load, N (default: the file\'s FNOMIN)')
+                     'fx, fy, mz columns (INTERFACE.md signs); points at several loads 10 %% '
+                     'or more apart also give the load laws')
+    p.add_argument('--fz', type=float, help='normal load, N (default: the file\'s FNOMIN; '
+                   'with --csv, fills empty fz cells, and with points at several loads names '
+                   'the one the block holds at, by default the one nearest their mean)')
     p.add_argument('--speed', help='travel speed(s) of the fit, m/s, comma-separated '
                    '(default: the file\'s LONGVL)')
     p.add_argument('--pressure', type=float, help='inflation pressure, Pa (default: the '
