@@ -603,13 +603,19 @@ def _law(pairs, ref):
 
 def csv_reference_load(curves, fz=None) -> float | None:
     """The load a block fitted to points at several loads holds at: the one nearest
-    ``fz`` (--fz; it must be one of them), else the one nearest the loads' mean. None
-    when the force curves span less than 10 % of load (one load, as far as laws go)."""
+    ``fz`` (--fz; it must be one of them), else, among the loads at which every force
+    component of the data was measured (all loads if none), the one nearest the loads'
+    mean. None when the force curves span less than 10 % of load (one load, as far as
+    laws go)."""
     loads = sorted({c.load for c in curves if c.component in ('fx', 'fy')})
     if len(loads) < 2 or loads[-1] < 1.1 * loads[0]:
         return None
+    comps = {c.component for c in curves if c.component in ('fx', 'fy')}
+    full = [f for f in loads
+            if {c.component for c in curves if abs(c.load - f) < 0.5} >= comps]
     target = fz if fz is not None else float(np.mean(loads))
-    ref = min(loads, key=lambda f: (abs(f - target), f))
+    ref = min(loads if fz is not None else (full or loads),
+              key=lambda f: (abs(f - target), f))
     if fz is not None and abs(ref - fz) > 0.01 * fz:
         raise FitError(f'--fz {fz:g}: with points at several loads it names the load the '
                        'block holds at, and must be one of them ('
@@ -758,8 +764,12 @@ def run(args) -> FitResult:
         if csv_ref is not None:
             csv_laws = csv_load_laws(curves, csv_ref)
             others = len({round(c.load, 1) for c in curves}) - 1
+            missing = sorted({c.component for c in curves}
+                             - {c.component for c in curves if abs(c.load - csv_ref) < 0.5})
             curves = [c for c in curves if abs(c.load - csv_ref) < 0.5]
             source += f' at Fz = {csv_ref:g} N ({others} other load(s) give the load laws)'
+            extra += [f'{m} measured only at other loads than {csv_ref:g} N: not fitted (the '
+                      'base set\'s parameters for it stay)' for m in missing]
     for c in curves:
         if c.component == 'mz':
             c.weight *= args.mz_weight

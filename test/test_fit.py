@@ -542,3 +542,29 @@ def test_a_rig_s_wandering_load_and_speed_make_one_sweep(tmp_path):
     for v in (tp.load_sensitivity, tp.stiffness_load_sensitivity_x,
               tp.stiffness_load_sensitivity_y):
         assert v == pytest.approx(-0.12, abs=0.01)
+
+
+def test_the_reference_load_is_one_with_every_component(tmp_path):
+    """Fx swept at 4 and 5.5 kN, Fy only at 5.5 kN: by default the block is fitted where
+    both were measured (5.5 kN, though 4 kN is as near the loads' mean); told --fz 4000
+    it fits Fx there and says that Fy, measured only elsewhere, was not fitted."""
+    data = tmp_path / 'part.csv'
+    with open(data, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=['slip', 'alpha_deg', 'fz', 'speed', 'fx', 'fy'])
+        w.writeheader()
+        for fz in (4000.0, 5500.0):
+            for s in np.linspace(0.0, 1.0, 101):
+                w.writerow(dict(slip=-s, alpha_deg=0.0, fz=fz, speed=20.0, fy='',
+                                fx=-magic_formula(100 * s, 0.2, 1.6, 1.1 * fz, 0.4)))
+        for a in np.linspace(0.0, 15.0, 76):
+            w.writerow(dict(slip=0.0, alpha_deg=a, fz=5500.0, speed=20.0, fx='',
+                            fy=-magic_formula(a, 0.25, 1.4, 5500.0, -0.2)))
+    code, out = run_fit(tmp_path, '--csv', str(data))
+    assert code == 0
+    tp = load_tyre(str(out))
+    assert tp.stiffness_reference_load == 5500.0 and tp.mu_k_y != TyreParams().mu_k_y
+    code, out = run_fit(tmp_path, '--csv', str(data), '--fz', '4000', name='at4k.yaml')
+    assert code == 0
+    tp = load_tyre(str(out))
+    assert tp.stiffness_reference_load == 4000.0 and tp.mu_k_y == TyreParams().mu_k_y
+    assert 'fy measured only at other loads than 4000 N: not fitted' in out.read_text()
