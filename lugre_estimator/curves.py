@@ -1,7 +1,8 @@
 """lugre-curves: steady-state characteristics of a LuGre tyre parameter set.
 
     lugre-curves [--params FILE] --speed V --fz FZ --sweep slip|alpha --from A --to B
-                 --points N [--slip S | --alpha RAD] [--csv OUT.csv] [--plot OUT.png]
+                 --points N [--slip S | --alpha RAD] [--theta TH] [--load-laws]
+                 [--csv OUT.csv] [--plot OUT.png]
                  [--model velenis2005|romano2023 [--camber RAD | --camber-spin PER_M]
                   [--turn-spin PER_M | --yaw-rate RAD_S] [--shape rectangle|ellipse]
                   [--pressure trapezoid|parabolic] [--semi-width M] [--eps-gamma E]
@@ -11,6 +12,11 @@ Writes CSV (``slip,alpha_rad,fx,fy,mz``; N and N m, INTERFACE.md signs) to ``--c
 stdout. ``slip`` is eq. (40) of Velenis et al. with a sign: ``v_rx / max(|wr|, |v cos a|)``,
 -1 locked, > 0 driving. ``alpha_rad`` is positive when the wheel's velocity points left of
 its heading (then Fy < 0). ``--speed`` is the wheel's travel speed in m/s.
+
+``--load-laws`` gives the curve the estimator uses on a wheel carrying ``--fz``: the set's
+friction and slip-stiffness load laws applied (:func:`lugre_estimator.tyre.at_load`).
+Without it the curve is the model's at ``--fz`` with the set as written, as in the paper,
+whose model has no load laws.
 
 ``--model romano2023`` evaluates the extended LuGre-brush model of Romano et al. (2023)
 (:mod:`lugre_estimator.romano`) with the parameter set's tyre (a = L/2, C0 = sigma_0, the
@@ -27,7 +33,8 @@ import sys
 import numpy as np
 
 from . import romano, tyre
-from .params import ParameterError, load_tyre
+from .params import ParameterError, load_tyre, load_vehicle
+from .vehicle import G
 
 
 def sweep(tp, speed, fz, kind, start, stop, points, slip=0.0, alpha=0.0, theta=1.0):
@@ -107,6 +114,12 @@ def build_parser():
                        help='fixed slip angle of a slip sweep, rad')
     p.add_argument('--theta', type=float, default=1.0,
                    help='road friction scale (1 = the parameter set\'s road)')
+    p.add_argument('--load-laws', action='store_true',
+                   help='apply the set\'s load laws at --fz, as the estimator does on a '
+                   'wheel carrying it (tyre.load_sensitivity and the slip stiffnesses\' '
+                   'laws about tyre.stiffness_reference_load, or about the --params file\'s '
+                   'static load per wheel when that is 0). Without it the curve is the '
+                   'model\'s at --fz with the set as written (the paper\'s model)')
     p.add_argument('--model', choices=('velenis2005', 'romano2023'), default='velenis2005',
                    help='tyre model: the lumped Velenis et al. 2005 model (default), or '
                    'the extended LuGre-brush model of Romano et al. 2023 with spin')
@@ -140,6 +153,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         tp = load_tyre(args.params)
+        vp = load_vehicle(args.params) if args.load_laws else None
     except ParameterError as exc:
         print(f'lugre-curves: {exc}', file=sys.stderr)
         return 2
@@ -159,6 +173,11 @@ def main(argv=None):
     angles = (args.start, args.stop) if args.sweep == 'alpha' else (args.alpha,)
     if any(abs(a) >= np.pi / 2 for a in angles):
         problems.append('|slip angle| must be < pi/2 rad')
+    theta = args.theta
+    if args.load_laws and args.fz > 0:
+        # the wheel's set and friction factor at this load, as the estimator has them
+        tp, factor = tyre.at_load(tp, args.fz, vp.mass * G / 4.0)
+        theta *= factor
     spin_args = (args.camber, args.camber_spin, args.turn_spin, args.yaw_rate)
     spin_given = any(v is not None for v in spin_args)
     st = None
@@ -188,11 +207,11 @@ def main(argv=None):
                   'it)', file=sys.stderr)
             return 2
         columns = sweep_romano(tp, st, args.speed, args.fz, args.sweep, args.start, args.stop,
-                               args.points, args.slip, args.alpha, args.theta, pg,
+                               args.points, args.slip, args.alpha, theta, pg,
                                args.turn_spin or 0.0, args.yaw_rate)
     else:
         columns = sweep(tp, args.speed, args.fz, args.sweep, args.start, args.stop,
-                        args.points, args.slip, args.alpha, args.theta)
+                        args.points, args.slip, args.alpha, theta)
     if args.csv:
         with open(args.csv, 'w', encoding='utf-8') as out:
             write_csv(out, columns)

@@ -33,6 +33,7 @@ limits: ``a -> C0`` (point model) as ``omega -> 0`` and ``a -> |omega r| / zeta_
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -349,6 +350,23 @@ def steady_state_slip(slip, alpha, v, fz, tp: TyreParams, theta=1.0) -> Forces:
 # --------------------------------------------------------------------------------------
 # Appendix closed forms, transcribed literally (reference for tests)
 # --------------------------------------------------------------------------------------
+
+def at_load(tp: TyreParams, fz: float, static_load: float) -> tuple[TyreParams, float]:
+    """The parameter set as the estimator uses it on a wheel carrying ``fz`` (N): sigma_0x
+    and sigma_0y times the slip stiffnesses' load laws, 1 + stiffness_load_sensitivity
+    (Fz / Fz_ref - 1), and the friction scale that multiplies theta, 1 + load_sensitivity
+    (Fz / Fz_ref - 1), each no less than 0.3. Fz_ref is tp.stiffness_reference_load, or
+    ``static_load`` (the car's static load per wheel, m g / 4) when that is 0. Returns
+    (the wheel's parameter set, the friction factor): the wheel's steady state is
+    ``steady_state(..., fz, set, theta * factor)``. The model of the paper has no load
+    laws; the functions above are that model at one load."""
+    ref = tp.stiffness_reference_load or static_load
+    q = fz / ref - 1.0
+    lx = max(1.0 + tp.stiffness_load_sensitivity_x * q, 0.3)
+    ly = max(1.0 + tp.stiffness_load_sensitivity_y * q, 0.3)
+    wheel = dataclasses.replace(tp, sigma0_x=tp.sigma0_x * lx, sigma0_y=tp.sigma0_y * ly)
+    return wheel, max(1.0 + tp.load_sensitivity * q, 0.3)
+
 
 def steady_state_appendix(vrx, vry, wr_abs, fz, tp: TyreParams, theta=1.0):
     """Steady-state (Fx, Fy, Mz) from the Appendix expressions, in the *paper's* sign.

@@ -7,7 +7,7 @@ from contextlib import redirect_stdout
 import numpy as np
 
 from lugre_estimator import curves, tyre
-from lugre_estimator.params import TyreParams
+from lugre_estimator.params import TyreParams, load_tyre
 
 
 def run(*args):
@@ -76,3 +76,43 @@ def test_console_script_runs_as_module(root):
                         '--fz', '1000', '--sweep', 'alpha', '--from', '0', '--to', '0.1',
                         '--points', '3'], capture_output=True, text=True, cwd=root)
     assert r.returncode == 0 and r.stdout.startswith('slip,alpha_rad,fx,fy,mz')
+
+
+def _laws_file(tmp_path, **laws):
+    import yaml
+    path = tmp_path / 'laws.yaml'
+    tyre_block = {'stiffness_reference_load': 4000.0, 'stribeck_road_scaling': 1.0,
+                  'load_sensitivity': 0.0, 'stiffness_load_sensitivity_x': 0.0,
+                  'stiffness_load_sensitivity_y': 0.0, **laws}
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'tyre': tyre_block}}}))
+    return str(path)
+
+
+def _braking(path, fz, *extra):
+    code, out = run('--params', path, '--speed', '20', '--fz', str(fz), '--sweep', 'slip',
+                    '--from', '-1', '--to', '0', '--points', '2001', *extra)
+    assert code == 0
+    return parse(out)
+
+
+def test_load_laws_give_the_estimator_s_curve_at_a_load(tmp_path):
+    """--load-laws: the curve the estimator uses on a wheel carrying --fz. At 1.5 times
+    the reference load a friction law of -0.1 is theta times 0.95, a longitudinal
+    stiffness law of -0.2 is sigma_0x times 0.9 (by hand here, on the model core's steady
+    state); at the reference load nothing changes, and without the flag the curve is the
+    set's as written."""
+    import dataclasses
+    for laws, theta, s0x in (({'load_sensitivity': -0.1}, 0.95, 1.0),
+                             ({'stiffness_load_sensitivity_x': -0.2}, 1.0, 0.9)):
+        path = _laws_file(tmp_path, **laws)
+        tp = load_tyre(path)
+        d = _braking(path, 6000.0, '--load-laws')
+        wheel = dataclasses.replace(tp, sigma0_x=s0x * tp.sigma0_x)
+        ref = tyre.steady_state_slip(d[:, 0], 0.0, 20.0, 6000.0, wheel, theta)
+        np.testing.assert_allclose(d[:, 2], ref.fx, rtol=1e-9, atol=1e-9)
+        raw = tyre.steady_state_slip(d[:, 0], 0.0, 20.0, 6000.0, tp)
+        np.testing.assert_allclose(_braking(path, 6000.0)[:, 2], raw.fx, rtol=1e-9,
+                                   atol=1e-9)
+        assert np.max(np.abs(d[:, 2] - raw.fx)) > 0.02 * 6000.0
+        np.testing.assert_allclose(_braking(path, 4000.0, '--load-laws')[:, 2],
+                                   _braking(path, 4000.0)[:, 2], rtol=1e-12)

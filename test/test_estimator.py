@@ -1402,3 +1402,28 @@ def test_lateral_forces_at_far_loads_do_not_teach_theta(car_of, scenario):
     assert blind['mu_err_hard'] > 0.05, blind['mu_err_hard']
     assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
     assert s['sig_hard'] <= 0.3
+
+
+@pytest.mark.parametrize('reference', [0.0, 4500.0])
+def test_the_core_s_tyre_at_a_load_is_the_filter_s(reference):
+    """tyre.at_load (what lugre-curves --load-laws and lugre-fit's report at other loads
+    use) gives a wheel the filter's own load factors: sigma_0 times the slip stiffnesses'
+    laws and theta times the friction's, about the reference load or, when that is 0,
+    the car's static load per wheel; floored at 0.3."""
+    tp = TyreParams(load_sensitivity=-0.12, stiffness_load_sensitivity_x=0.2,
+                    stiffness_load_sensitivity_y=-0.45, stiffness_reference_load=reference)
+    vp = VehicleParams()
+    est = ekf.LugreEstimator(vp, tp, FilterTuning())
+    static = vp.mass * V.G / 4.0
+    for fz in (500.0, 2000.0, 3679.0, 6000.0, 12000.0):
+        wheel, factor = tyre.at_load(tp, fz, static)
+        lx, ly = ekf._stiffness_load(est.TP, fz)
+        assert wheel.sigma0_x == pytest.approx(tp.sigma0_x * lx, rel=1e-12)
+        assert wheel.sigma0_y == pytest.approx(tp.sigma0_y * ly, rel=1e-12)
+        assert factor == pytest.approx(ekf._load_factor(fz, est.TU), rel=1e-12)
+    # and by hand, about the reference (or static) load
+    ref = reference or static
+    wheel, factor = tyre.at_load(tp, 1.5 * ref, static)
+    assert factor == pytest.approx(1.0 - 0.12 * 0.5)
+    assert wheel.sigma0_y == pytest.approx(tp.sigma0_y * (1.0 - 0.45 * 0.5))
+    assert tyre.at_load(tp, 10 * ref, static)[0].sigma0_y == pytest.approx(0.3 * tp.sigma0_y)
