@@ -62,6 +62,7 @@ class Curve:
     label: str = ''
     weight: float = 1.0
     nominal_load: float | None = None   # N, the sweep's set load (default: median of fz)
+    with_laws: bool = False             # predicted through the set's load laws (not fitted)
 
     @property
     def load(self) -> float:
@@ -273,7 +274,11 @@ _SPECS = {
 
 
 def _predict(tp: TyreParams, c: Curve):
-    f = lugre.steady_state_slip(c.slip, c.alpha, c.speed, c.fz, tp)
+    theta = 1.0
+    if c.with_laws:
+        # the block carried to the sweep's load as the estimator carries it
+        tp, theta = lugre.at_load(tp, c.load, c.load)
+    f = lugre.steady_state_slip(c.slip, c.alpha, c.speed, c.fz, tp, theta)
     return {'fx': f.fx, 'fy': f.fy, 'mz': f.mz}[c.component]
 
 
@@ -439,15 +444,17 @@ def fit(curves, base: TyreParams | None = None, fit_shape=False, peak_weight=1.0
 # --------------------------------------------------------------------------------------
 
 def format_report(result: FitResult, source: str, ignored: dict | None = None) -> list[str]:
+    width = max([37] + [len(r['curve']) for r in result.report])
     lines = [f'LuGre tyre parameters fitted by lugre-fit to {source}',
              f'on {datetime.date.today().isoformat()}; fitted: '
              f'{", ".join(n.replace("ratio_", "mu_s_") for n in result.fitted)}.',
-             'curve                                 RMS/peak   peak target     fit   error  '
+             f'{"curve":<{width}s} RMS/peak   peak target     fit   error  '
              'at target   at fit']
     for r in result.report:
         unit = '' if r['component'] == 'fx' else ' deg'
-        lines.append(f'{r["curve"]:<37s} {r["rms_over_peak"]:8.4f} {r["peak_target"]:13.1f} '
-                     f'{r["peak_fit"]:7.1f} {100 * r["peak_error"]:+6.1f} %  '
+        lines.append(f'{r["curve"]:<{width}s} {r["rms_over_peak"]:8.4f} '
+                     f'{r["peak_target"]:13.1f} {r["peak_fit"]:7.1f} '
+                     f'{100 * r["peak_error"]:+6.1f} %  '
                      f'{r["at_target"]:7.3f}{unit} {r["at_fit"]:7.3f}{unit}')
     for n in result.notes:
         lines.append(f'note: {n}')
@@ -489,7 +496,7 @@ def plot_report(path, result: FitResult, start: TyreParams | None = None):
             ax.plot(c.x[order], sign * c.value[order], ls='none', marker='.', ms=3,
                     color=colour, label=f'target {c.label.split(", ", 1)[-1]}')
             ax.plot(c.x[order], sign * _predict(result.params, c)[order], color=colour,
-                    lw=1.8, label='LuGre fit')
+                    lw=1.8, label='LuGre, by the load laws' if c.with_laws else 'LuGre fit')
             if start is not None and i == 0:
                 ax.plot(c.x[order], sign * _predict(start, c)[order], color='0.5', lw=1,
                         ls=':', label='Table 2 (start)')
@@ -766,6 +773,8 @@ def run(args) -> FitResult:
             others = len({round(c.load, 1) for c in curves}) - 1
             missing = sorted({c.component for c in curves}
                              - {c.component for c in curves if abs(c.load - csv_ref) < 0.5})
+            elsewhere = [c for c in curves if abs(c.load - csv_ref) >= 0.5
+                         and c.component != 'mz']
             curves = [c for c in curves if abs(c.load - csv_ref) < 0.5]
             source += f' at Fz = {csv_ref:g} N ({others} other load(s) give the load laws)'
             extra += [f'{m} measured only at other loads than {csv_ref:g} N: not fitted (the '
@@ -841,6 +850,13 @@ def run(args) -> FitResult:
                          + f', per relative load about {csv_ref:g} N')
         extra.extend(law_notes)
         result.params = dataclasses.replace(result.params, **kw)
+        # The other loads' curves, reported (not fitted) as the estimator will have them:
+        # the block carried there by the laws just measured.
+        for c in elsewhere:
+            c.with_laws = True
+            c.label += ' (laws)'
+            result.curves.append(c)
+            result.report.append(curve_report(result.params, c))
     if args.tir:
         # The load sensitivity is the file's (the LuGre curves of one load cannot tell it).
         ls = min(max(tir_load_sensitivity(src, fz), -0.5), 0.5)

@@ -475,6 +475,18 @@ def test_csv_points_at_several_loads_give_the_load_laws(tmp_path):
         assert v == pytest.approx(-0.12, abs=0.002)
     text = out.read_text()
     assert 'from the points at several loads' in text and '2 other load(s)' in text
+    # The other loads' sweeps are reported, not fitted, as the estimator will carry the
+    # block there: by the laws it is within 1.5 % of their peaks (RMS), where the block
+    # as written (the force in proportion to the load) is 3.5-4.2 % off.
+    result = fit_cli.run(fit_cli.build_parser().parse_args(
+        ['--csv', str(data), '--output', str(tmp_path / 'unused.yaml')]))
+    others = [(c, r) for c, r in zip(result.curves, result.report) if c.with_laws]
+    assert sorted((c.component, c.load) for c, _ in others) == [
+        ('fx', 2500.0), ('fx', 5500.0), ('fy', 2500.0), ('fy', 5500.0)]
+    for c, r in others:
+        assert '(laws)' in r['curve'] and r['curve'] in text
+        plain = fit_cli.curve_report(result.params, dataclasses.replace(c, with_laws=False))
+        assert r['rms_over_peak'] < 0.015 and r['rms_over_peak'] < 0.5 * plain['rms_over_peak']
     # the block is the one fitted to the reference load's curves alone
     one = tmp_path / 'one.csv'
     _mf_points(one, (4000.0,), -0.12, np.linspace(0.0, 1.0, 201), np.linspace(0.0, 15.0, 151))
