@@ -685,6 +685,10 @@ def csv_load_laws(curves, ref: float):
     return friction, slopes.get('fx'), slopes.get('fy'), notes
 
 
+#: the shares of the fit load at which --tir reports the file's curves through the load laws
+TIR_CHECK_LOADS = (0.6, 1.4)
+
+
 def tir_load_sensitivity(src: TirTyre, fz: float) -> float:
     """The file's load sensitivity of friction about ``fz``: the relative change of the
     peak |Fx|/Fz (pure braking) and of the peak |Fy|/Fz (pure cornering) per relative
@@ -878,6 +882,17 @@ def run(args) -> FitResult:
                                                 radius_load_slope=float(f'{slope:.4g}'))
             extra.append(f'effective rolling radius against load from the file: {slope:.3e} '
                          'm/N')
+        # The file's curves at lighter and heavier loads, reported (not fitted) through
+        # those laws, as the estimator carries the block to a wheel's load: how far the
+        # linear laws hold for this tyre.
+        for share in TIR_CHECK_LOADS:
+            for c in _mf_curves(src, share * fz, speeds[:1]):
+                if c.component == 'mz':
+                    continue
+                c.with_laws, c.nominal_load = True, share * fz
+                c.label += f', Fz = {share * fz:.5g} N (laws)'
+                result.curves.append(c)
+                result.report.append(curve_report(result.params, c))
     result.notes[:0] = extra
     result.source = source
     result.ignored = ignored

@@ -384,7 +384,7 @@ def test_readme_shows_the_report_the_fixture_gives(tmp_path, capsys):
     printed = [line for line in capsys.readouterr().out.splitlines()
                if line.startswith(('Fx braking', 'Fy cornering', 'Mz cornering'))]
     readme = open('README.md').read()
-    assert len(printed) == 3 and all(line in readme for line in printed), printed
+    assert len(printed) == 7 and all(line in readme for line in printed), printed
 
 
 def test_rated_load_scaling_written_either_way(tmp_path):
@@ -580,3 +580,22 @@ def test_the_reference_load_is_one_with_every_component(tmp_path):
     tp = load_tyre(str(out))
     assert tp.stiffness_reference_load == 4000.0 and tp.mu_k_y == TyreParams().mu_k_y
     assert 'fy measured only at other loads than 4000 N: not fitted' in out.read_text()
+
+
+def test_tir_fit_reports_the_file_at_other_loads_through_the_laws(tmp_path):
+    """--tir adds the file's curves at 0.6 and 1.4 times the fit load to the report,
+    marked (laws) and not fitted: their targets are the file's (the braking peak is the
+    Magic Formula's D = (PDX1 + PDX2 dfz) Fz there, up to the small vertical shift), the
+    prediction the block carried there by the written laws."""
+    result = fit_cli.run(fit_cli.build_parser().parse_args(
+        ['--tir', TIR61, '--output', str(tmp_path / 'unused.yaml')]))
+    t = mf.load_tir(TIR61)
+    rows = [(c, r) for c, r in zip(result.curves, result.report) if c.with_laws]
+    assert sorted((c.component, round(c.load)) for c, _ in rows) == sorted(
+        (comp, round(share * t.fnomin)) for comp in ('fx', 'fy') for share in (0.6, 1.4))
+    for c, r in rows:
+        assert r['curve'].endswith('(laws)')
+        if c.component == 'fx':
+            dfz = c.load / t.fnomin - 1.0
+            d = (t.get('PDX1') + t.get('PDX2') * dfz) * c.load
+            assert r['peak_target'] == pytest.approx(d, rel=0.01)
