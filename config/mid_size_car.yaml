@@ -150,6 +150,12 @@ lugre_estimator:
       # [ADVANCED] Above this utilisation they do not correct vx at all (with a fitted tyre
       # they do while a free-rolling axle's wheel speeds measure vx). -.
       vx_trust_util_off: 0.8
+      # [ADVANCED] With a fitted tyre (parameters other than Table 2's) the utilisation
+      # these shares read is its peak fading over this time, s: right after an anti-lock
+      # release the wheels spin up within 40 ms and the model, in a transient, reads them
+      # far from their limit, while its innovation is the transient's error, not vx's. 0:
+      # the present utilisation.
+      vx_trust_util_hold: 0.03
       # [ADVANCED] While the car brakes (a_x below -0.1 g) and turns harder than this, g, vx
       # takes none of the IMU's force innovations and follows the measured acceleration (its
       # share falls linearly from half of this lateral acceleration to it): the longitudinal

@@ -1659,6 +1659,7 @@ class LugreEstimator:
         self._u_prev = np.zeros(N_INPUT)
         self._util = 0.0
         self._util_hold = 0.0             # _util's peak, fading (_hold_util)
+        self._util_vx = 0.0               # _util's peak over vx_trust_util_hold
         self._lat_load_w = 1.0            # _lateral_load_weight of the latest IMU cycle
         self._pp_w = 1.0                  # _past_peak_weight of the latest IMU cycle
         self._pp_since = None             # stamp its spell past the peak began
@@ -2608,7 +2609,13 @@ class LugreEstimator:
         if not self.tu.vx_from_imu or (not self.generic_tyre and self._free_roll_measured()):
             return 1.0
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
-        w = min(max((hi - self._util) / (hi - lo), 0.0), 1.0)
+        # With a fitted tyre the utilisation's recent peak (vx_trust_util_hold): after an
+        # anti-lock release the spin-up's transient reads far from the limit, and its
+        # innovation is the transient's error. Table 2's generic curve keeps the present
+        # one: there vx's error had been making up for the curve's on the PAC2002 car's
+        # snow braking (1.92 -> 3.02 % of Fz with the peak, session 27).
+        u = self._util if self.generic_tyre else max(self._util, self._util_vx)
+        w = min(max((hi - u) / (hi - lo), 0.0), 1.0)
         turn = self.tu.vx_trust_turn_accel * V.G
         a_x, a_y = self._acc_f.tolist()
         if turn > 0.0 and a_x < -0.1 * V.G:
@@ -2664,9 +2671,12 @@ class LugreEstimator:
 
     def _hold_util(self, dt: float) -> None:
         """The utilisation's peak, fading with BIAS_UTIL_HOLD (the biases' fade,
-        _bias_weights)."""
+        _bias_weights), and over vx_trust_util_hold (vx's share, _vx_weight)."""
         self._util_hold = max(self._util, self._util_hold * math.exp(-max(dt, 0.0) /
                                                                      BIAS_UTIL_HOLD))
+        hold = self.tu.vx_trust_util_hold
+        self._util_vx = max(self._util, self._util_vx * math.exp(-max(dt, 0.0) / hold)) \
+            if hold > 0.0 else self._util
 
     def _update(self, y, H, S, Rm, theta_weight=1.0, stiffness_weights=(1.0, 1.0), Kg=None):
         """EKF update in Joseph form (as filterpy writes it), valid for any gain: the rows

@@ -356,6 +356,13 @@ class FilterTuning:
                                   'correct vx at all (with a fitted tyre they do while a '
                                   'free-rolling axle\'s wheel speeds measure vx). -.',
                                   0.0, 1.0, lo_open=True)
+    vx_trust_util_hold: float = _f(0.03, '[ADVANCED] With a fitted tyre (parameters other '
+                                   'than Table 2\'s) the utilisation these shares read is '
+                                   'its peak fading over this time, s: right after an '
+                                   'anti-lock release the wheels spin up within 40 ms and '
+                                   'the model, in a transient, reads them far from their '
+                                   'limit, while its innovation is the transient\'s error, '
+                                   'not vx\'s. 0: the present utilisation.', 0.0)
     vx_trust_turn_accel: float = _f(0.1, '[ADVANCED] While the car brakes (a_x below '
                                     '-0.1 g) and turns harder than this, g, vx takes none '
                                     'of the IMU\'s force innovations and follows the '

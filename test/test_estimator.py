@@ -316,6 +316,30 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
         assert np.max(s['fx_err']) > 0.034, s['fx_err']
 
 
+@functools.lru_cache(maxsize=None)
+def _sport_wet_own(hold):
+    run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
+    _, ests, _ = run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
+                               tuning=FilterTuning(vx_trust_util_hold=hold))
+    return score(run, ests)
+
+
+def test_with_a_fitted_tyre_vx_does_not_take_an_anti_lock_release_s_transient():
+    """The sport car's wet ABS braking on its own tyre: right after each release the
+    front wheels spin up within 40 ms and the model, in a transient, reads them far
+    from their limit, so vx's share of the next IMU updates rose to about half and vx
+    took their innovations (0.036 m/s in one update, 0.07 m/s low by 3 s; vx RMS 0.043
+    m/s, the rears' slip 15-30 % short). With the share read from the utilisation's
+    peak over the last vx_trust_util_hold (30 ms) vx stays on the accelerometer: vx RMS
+    0.032 m/s and the worst wheel 3.82 -> 3.44 % of Fz (seed 0). Not on Table 2's
+    generic tyre, whose curve's error vx's had been making up for (session 27)."""
+    held, present = _sport_wet_own(FilterTuning().vx_trust_util_hold), _sport_wet_own(0.0)
+    assert FilterTuning().vx_trust_util_hold > 0.0
+    assert held['vx_err'] < present['vx_err'] - 0.008, (held['vx_err'], present['vx_err'])
+    assert np.max(held['fx_err']) < np.max(present['fx_err']) - 0.003
+    assert held['mu_cover'] >= 0.9 and held['mu_err_hard'] <= 0.05
+
+
 def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
     """The Table 1 car's dry ABS braking from 25 m/s on its own tyre, fitted at 16.67 m/s.
     With the fitted curve kept at every speed (stribeck_reference_above, which lugre-fit
