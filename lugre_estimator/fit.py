@@ -246,10 +246,10 @@ def _clusters(values, width):
     the start of the current cluster starts the next one."""
     order = np.argsort(values, kind='stable')
     out = np.empty(len(values), dtype=int)
-    k, start = -1, -math.inf
+    k, start = -1, 0.0
     for i in order:
         v = float(values[i])
-        if v > start + width(start if k >= 0 else v):
+        if k < 0 or v > start + width(start):
             k, start = k + 1, v
         out[i] = k
     return out
@@ -276,7 +276,8 @@ _SPECS = {
 def _predict(tp: TyreParams, c: Curve):
     theta = 1.0
     if c.with_laws:
-        # the block carried to the sweep's load as the estimator carries it
+        # the block carried to the sweep's load as the estimator carries it (a block
+        # written without a reference load holds at the sweep's own: factors 1)
         tp, theta = lugre.at_load(tp, c.load, c.load)
     f = lugre.steady_state_slip(c.slip, c.alpha, c.speed, c.fz, tp, theta)
     return {'fx': f.fx, 'fy': f.fy, 'mz': f.mz}[c.component]
@@ -654,6 +655,9 @@ def csv_load_laws(curves, ref: float):
             if key not in by_load or dv < by_load[key][0]:
                 by_load[key] = (dv, load, c)
         if len(by_load) < 2 or round(ref, 1) not in by_load:
+            if by_load:
+                notes.append(f'{comp}: not measured at two loads including {ref:g} N: its '
+                             'load laws not measured')
             continue
         pk, sl = [], []
         for _, load, c in by_load.values():
@@ -730,6 +734,15 @@ def tir_radius_load_slope(src: TirTyre, fz: float) -> float | None:
     cz, b, d, f = (float(v[k]) for k in need)
     rho = fz / (src.fnomin * src.get('LFZO', 1.0))
     return -(d * b / (1.0 + (b * rho) ** 2) + f) / cz
+
+
+def _report_through_laws(result: FitResult, curves) -> None:
+    """Add curves at other loads than the fit's to the report, not fitted: predicted with
+    the block carried to their load by its load laws (Curve.with_laws)."""
+    for c in curves:
+        c.with_laws = True
+        result.curves.append(c)
+        result.report.append(curve_report(result.params, c))
 
 
 def run(args) -> FitResult:
@@ -835,7 +848,7 @@ def run(args) -> FitResult:
         result.params = dataclasses.replace(result.params, stiffness_reference_load=fz_one)
         extra.append(f'the block holds at {fz_one:g} N, the load fitted at '
                      '(stiffness_reference_load)')
-    if not args.tir and not args.mf and csv_ref is not None:
+    if csv_ref is not None:
         ls, cx, cy, law_notes = csv_laws
         kw = {'stiffness_reference_load': float(csv_ref)}
         if ls is not None:
@@ -857,10 +870,8 @@ def run(args) -> FitResult:
         # The other loads' curves, reported (not fitted) as the estimator will have them:
         # the block carried there by the laws just measured.
         for c in elsewhere:
-            c.with_laws = True
             c.label += ' (laws)'
-            result.curves.append(c)
-            result.report.append(curve_report(result.params, c))
+        _report_through_laws(result, elsewhere)
     if args.tir:
         # The load sensitivity is the file's (the LuGre curves of one load cannot tell it).
         ls = min(max(tir_load_sensitivity(src, fz), -0.5), 0.5)
@@ -885,14 +896,14 @@ def run(args) -> FitResult:
         # The file's curves at lighter and heavier loads, reported (not fitted) through
         # those laws, as the estimator carries the block to a wheel's load: how far the
         # linear laws hold for this tyre.
+        checks = []
         for share in TIR_CHECK_LOADS:
             for c in _mf_curves(src, share * fz, speeds[:1]):
-                if c.component == 'mz':
-                    continue
-                c.with_laws, c.nominal_load = True, share * fz
-                c.label += f', Fz = {share * fz:.5g} N (laws)'
-                result.curves.append(c)
-                result.report.append(curve_report(result.params, c))
+                if c.component != 'mz':
+                    c.nominal_load = share * fz
+                    c.label += f', Fz = {share * fz:.5g} N (laws)'
+                    checks.append(c)
+        _report_through_laws(result, checks)
     result.notes[:0] = extra
     result.source = source
     result.ignored = ignored
