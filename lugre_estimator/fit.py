@@ -898,7 +898,12 @@ def run(args) -> FitResult:
         # linear laws hold for this tyre.
         checks = []
         for share in TIR_CHECK_LOADS:
-            for c in _mf_curves(src, share * fz, speeds[:1]):
+            try:
+                at = _mf_curves(src, share * fz, speeds[:1])
+            except FitError as exc:            # a report row must not fail the fit
+                result.notes.append(f'no report at {share * fz:g} N: {exc}')
+                continue
+            for c in at:
                 if c.component != 'mz':
                     c.nominal_load = share * fz
                     c.label += f', Fz = {share * fz:.5g} N (laws)'
