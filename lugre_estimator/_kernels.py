@@ -15,10 +15,13 @@ import math
 import numpy as np
 from ._jit import kernel
 
-# Packed parameter vector layout.
+# Packed parameter vector layout. RHX, RHY: the time scales of the longitudinal and of the
+# lateral (and aligning) mean states, G over the tyre's relaxation lengths (1: the lumped
+# model's own). Every step and rate of change below runs its states' clock at h RHX or
+# h RHY; the steady states, where time drops out, are the paper's.
 S0X, S0Y, S1X, S1Y, S2X, S2Y, MKX, MKY, MSX, MSY, VS, GAM, L, G, \
-    P1, P2, P3, C1, C2, C3, VST, VSR, VSA = range(23)
-N_PACKED = 23
+    P1, P2, P3, C1, C2, C3, VST, VSR, VSA, RHX, RHY = range(25)
+N_PACKED = 25
 
 # Series below u = 0.5: 14 terms (0.5^14 / 17! ~ 2e-19); closed forms above.
 U_SERIES = 0.5
@@ -40,6 +43,10 @@ def pack(tp, shape) -> np.ndarray:
     out[VSR] = tp.stribeck_reference_speed
     out[VSA] = tp.stribeck_reference_above
     out[L], out[G] = shape.L, shape.G
+    # At small slip the mean states relax over G metres of travel (a -> |wr| / G, rates):
+    # a relaxation length sigma runs their clock at G / sigma.
+    out[RHX] = shape.G / tp.relaxation_length_x if tp.relaxation_length_x > 0.0 else 1.0
+    out[RHY] = shape.G / tp.relaxation_length_y if tp.relaxation_length_y > 0.0 else 1.0
     out[P1:P3 + 1] = shape.p
     out[C1:C3 + 1] = shape.c
     return out
@@ -233,10 +240,11 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
         s3x, s3y = _s3(xx, P), _s3(xy, P)
         sx = -_s3p(xx, P) / (s3x * s3x)
         sy = -_s3p(xy, P) / (s3y * s3y)
-    ux, uy = ax * h, ay * h
+    hx, hy = h * P[RHX], h * P[RHY]
+    ux, uy = ax * hx, ay * hy
     ex, ey = math.exp(-ux), math.exp(-uy)
-    gx = (-h * zx * ex + vrx * h * h * phi1p(ux)) * sx      # d zx1 / d C0x
-    gy = (-h * zy * ey + vry * h * h * phi1p(uy)) * sy
+    gx = (-hx * zx * ex + vrx * hx * hx * phi1p(ux)) * sx      # d zx1 / d C0x
+    gy = (-hy * zy * ey + vry * hy * hy * phi1p(uy)) * sy
     ev = 1e-5
     cxp, cyp = c0(vrx + ev, vry, wr, theta, P)
     cxm, cym = c0(vrx - ev, vry, wr, theta, P)
@@ -244,8 +252,8 @@ def step_jacobian(zx, zy, vrx, vry, wr, h, theta, P):
     cxp, cyp = c0(vrx, vry + ev, wr, theta, P)
     cxm, cym = c0(vrx, vry - ev, wr, theta, P)
     dcx_vy, dcy_vy = (cxp - cxm) / (2 * ev), (cyp - cym) / (2 * ev)
-    return (ex, ey, gx * dcx_vx + h * phi1(ux), gy * dcy_vx, gx * dcx_vy,
-            gy * dcy_vy + h * phi1(uy), gx * cx, gy * cy, dlt)
+    return (ex, ey, gx * dcx_vx + hx * phi1(ux), gy * dcy_vx, gx * dcx_vy,
+            gy * dcy_vy + hy * phi1(uy), gx * cx, gy * cy, dlt)
 
 
 @kernel
@@ -262,9 +270,10 @@ def step_jacobian_y_theta(zx, zy, vrx, vry, wr, h, theta, P):
         xy = cy / wr
         s3y = _s3(xy, P)
         sy = -_s3p(xy, P) / (s3y * s3y)
-    uy = ay * h
+    hy = h * P[RHY]
+    uy = ay * hy
     ey = math.exp(-uy)
-    gy = (-h * zy * ey + vry * h * h * phi1p(uy)) * sy
+    gy = (-hy * zy * ey + vry * hy * hy * phi1p(uy)) * sy
     return ey, gy * cy, dlt
 
 
@@ -284,8 +293,9 @@ def step_xy(zx, zy, vrx, vry, wr, h, theta, P):
     state's."""
     cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay = rates_xy(cx, cy, wr, P)
-    return (zx * math.exp(-ax * h) + vrx * h * phi1(ax * h),
-            zy * math.exp(-ay * h) + vry * h * phi1(ay * h))
+    hx, hy = h * P[RHX], h * P[RHY]
+    return (zx * math.exp(-ax * hx) + vrx * hx * phi1(ax * hx),
+            zy * math.exp(-ay * hy) + vry * hy * phi1(ay * hy))
 
 
 @kernel
@@ -304,7 +314,8 @@ def step(zx, zy, zh, vrx, vry, wr, h, theta, P):
     """Exact solution of (46), (60) over h seconds for frozen (vrx, vry, |wr|, theta)."""
     cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay, b = rates(cx, cy, wr, P)
-    zx1 = zx * math.exp(-ax * h) + vrx * h * phi1(ax * h)
+    hx, h = h * P[RHX], h * P[RHY]        # the lateral and aligning states share RHY
+    zx1 = zx * math.exp(-ax * hx) + vrx * hx * phi1(ax * hx)
     zy1 = zy * math.exp(-ay * h) + vry * h * phi1(ay * h)
     zy_ss = vry / ay if ay > 0.0 else 0.0
     lo = ay if ay < b else b
@@ -327,6 +338,7 @@ def step_h(zy, zh, vrx, vry, wr, h, theta, P):
         xy = cy / wr
         s3y = _s3(xy, P)
         ay, b = wr / s3y, wr * (P[G] + s3y) / _s4(xy, P)
+    h = h * P[RHY]
     zy_ss = vry / ay if ay > 0.0 else 0.0
     lo = ay if ay < b else b
     dd = h * math.exp(-lo * h) * phi1(abs(b - ay) * h)
@@ -352,8 +364,8 @@ def derivative(zx, zy, zh, vrx, vry, wr, theta, P):
     """Right-hand side of (46) and (60)."""
     cx, cy = c0(vrx, vry, wr, theta, P)
     ax, ay, b = rates(cx, cy, wr, P)
-    return (vrx - ax * zx, vry - ay * zy,
-            P[G] / P[L] * vry - b * zh + wr * zy / P[L])
+    return (P[RHX] * (vrx - ax * zx), P[RHY] * (vry - ay * zy),
+            P[RHY] * (P[G] / P[L] * vry - b * zh + wr * zy / P[L]))
 
 
 @kernel

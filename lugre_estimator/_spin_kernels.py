@@ -114,9 +114,10 @@ def terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw):
 
 
 @kernel
-def _expm_neg(ax, ay, w, h):
-    """exp(-B h) for B = [[ax, -w], [w, ay]]: (e11, e12, e21, e22)."""
-    m11, m12, m21, m22 = -ax * h, w * h, -w * h, -ay * h
+def _expm_neg(ax, ay, w, hx, hy):
+    """exp(-D B h) for B = [[ax, -w], [w, ay]] and D h = diag(hx, hy) (each row's time
+    scaled by its relaxation, _kernels.RHX, RHY): (e11, e12, e21, e22)."""
+    m11, m12, m21, m22 = -ax * hx, w * hx, -w * hy, -ay * hy
     t = 0.5 * (m11 + m22)
     q2 = t * t - (m11 * m22 - m12 * m21)
     if q2 > 1e-24:
@@ -141,7 +142,7 @@ def step(zx, zy, vrx, vry, wr, h, theta, P, SA, TN, TD, pg, yaw):
     if SA[ON] < 0.5 or wr < SA[WRMIN]:
         return K.step_xy(zx, zy, vrx, vry, wr, h, theta, P)
     sx, sy, ax, ay, w = terms(vrx, vry, wr, theta, P, SA, TN, TD, pg, yaw)
-    e11, e12, e21, e22 = _expm_neg(ax, ay, w, h)
+    e11, e12, e21, e22 = _expm_neg(ax, ay, w, h * P[K.RHX], h * P[K.RHY])
     dx, dy = zx - sx, zy - sy
     return sx + e11 * dx + e12 * dy, sy + e21 * dx + e22 * dy
 

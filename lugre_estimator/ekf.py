@@ -1639,13 +1639,14 @@ class LugreEstimator:
         self._PG = np.zeros(4)                   # camber spin of each wheel, 1/m
         self._roll = None                        # from the IMU orientation, when given
         #: Table 2's defaults are a generic tyre: its shape is not the car's (whatever its
-        #: spin model and its load dependence, nor how it follows the road and the speed:
-        #: they do not make the curves' shape the car's).
+        #: spin model and its load dependence, nor how it follows the road and the speed,
+        #: nor how fast its forces build up: they do not make the curves' shape the car's).
         other = ('model', 'patch_semi_width', 'camber_reduction', 'static_camber',
                  'stribeck_road_scaling', 'stribeck_reference_speed',
                  'stribeck_reference_above', 'load_sensitivity',
                  'stiffness_load_sensitivity_x', 'stiffness_load_sensitivity_y',
-                 'stiffness_reference_load', 'radius_load_slope')
+                 'stiffness_reference_load', 'radius_load_slope', 'relaxation_length_x',
+                 'relaxation_length_y')
         self.generic_tyre = dataclasses.replace(
             self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
         #: the wheels' bias measurement needs the model's curve right at low speed too

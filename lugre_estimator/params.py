@@ -182,6 +182,21 @@ class TyreParams:
                                          '(curves of one load: --tir, --mf, or points '
                                          'at one load).',
                                          0.0)
+    relaxation_length_x: float = _f(0.0, 'Longitudinal relaxation length at small slip, m: '
+                                    'the mean states\' dynamics run slower (or faster) by '
+                                    'G / this, G the load centroid of the patch (the lumped '
+                                    'model\'s own relaxation length, 0.068 m for Table 2), '
+                                    'their steady state unchanged. 0: the lumped model\'s '
+                                    'own (Velenis et al. 2005).', 0.0)
+    relaxation_length_y: float = _f(0.0, 'Lateral relaxation length at small slip angles, '
+                                    'm, as relaxation_length_x for the lateral and aligning '
+                                    'states. A car tyre\'s carcass makes its lateral force '
+                                    'build up over 0.3-0.6 m of travel, which the lumped '
+                                    'model (0.068 m with Table 2) lacks. lugre-fit --tir '
+                                    'sets the file\'s own (PTY1, PTY2), '
+                                    '--relaxation-length-y a measured one. 0: the lumped '
+                                    'model\'s own (Velenis et al. 2005; Table 2 keeps it: '
+                                    'docs/estimator.md, "Relaxation lengths").', 0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '
                                   'its static load). A Magic Formula 6.1 tyre shrinks by '

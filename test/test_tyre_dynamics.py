@@ -1,6 +1,7 @@
 """Exact step vs a 1 us reference integration; explicit Euler diverges at IMU rate;
 limits at standstill, locked wheel, pure spin and reversing."""
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from numba import njit
 
 from lugre_estimator import _kernels as K
 from lugre_estimator import tyre
+from lugre_estimator.params import TyreParams
 
 
 @njit(cache=True)
@@ -285,3 +287,64 @@ def test_step_jacobian_matches_central_differences(table2, road_scaling, referen
             zh = 0.5 * zy
             assert K.step_h(zy, zh, vrx, vry, wr, h, theta, P) == \
                 K.step(zx, zy, zh, vrx, vry, wr, h, theta, P)[2]
+
+
+def _build_up_distance(tp, axis, v=15.0, share=1.0 - math.exp(-1.0), dt=2e-5):
+    """Travel (m) over which a wheel rolling at v, given a small step of slip (axis 'x':
+    slip 2e-4; 'y': slip angle 2e-4 rad) from rest, builds up ``share`` of its
+    steady-state force: the relaxation length's definition for a first-order lag."""
+    if axis == 'x':
+        wr = v * 1.0002
+        vrx, vry = wr - v, 0.0
+    else:
+        wr = v
+        vrx, vry = 0.0, -v * math.sin(2e-4)
+    i = 0 if axis == 'x' else 1
+    target = share * tyre.steady_state(vrx, vry, wr, 1.0, tp)[i]
+    z = np.zeros(3)
+    t = 0.0
+    while True:
+        z1 = tyre.step(z, vrx, vry, wr, dt, tp)
+        f0 = tyre.forces(z, vrx, vry, wr, 1.0, tp)[i]
+        f1 = tyre.forces(z1, vrx, vry, wr, 1.0, tp)[i]
+        if abs(f1) >= abs(target):
+            return v * (t + dt * (abs(target) - abs(f0)) / (abs(f1) - abs(f0)))
+        z, t = z1, t + dt
+
+
+@pytest.mark.parametrize('axis', ['x', 'y'])
+def test_the_relaxation_length_is_the_force_s_build_up_distance(axis):
+    """A relaxation length sigma makes a small slip's force build up to 1 - 1/e of its
+    steady state over sigma metres of travel, whatever the speed; 0 leaves the lumped
+    model's own, the load centroid G of the patch (0.0675 m for Table 2: ζ̄ of the
+    pure-rolling limit a -> |ωr| / ζ̄)."""
+    own = dataclasses.replace(TyreParams(), relaxation_length_x=0.0, relaxation_length_y=0.0)
+    G = tyre.load_shape(own).G
+    assert _build_up_distance(own, axis) == pytest.approx(G, rel=0.03)
+    for sigma in (0.15, 0.45):
+        tp = dataclasses.replace(own, **{f'relaxation_length_{axis}': sigma})
+        for v in (5.0, 25.0):
+            assert _build_up_distance(tp, axis, v) == pytest.approx(sigma, rel=0.03)
+        # the other direction keeps the model's own
+        other = 'y' if axis == 'x' else 'x'
+        assert _build_up_distance(tp, other) == pytest.approx(G, rel=0.03)
+
+
+def test_a_relaxation_length_leaves_the_steady_state_the_papers():
+    """The relaxation only runs the states' clock slower: stepped to rest at any slip
+    (braking, driving, cornering, combined, at the limit) they reach the paper's steady
+    state, (48), (50), (62), and its forces and aligning moment."""
+    own = dataclasses.replace(TyreParams(), relaxation_length_x=0.0, relaxation_length_y=0.0)
+    slow = dataclasses.replace(own, relaxation_length_x=0.3, relaxation_length_y=0.6)
+    v = np.array([3.0, 12.0, 25.0, 25.0, 8.0])
+    slip = np.array([-0.05, 0.03, -0.3, 0.0, 0.1])
+    alpha = np.radians([0.0, 2.0, 0.0, 6.0, 10.0])
+    wr = tyre.wheel_speed_for_slip(slip, v, alpha)
+    vrx, vry = tyre.relative_velocity(v, alpha, wr)
+    ref = tyre.steady_state(vrx, vry, np.abs(wr), 4000.0, own)
+    z = np.zeros((v.size, 3))
+    for _ in range(400):
+        z = tyre.step(z, vrx, vry, np.abs(wr), 0.01, slow)
+    f = tyre.forces(z, vrx, vry, np.abs(wr), 4000.0, slow)
+    for got, want in zip(f, ref):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-6)
