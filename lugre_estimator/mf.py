@@ -119,7 +119,9 @@ USED_COMMON = ('FNOMIN', 'LONGVL', 'UNLOADED_RADIUS', 'INFLPRES', 'NOMPRES', 'LF
                'FITTYP',
                'LAMU', 'FILE_VERSION',
                # the effective rolling radius against load (fit.tir_radius_load_slope)
-               'BREFF', 'DREFF', 'FREFF', 'VERTICAL_STIFFNESS')
+               'BREFF', 'DREFF', 'FREFF', 'VERTICAL_STIFFNESS',
+               # the lateral relaxation length (TirTyre.lateral_relaxation_length)
+               'PTY1', 'PTY2', 'LSGAL')
 
 #: Why the rest is not used, by name pattern (first match wins).
 IGNORED_REASONS = (
@@ -131,7 +133,8 @@ IGNORED_REASONS = (
     (r'^(QSX\d+|LMX|LVMX|PPMX\d*)$', 'overturning moment (not modelled)'),
     (r'^(QSY\d+|LMY)$', 'rolling resistance (not modelled)'),
     (r'^(PTX\d+|PTY\d+|LSGKP|LSGAL|PCFX\d+|PCFY\d+|PCMX\d*|PCFZ\d*)$',
-     'relaxation lengths and carcass stiffness (the LuGre states carry the dynamics)'),
+     'longitudinal relaxation and carcass stiffness (tyre.relaxation_length_x stays the '
+     'lumped model\'s own: docs/fit.md)'),
     (r'^(PDXP\d+|PKYP\d+|PDYP\d+|PHYP\d+|PECP\d+|QDTP\d+|QCRP\d+|QBRP\d+|QDRP\d+|LMP)$',
      'turn-slip and parking terms (not in the Velenis model)'),
     (r'^(Q_|Q[A-Z]*\d*_|BREFF|DREFF|FREFF|Q_RE0|Q_V\d|Q_FZ\d|Q_FCX|Q_FCY|Q_FCY2|Q_CAM\d*|'
@@ -316,6 +319,23 @@ class TirTyre:
     def mz0(self, alpha, fz=None):
         """Aligning moment (N m), INTERFACE sign: restoring, > 0 at small alpha > 0."""
         return self._smz * self.mz0_file(alpha, fz)
+
+    def lateral_relaxation_length(self, fz=None) -> float | None:
+        """The lateral relaxation length at zero camber (m) at the load ``fz`` (default
+        FNOMIN), Magic Formula 5.2's sigma_alpha = PTY1 sin(2 atan(Fz / (PTY2 Fz0'))) R0
+        LSGAL (Fz0' = FNOMIN LFZO). None when the file lacks PTY1, PTY2 or the unloaded
+        radius, or they give no positive length (Magic Formula 6.x files without them
+        take it from the carcass stiffness, which this reader does not)."""
+        g = self.get
+        if not all(isinstance(self.values.get(k), float) for k in ('PTY1', 'PTY2')):
+            return None
+        fz = self.fnomin if fz is None else fz
+        fz0, _ = self._dfz(fz)
+        r0 = self.unloaded_radius
+        if not r0 or g('PTY2') == 0.0:
+            return None
+        s = g('PTY1') * math.sin(2.0 * math.atan(fz / (g('PTY2') * fz0))) * r0 * g('LSGAL', 1.0)
+        return s if s > 0.0 and math.isfinite(s) else None
 
 
 _REQUIRED = {'FNOMIN': 'the nominal load', 'PCX1': 'the Fx shape factor',

@@ -171,6 +171,49 @@ def test_tir_fit_writes_the_files_load_sensitivity(tmp_path, path):
     assert 'load sensitivity of friction from the file' in out.read_text()
 
 
+def _tir_number(path, key):
+    """A coefficient read straight from the file's text (not through mf.py)."""
+    for line in open(path, encoding='utf-8'):
+        parts = line.split('$')[0].split('=')
+        if len(parts) == 2 and parts[0].strip() == key:
+            return float(parts[1])
+    raise KeyError(key)
+
+
+@pytest.mark.parametrize('fz', [None, 3500.0])
+def test_tir_fit_writes_the_files_lateral_relaxation_length(tmp_path, fz):
+    """Magic Formula 5.2's lateral relaxation length, sigma_alpha = PTY1 sin(2 atan(Fz /
+    (PTY2 Fz0))) R0 (zero camber, unit scaling factors), at the fit load: 0.573 m for the
+    PAC2002 file at its FNOMIN."""
+    code, out = run_fit(tmp_path, '--tir', TIR52, *(['--fz', str(fz)] if fz else []))
+    assert code == 0
+    fz0 = _tir_number(TIR52, 'FNOMIN')
+    load = fz or fz0
+    expect = (_tir_number(TIR52, 'PTY1') * _tir_number(TIR52, 'UNLOADED_RADIUS')
+              * math.sin(2.0 * math.atan(load / (_tir_number(TIR52, 'PTY2') * fz0))))
+    assert load_tyre(str(out)).relaxation_length_y == pytest.approx(expect, abs=1e-4)
+    assert 'lateral relaxation length from the file' in out.read_text()
+
+
+def test_a_file_without_a_relaxation_length_keeps_the_base_s(tmp_path):
+    """The MF 6.1 fixture has no PTY1, PTY2: the lateral relaxation length stays the
+    generic default (or the --base file's), and the report says so; one given on the
+    command line wins over the file's."""
+    code, out = run_fit(tmp_path, '--tir', TIR61)
+    assert code == 0
+    assert load_tyre(str(out)).relaxation_length_y == TyreParams().relaxation_length_y
+    assert 'gives no lateral relaxation length' in out.read_text()
+    code, out = run_fit(tmp_path, '--tir', TIR52, '--relaxation-length-y', '0.31',
+                        name='given.yaml')
+    assert code == 0 and load_tyre(str(out)).relaxation_length_y == 0.31
+
+
+def test_a_negative_relaxation_length_is_refused(tmp_path, capsys):
+    code, _ = run_fit(tmp_path, '--tir', TIR52, '--relaxation-length-y', '-0.2')
+    assert code == 2
+    assert 'relaxation_length_y' in capsys.readouterr().err
+
+
 @pytest.mark.parametrize('path, fz', [(TIR61, 3600.0), (TIR61, None), (TIR52, None)])
 def test_tir_fit_writes_the_files_rolling_radius_against_load(tmp_path, path, fz):
     """MF 6.1's effective rolling radius R_e = R_omega - (Fz0 / Cz) (DREFF atan(BREFF
