@@ -136,11 +136,15 @@ class CarTruth:
 
 def tir_car(path: str, **kw) -> CarTruth:
     """A car on the tyre of a Magic Formula .tir file (TirTruthTyre), rolling with the
-    file's effective radius against load as lugre-fit --tir computes it."""
+    file's effective radius against load as lugre-fit --tir computes it, its lateral
+    force lagging over the file's relaxation length at FNOMIN where it gives one (PTY1,
+    PTY2), else TirTruthTyre's default."""
     from . import fit, mf
     tir = mf.load_tir(path)
     slope = fit.tir_radius_load_slope(tir, tir.fnomin) or 0.0
-    return CarTruth(**{'tyre': TirTruthTyre(path), 'radius_load_slope': slope, **kw})
+    relax = tir.lateral_relaxation_length()
+    tyre = TirTruthTyre(path) if relax is None else TirTruthTyre(path, relax_y=relax)
+    return CarTruth(**{'tyre': tyre, 'radius_load_slope': slope, **kw})
 
 
 @dataclass
