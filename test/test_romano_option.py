@@ -1,5 +1,6 @@
 """Using the extended model: the estimator's tyre.model romano2023, lugre-curves' spin
 flags, the camber inputs and the parameter plumbing."""
+import dataclasses
 import io
 import math
 import types
@@ -60,8 +61,12 @@ def test_romano_changes_the_forces_in_a_tight_turn(tight_turn):
     assert np.all(np.isfinite(fxr)) and np.all(np.isfinite(fyr))
 
 
-def test_spin_step_zero_spin_is_the_velenis_step():
-    tp = TyreParams()
+@pytest.mark.parametrize('relax', [(0.0, 0.0), (0.2, 0.5)])
+def test_spin_step_zero_spin_is_the_velenis_step(relax):
+    """Without spin the romano2023 step is the Velenis one, with relaxation lengths too
+    (the coupled exponential's rows run at G / sigma_x and G / sigma_y)."""
+    tp = dataclasses.replace(TyreParams(), relaxation_length_x=relax[0],
+                             relaxation_length_y=relax[1])
     est = ekf.LugreEstimator(tyre=ROMANO)
     SA, TN, TD = est._SA, est._TN, est._TD
     P = T.packed(tp)
@@ -97,6 +102,15 @@ def test_spin_step_rest_point_is_the_extended_model(pg, yaw):
         for _ in range(3000):
             zz = SK.step(*zz, vrx, vry, wr, 1e-3, 1.0, P, est._SA, est._TN, est._TD, pg, yaw)
         np.testing.assert_allclose(zz, z, rtol=1e-9, atol=1e-15)
+        # relaxation lengths slow the way there, not where it ends
+        Pr = T.packed(dataclasses.replace(tp, relaxation_length_x=0.2, relaxation_length_y=0.5))
+        zz, first = (0.0, 0.0), None
+        for _ in range(6000):
+            zz = SK.step(*zz, vrx, vry, wr, 1e-3, 1.0, Pr, est._SA, est._TN, est._TD, pg, yaw)
+            first = zz if first is None else first
+        np.testing.assert_allclose(zz, z, rtol=1e-9, atol=1e-15)
+        one = SK.step(0.0, 0.0, vrx, vry, wr, 1e-3, 1.0, P, est._SA, est._TN, est._TD, pg, yaw)
+        assert abs(first[1]) < 0.5 * abs(one[1])
 
 
 def test_camber_from_static_camber_and_roll():
