@@ -109,7 +109,8 @@ def test_spin_step_rest_point_is_the_extended_model(pg, yaw):
             zz = SK.step(*zz, vrx, vry, wr, 1e-3, 1.0, Pr, est._SA, est._TN, est._TD, pg, yaw)
             first = zz if first is None else first
         np.testing.assert_allclose(zz, z, rtol=1e-9, atol=1e-15)
-        one = SK.step(0.0, 0.0, vrx, vry, wr, 1e-3, 1.0, P, est._SA, est._TN, est._TD, pg, yaw)
+        P0 = T.packed(dataclasses.replace(tp, relaxation_length_x=0.0, relaxation_length_y=0.0))
+        one = SK.step(0.0, 0.0, vrx, vry, wr, 1e-3, 1.0, P0, est._SA, est._TN, est._TD, pg, yaw)
         assert abs(first[1]) < 0.5 * abs(one[1])
 
 
