@@ -59,7 +59,7 @@ lugre_estimator:
       stiffness_reference_load: 0.0        # N, where sigma_0 holds (0: m g / 4; lugre-fit: its fit load)
       radius_load_slope: 0.0   # m/N, rolling radius against load (0: learned; lugre-fit --tir: the file's)
       relaxation_length_x: 0.0  # m, longitudinal force build-up (0: the lumped model's own, G)
-      relaxation_length_y: 0.0  # m, lateral force build-up (0: the model's own; lugre-fit --tir: the file's PTY1, PTY2)
+      relaxation_length_y: 0.0  # m, lateral force build-up (0: the model's own; lugre-fit --relaxation-length-y file: a .tir's PTY1, PTY2)
 
     # Estimator tuning (docs/parameters.md). One-sigma noises in physical units.
     # [ADVANCED] marks knobs that rarely need changing.

@@ -44,14 +44,14 @@ def _lugre_fit(args, what: str) -> TyreParams:
         return load_tyre(out)
 
 
-def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
+def fitted_tyre(mf: 'sim.MFTyre', relaxation: bool = False) -> TyreParams:
     """lugre-fit (default options) on a simulated Magic Formula tyre's own pure-slip curves
     (sim.pure_slip_forces) at 60 km/h, given as measured points (--csv) on lugre-fit's own
     grids for a Magic Formula source (slip 0 to -1 in 201 points, slip angle 0-15 deg in
     151) at 0.6, 1 and 1.4 times its nominal load: the block is fitted at the nominal load
     (--fz) and carries the tyre's load laws, measured across the three, as --tir takes a
-    file's, and its lateral relaxation length (--relaxation-length-y), as a tyre's data
-    sheet gives it."""
+    file's. With ``relaxation`` also its lateral relaxation length
+    (--relaxation-length-y), as a tyre's data sheet gives it."""
     slip = -np.linspace(0.0, 1.0, 201)
     alpha = np.radians(np.linspace(0.0, 15.0, 151))
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,8 +64,9 @@ def fitted_tyre(mf: 'sim.MFTyre') -> TyreParams:
                 out.writelines(f'{k:.17g},0.0,{fz:.17g},{f:.17g},\n' for k, f in zip(slip, fx))
                 out.writelines(f'0.0,{a:.17g},{fz:.17g},,{f:.17g}\n'
                                for a, f in zip(alpha, fy))
-        return _lugre_fit(['--csv', path, '--fz', str(mf.fz0), '--speed', '16.67',
-                           '--relaxation-length-y', str(mf.relax_y)], 'the simulated tyre')
+        relax = ['--relaxation-length-y', str(mf.relax_y)] if relaxation else []
+        return _lugre_fit(['--csv', path, '--fz', str(mf.fz0), '--speed', '16.67', *relax],
+                          'the simulated tyre')
 
 
 def fitted_tir(path: str) -> TyreParams:

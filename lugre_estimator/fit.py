@@ -559,12 +559,12 @@ def build_parser():
                    'slip stiffness (LMUX) and a brush model\'s friction do; 0: Velenis et '
                    'al.\'s friction levels alone). The fit itself is at theta = 1, where it '
                    'does not act')
-    p.add_argument('--relaxation-length-y', type=float, help='the tyre\'s lateral '
-                   'relaxation length at small slip angles, m, written as '
-                   'tyre.relaxation_length_y (0: the lumped model\'s own). Default: the '
-                   'file\'s PTY1, PTY2 at the fit load (--tir), else the --base file\'s or '
-                   'the generic default. It shapes the force\'s build-up in time, not the '
-                   'steady-state curves fitted here')
+    p.add_argument('--relaxation-length-y', help='the tyre\'s lateral relaxation '
+                   'length at small slip angles, m, written as tyre.relaxation_length_y, or '
+                   '"file" for the .tir file\'s (PTY1, PTY2 at the fit load). Default: not '
+                   'written (the --base file\'s or 0, the lumped model\'s own); --tir reports '
+                   'the file\'s. It shapes the force\'s build-up in time, not the fitted '
+                   'steady state, and with a noisy IMU it costs (docs/fit.md)')
     return p
 
 
@@ -915,20 +915,27 @@ def run(args) -> FitResult:
                     c.label += f', Fz = {share * fz:.5g} N (laws)'
                     checks.append(c)
         _report_through_laws(result, checks)
-    if args.relaxation_length_y is not None:
-        result.params = dataclasses.replace(result.params,
-                                            relaxation_length_y=args.relaxation_length_y)
-        extra.append(f'lateral relaxation length as given: {args.relaxation_length_y:g} m')
-    elif args.tir:
-        sig = src.lateral_relaxation_length(fz)
-        if sig is not None:
-            result.params = dataclasses.replace(result.params,
-                                                relaxation_length_y=round(sig, 4))
-            extra.append(f'lateral relaxation length from the file (PTY1, PTY2 at {fz:g} N): '
-                         f'{sig:.4f} m')
-        else:
-            extra.append('the file gives no lateral relaxation length (PTY1, PTY2): '
-                         f'relaxation_length_y stays {result.params.relaxation_length_y:g} m')
+    sig = src.lateral_relaxation_length(fz) if args.tir else None
+    given = args.relaxation_length_y
+    if given is not None and given.strip().lower() == 'file':
+        if sig is None:
+            raise FitError('--relaxation-length-y file: ' + (
+                'the file gives no lateral relaxation length (PTY1, PTY2)' if args.tir
+                else 'only a .tir file (--tir) has one'))
+        result.params = dataclasses.replace(result.params, relaxation_length_y=round(sig, 4))
+        extra.append(f'lateral relaxation length from the file (PTY1, PTY2 at {fz:g} N): '
+                     f'{sig:.4f} m')
+    elif given is not None:
+        try:
+            value = float(given)
+        except ValueError:
+            raise FitError(f'--relaxation-length-y must be a length in m or "file", not '
+                           f'{given!r}') from None
+        result.params = dataclasses.replace(result.params, relaxation_length_y=value)
+        extra.append(f'lateral relaxation length as given: {value:g} m')
+    elif sig is not None:
+        extra.append(f'the file\'s lateral relaxation length (PTY1, PTY2 at {fz:g} N) is '
+                     f'{sig:.4f} m; not written (--relaxation-length-y file writes it)')
     result.notes[:0] = extra
     result.source = source
     result.ignored = ignored

@@ -192,11 +192,13 @@ class TyreParams:
                                     'm, as relaxation_length_x for the lateral and aligning '
                                     'states. A car tyre\'s carcass makes its lateral force '
                                     'build up over 0.3-0.6 m of travel, which the lumped '
-                                    'model (0.068 m with Table 2) lacks. lugre-fit --tir '
-                                    'sets the file\'s own (PTY1, PTY2), '
-                                    '--relaxation-length-y a measured one. 0: the lumped '
-                                    'model\'s own (Velenis et al. 2005; Table 2 keeps it: '
-                                    'docs/estimator.md, "Relaxation lengths").', 0.0)
+                                    'model (0.068 m with Table 2) lacks; given it, the '
+                                    'lateral forces follow a lateral transient better, but '
+                                    'with an IMU noisier than 0.1 m/s^2 vy and k_y drift '
+                                    '(docs/estimator.md, "Relaxation lengths"). lugre-fit '
+                                    '--relaxation-length-y file writes a .tir file\'s '
+                                    '(PTY1, PTY2). 0: the lumped model\'s own (Velenis et '
+                                    'al. 2005).', 0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '
                                   'its static load). A Magic Formula 6.1 tyre shrinks by '

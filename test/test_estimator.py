@@ -344,12 +344,10 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
     """The Table 1 car's dry ABS braking from 25 m/s on its own tyre, fitted at 16.67 m/s.
     With the fitted curve kept at every speed (stribeck_reference_above, which lugre-fit
     writes), 1 s after the true utilisation first reaches 0.8 the published mu is within
-    0.03 of the truth (+0.027 with the tyre's lateral relaxation length, -0.005 before
-    it), within issue 3's sharpness (0.05). With a fixed Stribeck velocity above the fit
-    speed (0) the model's peak is 7 % lower at 25 m/s than where the car ends its
-    braking: theta is learned high at the start, falls as the car slows, and mu reads
-    0.026 lower (+0.001; -0.036 before the relaxation length, whose calmer lateral
-    states leave the onset's theta 0.02-0.03 higher in both)."""
+    0.02 of the truth (-0.005), the error half of issue 3's sharpness. With a fixed
+    Stribeck velocity above the fit speed (0) the model's peak is 7 % lower at 25 m/s than
+    where the car ends its braking: theta is learned high at the start, falls as the car
+    slows, and mu reads -0.036."""
     run = sim.simulate(sim.scenarios()['brake_dry'])
     own = fitted_tyre(sim.MFTyre())
     assert own.stribeck_reference_above == 1.0
@@ -367,8 +365,8 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
         assert util[i] >= 0.8 and tr[i, C['vx']] > 20.0       # at the limit above 20 m/s
         j = np.searchsorted(tr[:, 0], tr[i, 0] + 1.0)
         errs.append(ests[j].mu - mu_t[j])
-    assert abs(errs[0]) <= 0.03, errs
-    assert errs[1] < errs[0] - 0.02, errs          # what the curve kept at speed is for
+    assert abs(errs[0]) <= 0.02, errs
+    assert errs[1] < -0.025, errs                  # what the curve kept at speed is for
 
 
 @pytest.mark.parametrize('dy', [0.0, 0.15, 0.4])
@@ -590,16 +588,16 @@ def test_the_lateral_relaxation_length_improves_the_lateral_split(own):
     relaxation length (the own tyre's, given to lugre-fit as a data sheet gives it; 0.4 m
     on Table 2's block) the sine with dwell's worst per-wheel Fy is at least 8 % lower
     than with the model's own (seed 0: 3.04 -> 2.67 % of Fz, Table 2 3.25 -> 2.81 %), and
-    Fx is no worse than 0.1 % of Fz."""
+    Fx is no worse than 0.1 % of Fz. (Not the default: with a noisier IMU it costs,
+    docs/estimator.md, "Relaxation lengths".)"""
     run, est, ests, t, tr, mu_t = scenario('sine_dwell', own)
+    assert TyreParams().relaxation_length_y == own_tyre().relaxation_length_y == 0.0
     if own:
-        assert own_tyre().relaxation_length_y == sim.MFTyre().relax_y
-        relaxed, fast = ests, run_estimator(
-            run, tyre=dataclasses.replace(own_tyre(), relaxation_length_y=0.0))[1]
+        relaxed = run_estimator(run, tyre=fitted_tyre(sim.MFTyre(), relaxation=True))[1]
     else:
-        assert TyreParams().relaxation_length_y == 0.0
-        relaxed, fast = run_estimator(
-            run, tyre=dataclasses.replace(TyreParams(), relaxation_length_y=0.4))[1], ests
+        relaxed = run_estimator(
+            run, tyre=dataclasses.replace(TyreParams(), relaxation_length_y=0.4))[1]
+    fast = ests
     keep = t > 1.0
     fz = tr[keep][:, C['fz']].mean(0)
     err = {}
@@ -1452,11 +1450,8 @@ def test_lateral_forces_at_far_loads_do_not_teach_theta(car_of, scenario):
     q = np.sum(fy * fz / static, 1) / np.maximum(np.sum(fy, 1), 1.0)
     assert np.max(q[tr[:, 0] > 1.0]) > FilterTuning().theta_lateral_load_off
     s = score(run, run_estimator(run, tyre=tp)[1])
-    # the case as found: before the lateral relaxation length (session 29), which alone
-    # takes the touring car's blind run to +0.028
-    blind = score(run, run_estimator(
-        run, tyre=dataclasses.replace(tp, relaxation_length_y=0.0), tuning=FilterTuning(
-            theta_lateral_load_on=10.0, theta_lateral_load_off=11.0))[1])
+    blind = score(run, run_estimator(run, tyre=tp, tuning=FilterTuning(
+        theta_lateral_load_on=10.0, theta_lateral_load_off=11.0))[1])
     assert blind['mu_err_hard'] > 0.05, blind['mu_err_hard']
     assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
     assert s['sig_hard'] <= 0.3

@@ -181,37 +181,39 @@ def _tir_number(path, key):
 
 
 @pytest.mark.parametrize('fz', [None, 3500.0])
-def test_tir_fit_writes_the_files_lateral_relaxation_length(tmp_path, fz):
+def test_tir_fit_writes_the_files_lateral_relaxation_length_when_asked(tmp_path, fz):
     """Magic Formula 5.2's lateral relaxation length, sigma_alpha = PTY1 sin(2 atan(Fz /
     (PTY2 Fz0))) R0 (zero camber, unit scaling factors), at the fit load: 0.573 m for the
-    PAC2002 file at its FNOMIN."""
-    code, out = run_fit(tmp_path, '--tir', TIR52, *(['--fz', str(fz)] if fz else []))
-    assert code == 0
+    PAC2002 file at its FNOMIN. --relaxation-length-y file writes it; without it the
+    report gives it and the block keeps the lumped model's own (0)."""
+    load = ['--fz', str(fz)] if fz else []
     fz0 = _tir_number(TIR52, 'FNOMIN')
-    load = fz or fz0
     expect = (_tir_number(TIR52, 'PTY1') * _tir_number(TIR52, 'UNLOADED_RADIUS')
-              * math.sin(2.0 * math.atan(load / (_tir_number(TIR52, 'PTY2') * fz0))))
+              * math.sin(2.0 * math.atan((fz or fz0) / (_tir_number(TIR52, 'PTY2') * fz0))))
+    code, out = run_fit(tmp_path, '--tir', TIR52, *load, '--relaxation-length-y', 'file')
+    assert code == 0
     assert load_tyre(str(out)).relaxation_length_y == pytest.approx(expect, abs=1e-4)
     assert 'lateral relaxation length from the file' in out.read_text()
+    code, out = run_fit(tmp_path, '--tir', TIR52, *load, name='default.yaml')
+    assert code == 0 and load_tyre(str(out)).relaxation_length_y == 0.0
+    assert f'{expect:.4f} m; not written' in out.read_text()
 
 
-def test_a_file_without_a_relaxation_length_keeps_the_base_s(tmp_path):
-    """The MF 6.1 fixture has no PTY1, PTY2: the lateral relaxation length stays the
-    generic default (or the --base file's), and the report says so; one given on the
-    command line wins over the file's."""
-    code, out = run_fit(tmp_path, '--tir', TIR61)
-    assert code == 0
-    assert load_tyre(str(out)).relaxation_length_y == TyreParams().relaxation_length_y
-    assert 'gives no lateral relaxation length' in out.read_text()
-    code, out = run_fit(tmp_path, '--tir', TIR52, '--relaxation-length-y', '0.31',
-                        name='given.yaml')
+def test_a_relaxation_length_given_or_refused(tmp_path, capsys):
+    """A number is written as given (with --csv and --mf too); "file" with a file that has
+    no PTY1, PTY2 (the MF 6.1 fixture), a negative length or a word are refused, each
+    with a message naming the option or the parameter."""
+    code, out = run_fit(tmp_path, '--tir', TIR61, '--relaxation-length-y', '0.31')
     assert code == 0 and load_tyre(str(out)).relaxation_length_y == 0.31
-
-
-def test_a_negative_relaxation_length_is_refused(tmp_path, capsys):
-    code, _ = run_fit(tmp_path, '--tir', TIR52, '--relaxation-length-y', '-0.2')
-    assert code == 2
-    assert 'relaxation_length_y' in capsys.readouterr().err
+    code, out = run_fit(tmp_path, '--mf', '10,1.9,4000,0.97', '--fz', '4000', '--speed', '16.7',
+                        '--relaxation-length-y', '0.45', name='mf.yaml')
+    assert code == 0 and load_tyre(str(out)).relaxation_length_y == 0.45
+    for value, message in (('file', 'gives no lateral relaxation length'),
+                           ('-0.2', 'relaxation_length_y'), ('long', 'a length in m')):
+        code, _ = run_fit(tmp_path, '--tir', TIR61, '--relaxation-length-y', value,
+                          name='bad.yaml')
+        assert code == 2
+        assert message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize('path, fz', [(TIR61, 3600.0), (TIR61, None), (TIR52, None)])
