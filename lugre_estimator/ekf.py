@@ -1045,11 +1045,11 @@ def _joseph(x, P, Kg, H, Rm, y):
 
 @kernel
 def _apply_update(x, P, Kg, H, Rm, y, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale,
-                  theta_min, theta_max, bias_max):
+                  theta_min, theta_max, bias_max, w_zy=1.0):
     """One update in place: the gain's rows scaled by the states' weights
     (_scale_gain), the Joseph step (_joseph) and the states kept in their ranges
     (_clamp_state)."""
-    _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale)
+    _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale, w_zy)
     _joseph(x, P, Kg, H, Rm, y)
     _clamp_state(x, theta_min, theta_max, bias_max)
 
@@ -1163,15 +1163,19 @@ def _wheel_force_rows(x, TP, fz, fw, w, wP, on, torques, J, r, rel, abs_, wrel, 
 
 
 @kernel
-def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale):
+def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale, w_zy=1.0):
     """The gain's rows scaled by the states' weights (see LugreEstimator._update), in
     place: theta, the stiffness scales, vx's share of the two accelerations (w_vx < 0:
-    not an IMU update), the accelerometer biases; k_y, the gyro and lateral biases and
-    theta zeroed while the steering is stale."""
+    not an IMU update), the accelerometer biases, the lateral tyre states (w_zy,
+    LugreEstimator._zy_gain); k_y, the gyro and lateral biases and theta zeroed while
+    the steering is stale."""
     n = Kg.shape[1]
     for j in range(n):
         if w_theta < 1.0:
             Kg[11, j] *= w_theta
+        if w_zy < 1.0:
+            for i in range(7, 11):
+                Kg[i, j] *= w_zy
         Kg[14, j] *= w_kx
         Kg[15, j] *= w_ky
         if w_vx >= 0.0 and j < 2:
@@ -1650,6 +1654,16 @@ class LugreEstimator:
         self.generic_tyre = dataclasses.replace(
             self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
         #: the wheels' bias measurement needs the model's curve right at low speed too
+        #: The IMU's gain into the lateral tyre states with a lateral relaxation length
+        #: sigma_y: times sqrt(G / sigma_y) (1 without one). Relaxed, those states keep
+        #: an update's correction for sigma_y / v, which the lumped model's own states
+        #: forget within G / v (3 ms at 20 m/s against 25 ms for 0.5 m); the truth does
+        #: not keep the IMU's noise, and the kept corrections correlate with the next
+        #: innovations through k_y's and vy's Jacobians: with a 0.2 m/s^2 IMU, k_y walked
+        #: to 0.58 and vy 0.4 m/s off in the touring car's braking turn (mu +0.078). At
+        #: sqrt(G / sigma_y) that run reads -0.045 (docs/estimator.md, "Relaxation
+        #: lengths").
+        self._zy_gain = math.sqrt(min(float(self.TP[K.RHY]), 1.0))
         self._bias_from_wheels = (self.tu.accel_bias_from_wheels > 0.5
                                   and self.tp.stribeck_reference_speed > 0.0)
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
@@ -2699,7 +2713,8 @@ class LugreEstimator:
         y = np.asarray(y, dtype=float)
         _apply_update(kf.x, kf.P, Kg, np.ascontiguousarray(H), np.ascontiguousarray(Rm), y,
                       theta_weight, stiffness_weights[0], stiffness_weights[1], vx_w, bx, by,
-                      stale, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
+                      stale, self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max,
+                      self._zy_gain if H.shape[0] == 3 else 1.0)
         kf.y, kf.S, kf.K = y, S, Kg
         self._hold_split_stiffness()
 
