@@ -190,15 +190,15 @@ class TyreParams:
                                     'own (Velenis et al. 2005).', 0.0)
     relaxation_length_y: float = _f(0.0, 'Lateral relaxation length at small slip angles, '
                                     'm, as relaxation_length_x for the lateral and aligning '
-                                    'states. A car tyre\'s carcass makes its lateral force '
+                                    'states (and the IMU\'s gain into them times sqrt(G / '
+                                    'this)). A car tyre\'s carcass makes its lateral force '
                                     'build up over 0.3-0.6 m of travel, which the lumped '
                                     'model (0.068 m with Table 2) lacks; given it, the '
                                     'lateral forces follow a lateral transient better, but '
-                                    'with an IMU noisier than 0.1 m/s^2 vy and k_y drift '
-                                    '(docs/estimator.md, "Relaxation lengths"). lugre-fit '
-                                    '--relaxation-length-y file writes a .tir file\'s '
-                                    '(PTY1, PTY2). 0: the lumped model\'s own (Velenis et '
-                                    'al. 2005).', 0.0)
+                                    'mu in dry brakings reads higher (docs/estimator.md, '
+                                    '"Relaxation lengths"). lugre-fit --relaxation-length-y '
+                                    'file writes a .tir file\'s (PTY1, PTY2). 0: the lumped '
+                                    'model\'s own (Velenis et al. 2005).', 0.0)
     radius_load_slope: float = _f(0.0, 'Effective rolling radius against load, m/N: a wheel '
                                   'carrying Fz rolls with vehicle.wheel_radius + slope (Fz - '
                                   'its static load). A Magic Formula 6.1 tyre shrinks by '

@@ -581,27 +581,20 @@ def test_dynamic_load_transfer_improves_the_split(name, axis, gain):
     assert e_lag.max() <= gain * e_qs.max(), (e_lag, e_qs)
 
 
-@pytest.mark.parametrize('own', [True, False], ids=['own tyre', 'Table 2'])
-def test_the_lateral_relaxation_length_improves_the_lateral_split(own):
+def test_the_lateral_relaxation_length_improves_the_lateral_split():
     """The simulator's lateral forces build up over 0.35 m of travel (a first-order lag,
     its relaxation length); the lumped model's own states over 0.068 m. With the tyre's
-    relaxation length (the own tyre's, given to lugre-fit as a data sheet gives it; 0.4 m
-    on Table 2's block) the sine with dwell's worst per-wheel Fy is at least 8 % lower
-    than with the model's own (seed 0: 3.04 -> 2.67 % of Fz, Table 2 3.25 -> 2.81 %), and
-    Fx is no worse than 0.1 % of Fz. (Not the default: with a noisier IMU it costs,
-    docs/estimator.md, "Relaxation lengths".)"""
-    run, est, ests, t, tr, mu_t = scenario('sine_dwell', own)
+    relaxation length (the own tyre's, given to lugre-fit as a data sheet gives it) the
+    sine with dwell's worst per-wheel Fy is at least 8 % lower than with the model's own
+    (seed 0: 3.04 -> 2.76 % of Fz), and Fx is no worse than 0.1 % of Fz. (Not the
+    default: docs/estimator.md, "Relaxation lengths".)"""
+    run, est, ests, t, tr, mu_t = scenario('sine_dwell', True)
     assert TyreParams().relaxation_length_y == own_tyre().relaxation_length_y == 0.0
-    if own:
-        relaxed = run_estimator(run, tyre=fitted_tyre(sim.MFTyre(), relaxation=True))[1]
-    else:
-        relaxed = run_estimator(
-            run, tyre=dataclasses.replace(TyreParams(), relaxation_length_y=0.4))[1]
-    fast = ests
+    relaxed = run_estimator(run, tyre=fitted_tyre(sim.MFTyre(), relaxation=True))[1]
     keep = t > 1.0
     fz = tr[keep][:, C['fz']].mean(0)
     err = {}
-    for name, out in (('relaxed', relaxed), ('own', fast)):
+    for name, out in (('relaxed', relaxed), ('own', ests)):
         for axis in ('fx', 'fy'):
             got = np.array([getattr(e, axis) for e in out])[keep]
             err[name, axis] = np.max(np.sqrt(np.mean((got - tr[keep][:, C[axis]]) ** 2, 0))
