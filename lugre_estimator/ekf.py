@@ -1653,7 +1653,6 @@ class LugreEstimator:
                  'relaxation_length_y')
         self.generic_tyre = dataclasses.replace(
             self.tp, **{f: getattr(TyreParams(), f) for f in other}) == TyreParams()
-        #: the wheels' bias measurement needs the model's curve right at low speed too
         #: The IMU's gain into the lateral tyre states with a lateral relaxation length
         #: sigma_y: times sqrt(G / sigma_y) (1 without one). Relaxed, those states keep
         #: an update's correction for sigma_y / v, which the lumped model's own states
@@ -1664,6 +1663,7 @@ class LugreEstimator:
         #: sqrt(G / sigma_y) that run reads -0.045 (docs/estimator.md, "Relaxation
         #: lengths").
         self._zy_gain = math.sqrt(min(float(self.TP[K.RHY]), 1.0))
+        #: the wheels' bias measurement needs the model's curve right at low speed too
         self._bias_from_wheels = (self.tu.accel_bias_from_wheels > 0.5
                                   and self.tp.stribeck_reference_speed > 0.0)
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre

@@ -564,7 +564,7 @@ def build_parser():
                    '"file" for the .tir file\'s (PTY1, PTY2 at the fit load). Default: not '
                    'written (the --base file\'s or 0, the lumped model\'s own); --tir reports '
                    'the file\'s. It shapes the force\'s build-up in time, not the fitted '
-                   'steady state, and with a noisy IMU it costs (docs/fit.md)')
+                   'steady state (docs/fit.md: why it is not written by default)')
     return p
 
 
