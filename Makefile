@@ -42,8 +42,8 @@ romano: $(STAMP)
 	$(BIN)/python examples/romano_tight_turn.py --markdown
 	$(BIN)/python benchmarks/bench_romano.py
 
-# numba's on-disk cache is checked against each function's own file only: after editing a
-# compiled kernel that others call (e.g. _spin_kernels.py), clear it.
+# numba's on-disk cache is checked against each function's own file only; lugre_estimator
+# drops it on import when a kernel module changed (_jit.py). By hand:
 clean-numba:
 	find . -path ./$(VENV) -prune -o \( -name '*.nbi' -o -name '*.nbc' \) -print0 | xargs -0 rm -f
 
