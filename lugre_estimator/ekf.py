@@ -1,6 +1,6 @@
 """The estimator: the lumped LuGre model of four wheels inside an Extended Kalman Filter.
 
-State vector x (named indices below), n = 17:
+State vector x (named indices below), n = 18:
 
     VX, VY   body velocity at the CG, m/s          (body axes, x forward, y left)
     R        yaw rate, rad/s
@@ -10,6 +10,7 @@ State vector x (named indices below), n = 17:
     BAX, BAY accelerometer biases, m/s^2           (road grade, mounting offsets)
     KX, KY   slip-stiffness scales, -              (sigma_0x and sigma_0y times k)
     BR       yaw-rate (gyro) bias, rad/s           (observable through the slip angles)
+    GR       road grade, g sin(grade), m/s^2       (slows the car, not its accelerometer)
 
 The stiffness scales are the nuisance parameters that make the filter robust to a tyre
 that is not the parameter set's: scaling sigma_0 scales the force at small slip and
@@ -63,10 +64,15 @@ from .params import FilterTuning, TyreParams, VehicleParams
 VX, VY, R = 0, 1, 2
 ZX = (3, 4, 5, 6)
 ZY = (7, 8, 9, 10)
-TH, BAX, BAY, KX, KY, BR = 11, 12, 13, 14, 15, 16
-N_STATE = 17
+TH, BAX, BAY, KX, KY, BR, GR = 11, 12, 13, 14, 15, 16, 17
+N_STATE = 18
 STATE_NAMES = ('vx', 'vy', 'r', 'zx_fl', 'zx_fr', 'zx_rl', 'zx_rr', 'zy_fl', 'zy_fr',
-               'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y', 'bias_r')
+               'zy_rl', 'zy_rr', 'theta', 'bias_ax', 'bias_ay', 'k_x', 'k_y', 'bias_r',
+               'grade')
+#: the largest road grade believed, as g sin(grade), m/s^2 (a 30 % grade), and the
+#: least one-sigma grade at the start, m/s^2
+GRADE_MAX = 0.3 * 9.80665
+GRADE_STD_FLOOR = 1e-4
 
 # Packed tuning for the compiled prediction.
 T_QREL, T_QABS, T_SW, T_SD, T_QV, T_QR, T_QTH, T_QB, T_NSUB, T_QK, T_QBR, T_KIN, T_QA = range(13)
@@ -76,6 +82,7 @@ T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerom
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
 T_GVY = 22          # theta_slip_angle_margin times sigma(vy), m/s (set before each predict)
+T_QG = 23           # grade_walk_std^2, m^2/s^5
 # The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
 # of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
 E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
@@ -141,8 +148,8 @@ FREE_ROLL_ACCEL = 0.05
 VX_NIS = 9.0
 #: States a wheel's own Fx measurement (torque or free roll) leaves alone: see
 #: _torque_update; and the lateral ones a speed along the car leaves alone.
-_TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
-_FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR) + ZY)
+_TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR, GR) + ZY)
+_FREE_FIXED = np.array((KX, VY, R, TH, BAX, BAY, KY, BR, GR) + ZY)
 _LATERAL = np.array((VY, R, BAY, KY, BR) + ZY)
 # The wheel updates' index arrays, by the bit mask of the wheels they measure (bit i:
 # wheel i), and the free axle's torques (_torque_update).
@@ -172,7 +179,8 @@ def _pack_tuning(t: FilterTuning):
                      t.stiffness_walk_std ** 2, t.gyro_bias_walk_std ** 2,
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
-                    + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0])
+                    + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0,
+                       t.grade_walk_std ** 2])
 
 
 def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
@@ -260,6 +268,7 @@ def _clamp_state(x, theta_min, theta_max, bias_max):
     x[KY] = min(max(x[KY], 0.4), 2.5)
     x[BAX] = min(max(x[BAX], -bias_max), bias_max)
     x[BAY] = min(max(x[BAY], -bias_max), bias_max)
+    x[GR] = min(max(x[GR], -GRADE_MAX), GRADE_MAX)
 
 
 #: calm straight driving for the wheels' bias measurement: speed (m/s), |a_x|, |a_y| (in
@@ -306,13 +315,30 @@ def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, the
         var_w += wP[i, 1, 1]
     wdot *= 0.25 * rw
     rv = noise2 + WHEEL_BIAS_NOISE * 0.25 * var_w * rw * rw
-    pbb = P[BAX, BAX]
-    k = pbb / (pbb + rv)
-    x[BAX] += k * (ax - wdot - x[BAX])
-    for j in range(P.shape[0]):
-        P[BAX, j] *= 1.0 - k
-        P[j, BAX] = P[BAX, j]
-    P[BAX, BAX] = (1.0 - k) ** 2 * pbb + k * k * rv
+    # The accelerometer's excess over the body's acceleration is its bias plus the
+    # grade's share of gravity (which slows the car, not the accelerometer): h = e_b +
+    # e_g. Only those two states take the update (a gain k nil elsewhere), in Joseph form,
+    # valid for any gain: P' = P - k c^T - c k^T + s k k^T with c = P h, s = h^T P h + rv.
+    # With the grade's variance nil this is the bias's scalar update alone.
+    n = P.shape[0]
+    c = np.empty(n)
+    for j in range(n):
+        c[j] = P[j, BAX] + P[j, GR]
+    s = c[BAX] + c[GR] + rv
+    kb, kg = c[BAX] / s, c[GR] / s
+    y = ax - wdot - x[BAX] - x[GR]
+    x[BAX] += kb * y
+    x[GR] += kg * y
+    for j in range(n):
+        P[BAX, j] -= kb * c[j]
+        P[GR, j] -= kg * c[j]
+    for j in range(n):
+        P[j, BAX] -= c[j] * kb
+        P[j, GR] -= c[j] * kg
+    P[BAX, BAX] += s * kb * kb
+    P[BAX, GR] += s * kb * kg
+    P[GR, BAX] += s * kg * kb
+    P[GR, GR] += s * kg * kg
     _clamp_state(x, theta_min, theta_max, bias_max)
 
 
@@ -538,13 +564,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     nsub = int(TU[T_NSUB])
     F[:, :] = 0.0
     Q[:, :] = 0.0
-    for j in range(17):
+    for j in range(N_STATE):
         F[j, j] = 1.0
     x_out[:] = x
     sfx = 0.0
     sfy = 0.0
     smz = 0.0
-    dbody = np.zeros((3, 17))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
+    dbody = np.zeros((3, N_STATE))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
     for i in range(4):
         d0 = u0[4] if i < 2 else 0.0
         d1 = u1[4] if i < 2 else 0.0
@@ -682,7 +708,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         # with the IMU rate).
         e_den += e_f
         ex_num += e_thx
-        for col in range(17):
+        for col in range(N_STATE):
             dfx = kx * F[3 + i, col]
             dfy = ky * F[7 + i, col]
             if col == 14:
@@ -693,25 +719,28 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
             dbody[1, col] += dfx * s + dfy * c
             dbody[2, col] += xw * (dfx * s + dfy * c) - yw * (dfx * c - dfy * s)
     drag = VP[V.DRAG] * vx * abs(vx)
-    x_out[0] = vx + dt * ((sfx - drag) / m + r * vy)
+    # The road grade's share of gravity, x[GR] = g sin(grade), slows the car; the
+    # accelerometer, which reads the tyre forces, does not feel it.
+    x_out[0] = vx + dt * ((sfx - drag) / m - x[GR] + r * vy)
     if TU[T_KIN] > 0.5:
         # Kinematics: vx integrates the measured specific force (bias removed), which the
         # tyre model cannot pull off course where its forces are least certain.
-        x_out[0] = vx + dt * (u0[7] - x[12] + r * vy)
+        x_out[0] = vx + dt * (u0[7] - x[12] - x[GR] + r * vy)
     x_out[1] = vy + dt * (sfy / m - r * vx)
     if TU[T_KINY] > 0.5:
         # Steering unknown: the front slip angles are guesses, the accelerometer is not.
         x_out[1] = vy + dt * (u0[8] - x[13] - r * vx)
     x_out[2] = r + dt * smz / VP[V.IZ]
-    for col in range(17):
+    for col in range(N_STATE):
         F[0, col] = (1.0 if col == 0 else 0.0) + dt * dbody[0, col] / m
         F[1, col] = (1.0 if col == 1 else 0.0) + dt * dbody[1, col] / m
         F[2, col] = (1.0 if col == 2 else 0.0) + dt * dbody[2, col] / VP[V.IZ]
     F[0, 0] -= dt * 2 * VP[V.DRAG] * abs(vx) / m
+    F[0, GR] = -dt
     F[0, 1] += dt * r
     F[0, 2] += dt * vy
     if TU[T_KINY] > 0.5:
-        for col in range(17):
+        for col in range(N_STATE):
             F[1, col] = 0.0
         F[1, 1] = 1.0
         F[1, 0] = -dt * r
@@ -719,12 +748,13 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         F[1, 13] = -dt
         Q[1, 1] += TU[T_QA] * dt * dt
     if TU[T_KIN] > 0.5:
-        for col in range(17):
+        for col in range(N_STATE):
             F[0, col] = 0.0
         F[0, 0] = 1.0
         F[0, 1] = dt * r
         F[0, 2] = dt * vy
         F[0, 12] = -dt
+        F[0, GR] = -dt
         Q[0, 0] += TU[T_QA] * dt * dt
     F[1, 0] -= dt * r
     F[1, 2] -= dt * vx
@@ -737,6 +767,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     Q[14, 14] += TU[T_QK] * dt
     Q[15, 15] += TU[T_QK] * dt
     Q[16, 16] += TU[T_QBR] * dt
+    Q[GR, GR] += TU[T_QG] * dt
     return (ex_num + min(ey_num, eys_num)) / e_den, ex_num / e_den
 
 
@@ -1181,6 +1212,7 @@ def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale, w_zy=1.0):
         if w_vx >= 0.0 and j < 2:
             Kg[0, j] *= w_vx
         Kg[12, j] *= w_bx
+        Kg[GR, j] *= w_bx          # the grade, a kinematic bias, fades with it
         Kg[13, j] *= w_by
         if stale:
             Kg[15, j] = 0.0
@@ -1923,7 +1955,8 @@ class LugreEstimator:
 
     #: the nuisance states published on /diagnostics, by name (LugreEstimator.nuisance)
     NUISANCE = (('stiffness_scale_x', KX), ('stiffness_scale_y', KY),
-                ('accel_bias_x', BAX), ('accel_bias_y', BAY), ('gyro_bias', BR))
+                ('accel_bias_x', BAX), ('accel_bias_y', BAY), ('gyro_bias', BR),
+                ('road_grade_accel', GR))
 
     def nuisance(self) -> dict:
         """The slow states besides theta, each as (estimate, one sigma): the slip
@@ -2041,6 +2074,9 @@ class LugreEstimator:
         x[KX] = x[KY] = 1.0
         p[KX] = p[KY] = self.tu.stiffness_init_std
         p[BR] = self.tu.gyro_bias_init_std
+        # A level road (grade_init_std 0) is still given GRADE_STD_FLOOR: P stays
+        # positive definite, and 1e-4 m/s^2 is a grade of 0.001 %.
+        p[GR] = max(self.tu.grade_init_std, GRADE_STD_FLOOR)
         self.kf.x = x
         self.kf.P = np.diag(p ** 2)
         self._t_ns = t_ns
@@ -2055,7 +2091,7 @@ class LugreEstimator:
         at rest) and keep what changes slowly (theta, biases, stiffness scales), with its
         uncertainty grown by the gap. Counted in ``counters.resets``."""
         kf = self.kf
-        slow = [TH, BAX, BAY, KX, KY, BR]
+        slow = [TH, BAX, BAY, KX, KY, BR, GR]
         keep_x = kf.x[slow].copy()
         keep_P = kf.P[np.ix_(slow, slow)].copy()
         gap = (t_ns - self._t_ns) * 1e-9
@@ -2119,6 +2155,10 @@ class LugreEstimator:
         # same exact tyre step: one compiled call.
         # theta's gate reads the lateral forces at slip angles this much smaller too.
         self.TU[T_GVY] = self.tu.theta_slip_angle_margin * math.sqrt(max(kf.P[VY, VY], 0.0))
+        # The grade walks while the accelerometer bias may be learned (calm driving, the
+        # tyres well inside their grip): in a braking the wheels do not tell vx, and a
+        # grade free to move there would take the tyre model's errors.
+        self.TU[T_QG] = self.tu.grade_walk_std ** 2 * self._bias_weights()[0]
         x1, P, self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
             self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,
@@ -2268,7 +2308,7 @@ class LugreEstimator:
         """Divergence: restart the fast states as after an IMU gap; the slow ones too if
         they are no longer finite. Counted in ``counters.divergence_resets`` and the last
         cause kept in ``last_divergence``."""
-        slow = [TH, BAX, BAY, KX, KY, BR]
+        slow = [TH, BAX, BAY, KX, KY, BR, GR]
         finite = np.all(np.isfinite(self.kf.x[slow])) and np.all(
             np.isfinite(self.kf.P[np.ix_(slow, slow)]))
         vx_old = float(self.kf.x[VX])

@@ -426,6 +426,20 @@ class FilterTuning:
                                'grade), m/s^2.', 0.0, lo_open=True)
     accel_bias_walk_std: float = _f(0.01, '[ADVANCED] Accelerometer bias random walk, m/s^2 '
                                     'per sqrt(s).', 0.0, lo_open=True)
+    grade_init_std: float = _f(0.0, 'One-sigma initial road grade, as the along-road share '
+                               'of gravity g sin(grade), m/s^2 (0.3: a 3 % grade). The grade '
+                               'slows the car but not its accelerometer, which reads the tyre '
+                               'forces; the wheels tell only the sum of the two, so what is '
+                               'not grade is taken for an accelerometer bias, and a 6 % grade '
+                               'put 6-12 % of Fz into every wheel\'s Fx. 0 (the default): a '
+                               'level road at the start; 0.3 on hilly roads (a constant 6 % '
+                               'grade: 1.4-5 % instead of 6-10 %, but on a level road with '
+                               'a 0.12 m/s^2 bias 0.1-0.7 points of Fz worse). docs/estimator.md, '
+                               '"Road grade".', 0.0)
+    grade_walk_std: float = _f(0.0, 'Road grade random walk, m/s^2 per sqrt(s), while the '
+                               'accelerometer bias may be learned (calm driving): a road that '
+                               'climbs or falls after the start (0.05: a 6 % hill reached over '
+                               '60 m). 0: the grade stays what it started at.', 0.0)
     accel_bias_from_wheels: float = _f(1.0, '1: with a fitted tyre (tyre.'
                                        'stribeck_reference_speed > 0), in calm straight '
                                        'driving the longitudinal accelerometer bias is also '

@@ -171,6 +171,11 @@ class Scenario:
     tcs_enabled: bool = True
     wheel_mu: tuple = (1.0, 1.0, 1.0, 1.0)   # per-wheel friction factor (split mu), fl..rr
     description: str = ''
+    # Road grade, rad, positive uphill (the road rises ahead of the car). Gravity's share
+    # along the road, -g sin(grade), accelerates the car but not its accelerometer, which
+    # reads the tyre forces (a specific force); the gyro sees the body pitch up as the
+    # grade grows.
+    grade: callable = lambda t: 0.0
 
 
 # --------------------------------------------------------------------------------------
@@ -277,7 +282,7 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T, fzg, xb, xd, ya):
 
 @njit(cache=True)
 def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP, CP, T, out,
-              wheel_mu, fzg, xb, xd, ya):
+              wheel_mu, grade, fzg, xb, xd, ya):
     """Integrate the car; write the truth at every step into ``out`` (n, N_COLS)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
     L = a + b
@@ -305,6 +310,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         t = k * dt
         delta = steer[k]
         # Normal loads: static + dynamic transfers (second-order lag of the quasi-static).
+        cg = math.cos(grade[k])        # the road carries the weight's normal share
         lat_qs = m * ay_f * h          # total roll moment, N m
         lon_qs = m * ax_f * h / L      # N moved from front axle to rear axle (> 0 when ax > 0)
         lat_dd = wr_ * wr_ * (lat_qs - lat) - 2 * zr_ * wr_ * lat_d
@@ -318,10 +324,10 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         # load_transfer_damper, its damper force as well (the rate term of the same mode).
         lon_w = lon + CP[3] * 2.0 * zp_ / wp_ * lon_d
         lat_w = lat + CP[3] * 2.0 * zr_ / wr_ * lat_d
-        fz[0] = m * G * b / (2 * L) - lon_w / 2 - ff * lat_w / tf
-        fz[1] = m * G * b / (2 * L) - lon_w / 2 + ff * lat_w / tf
-        fz[2] = m * G * a / (2 * L) + lon_w / 2 - (1 - ff) * lat_w / tr
-        fz[3] = m * G * a / (2 * L) + lon_w / 2 + (1 - ff) * lat_w / tr
+        fz[0] = m * G * cg * b / (2 * L) - lon_w / 2 - ff * lat_w / tf
+        fz[1] = m * G * cg * b / (2 * L) - lon_w / 2 + ff * lat_w / tf
+        fz[2] = m * G * cg * a / (2 * L) + lon_w / 2 - (1 - ff) * lat_w / tr
+        fz[3] = m * G * cg * a / (2 * L) + lon_w / 2 + (1 - ff) * lat_w / tr
         for i in range(4):
             if fz[i] < 0.0:
                 fz[i] = 0.0
@@ -419,8 +425,11 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         out[k, 41] = -CP[16] * lon * L / (m * h)
         out[k, 42] = CP[15] * lat_d / (m * h)
         out[k, 43] = -CP[16] * lon_d * L / (m * h)
-        # Body, semi-implicit Euler (forces already at this step).
-        vx += dt * (axs + r * vy)
+        out[k, 44] = grade[k]
+        # Body, semi-implicit Euler (forces already at this step); the load transfer
+        # follows the specific force (the tyre forces at the ground, under the centre of
+        # gravity where the weight acts), so the grade moves load only through them.
+        vx += dt * (axs + r * vy - G * math.sin(grade[k]))
         vy += dt * (ays - r * vx)
         r += dt * mzs / iz
         ax_f += dt * 40.0 * (axs - ax_f)       # the body's acceleration felt by the transfer
@@ -437,8 +446,8 @@ SIM_DT = 2.5e-4      # s, integration step
 COLS = dict(t=0, vx=1, vy=2, r=3, fx=slice(4, 8), fy=slice(8, 12), fz=slice(12, 16),
             omega=slice(16, 20), mz=slice(20, 24), kappa=slice(24, 28), alpha=slice(28, 32),
             ax=32, ay=33, steer=34, mu_scale=35, torque=slice(36, 40), roll=40, pitch=41,
-            roll_rate=42, pitch_rate=43)
-N_COLS = 44
+            roll_rate=42, pitch_rate=43, grade=44)
+N_COLS = 45
 
 
 def imu_specific_force(row, tilt: bool) -> np.ndarray:
@@ -446,7 +455,7 @@ def imu_specific_force(row, tilt: bool) -> np.ndarray:
     (ax, ay) and +g are in the road-aligned axes; with ``tilt`` they are seen in the body
     axes rolled by phi (left side up) and pitched by theta (nose down) instead:
     f_body = R^T f_road with R = Ry(theta) Rx(phi)."""
-    f = np.array([row[COLS['ax']], row[COLS['ay']], G])
+    f = np.array([row[COLS['ax']], row[COLS['ay']], G * math.cos(row[COLS['grade']])])
     if not tilt:
         return f
     phi, th = row[COLS['roll']], row[COLS['pitch']]
@@ -565,12 +574,13 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     vtarget = np.array([scn.speed_target(x) for x in t])
     tdrive = np.array([scn.drive_torque(x) for x in t])
     lam = np.array([scn.mu_scale(x) for x in t])
+    grade = np.array([scn.grade(x) for x in t], dtype=float)
     out = np.zeros((n, N_COLS))
     T, tab = _pack_tyre(car.tyre)
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
               scn.tcs_enabled,
               _pack_vehicle(vehicle), _pack_car(car), T, out,
-              np.asarray(scn.wheel_mu, dtype=float), *tab)
+              np.asarray(scn.wheel_mu, dtype=float), grade, *tab)
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
     mu_peak = np.array([peaks[v] for v in lam])
     run = Run(scn, vehicle, car, out, [], [], [], mu_peak, t0_ns)
@@ -592,12 +602,18 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
         run.steer_msgs.append((t0_ns + int(ts * 1e9),
                                float(row[COLS['steer']] + rng.normal(0, noise['steer']))))
     bx, by, bg = imu_bias
+    # The body pitches up (a negative pitch rate about y, nose down positive) at the rate
+    # the grade grows: a gyro fixed to the car sees it, tilting or not.
+    grade_rate = np.gradient(grade, SIM_DT) if np.any(grade != grade[0]) else None
     for ts in sample_times(rates['imu'], 0.1):
         row = run.truth_at([int(ts * 1e9)])[0]
         f = imu_specific_force(row, car.imu_tilt)
         # The roll and pitch rates are the sprung mass's: an IMU on it (imu_tilt) sees
         # them; one held level in the road axes does not.
         rates = body_rates(row) if car.imu_tilt else (0.0, 0.0, row[COLS['r']])
+        if grade_rate is not None:
+            k = min(int(round(ts / SIM_DT)), n - 1)
+            rates = (rates[0], rates[1] - grade_rate[k], rates[2])
         run.imu_msgs.append((t0_ns + int(ts * 1e9),
                              float(f[0] + bx + rng.normal(0, noise['acc'])),
                              float(f[1] + by + rng.normal(0, noise['acc'])),
