@@ -201,16 +201,19 @@ lugre_estimator:
       accel_bias_walk_std: 0.01
       # One-sigma initial road grade, as the along-road share of gravity g sin(grade), m/s^2
       # (0.3: a 3 % grade). The grade slows the car but not its accelerometer, which reads
-      # the tyre forces; the wheels tell only the sum of the two, so what is not grade is
-      # taken for an accelerometer bias, and a 6 % grade put 6-12 % of Fz into every wheel's
-      # Fx. 0 (the default): a level road at the start; 0.3 on hilly roads (a constant 6 %
-      # grade: 1.4-5 % instead of 6-10 %, but on a level road with a 0.12 m/s^2 bias 0.1-0.7
-      # points of Fz worse). docs/estimator.md, "Road grade".
+      # the tyre forces; the wheels tell only the sum of the two, so what is not grade at
+      # the start is taken for an accelerometer bias: on a constant 6 % grade from the start
+      # 6-12 % of Fz went into every wheel's Fx. 0 (the default): a level road at the start.
+      # 0.3 for bags that start on a hill (1.4-5.6 % there) costs 0.3-0.7 points of Fz on a
+      # level road with an IMU bias. docs/estimator.md, "Road grade".
       grade_init_std: 0.0
-      # Road grade random walk, m/s^2 per sqrt(s), while the accelerometer bias may be
-      # learned (calm driving): a road that climbs or falls after the start (0.05: a 6 %
-      # hill reached over 60 m). 0: the grade stays what it started at.
-      grade_walk_std: 0.0
+      # Road grade random walk, m/s^2 per sqrt(m) of road travelled (0.01: 0.05 m/s^2 per
+      # sqrt(s) at 25 m/s; a parked car's grade stays), while the accelerometer bias may be
+      # learned (calm driving); the grade then also follows the road's pitch that the pitch
+      # gyro sees (a hill after the start: a wet braking after a 6 % descent 2.1 % of Fz on
+      # the worst wheel, 10.1 % without). 0: the grade stays what it started at, and neither
+      # moves it.
+      grade_walk_std: 0.01
       # 1: with a fitted tyre (tyre.stribeck_reference_speed > 0), in calm straight driving
       # the longitudinal accelerometer bias is also measured against the wheels' mean spin
       # acceleration times the radius, the body's acceleration whatever the tyres do; vx

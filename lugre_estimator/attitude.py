@@ -70,7 +70,8 @@ def _step(x, P, dt, gx, gy, gz, fx, fy, fz, ax_ref, ay_ref, gyro_std, accel_std,
     angles (the noisy accelerations are also the measurement's regressors: averaged,
     they do not stir the angles where they do not tell them). out = (road-axis f_x,
     road-axis f_y, NIS of the last normal-force update, 1 if this sample made one, its
-    evidence for a tilting IMU, the accumulated evidence, 1 while the IMU tilts).
+    evidence for a tilting IMU, the accumulated evidence, 1 while the IMU tilts, the
+    road's pitch change over this sample, rad, positive as the road rises).
     Non-finite gyro rates count as nil."""
     if not math.isfinite(gx):
         gx = 0.0
@@ -79,6 +80,7 @@ def _step(x, P, dt, gx, gy, gz, fx, fy, fz, ax_ref, ay_ref, gyro_std, accel_std,
     if not math.isfinite(gz):
         gz = 0.0
     phi, th = x[PHI], x[THETA]
+    th0 = th
     p, q = gx - x[BGX], gy - x[BGY]
     sp, cp = math.sin(phi), math.cos(phi)
     ct = max(math.cos(th), 0.1)
@@ -181,6 +183,11 @@ def _step(x, P, dt, gx, gy, gz, fx, fy, fz, ax_ref, ay_ref, gyro_std, accel_std,
         out[6] = 1.0
     elif out[6] > 0.5 and ev < EVIDENCE_OFF:
         out[6] = 0.0
+    # The gyros' pitch over the sample is the body's over the road less the road's own
+    # (nose down positive). On a tilting IMU what the body's pitch did not keep of it
+    # (its return to the quasi-static attitude, the normal-force update) is the road's;
+    # on a level one the body's pitch is not in it at all.
+    out[7] = ((x[THETA] - th0) if out[6] > 0.5 else 0.0) - dt * dth
 
 
 class Attitude:
@@ -197,7 +204,7 @@ class Attitude:
         self.P = np.diag([0.02, 0.02, 0.005, 0.005, 0.3, ROLL_GRADIENT, PITCH_GRADIENT]) ** 2
         self.samples = 0
         self._t = None
-        self._out = np.zeros(7)
+        self._out = np.zeros(8)
         self._acc = np.zeros(5)
         self._F = np.empty((N, N))                 # work arrays of the compiled step
         self._W = np.empty((N, N))
@@ -218,6 +225,7 @@ class Attitude:
         (f[2] None or not finite) nothing can be told: f_x, f_y come back unchanged."""
         fx, fy, fz = f
         if not self.enabled or fz is None or not 2.0 < fz < 1e3:
+            self._out[7] = 0.0
             return fx, fy
         gx, gy, gz = gyro
         dt = 0.0 if self._t is None else min(max(t - self._t, 0.0), 0.1)
@@ -231,6 +239,13 @@ class Attitude:
         if out[6] < 0.5:
             return fx, fy
         return float(out[0]), float(out[1])
+
+    @property
+    def road_pitch_step(self) -> float:
+        """The road's pitch change over the last sample, rad, positive as the road
+        rises (a grade growing uphill): the gyros' pitch less what the body kept of it.
+        0 before the first sample, or without a z channel."""
+        return float(self._out[7])
 
     @property
     def evidence(self) -> float:

@@ -82,7 +82,10 @@ T_KINY = 17         # 1 while the steering is stale: vy integrates the accelerom
 T_LS, T_FZ0 = 18, 19   # load sensitivity of friction, -; nominal wheel load, N
 T_QLIM, T_EOFF = 20, 21   # force_model_limit_gain; theta_elasticity_off (below 1)
 T_GVY = 22          # theta_slip_angle_margin times sigma(vy), m/s (set before each predict)
-T_QG = 23           # grade_walk_std^2, m^2/s^5
+T_QG = 23           # grade_walk_std^2 times the speed, m^2/s^5 (set before each predict)
+# The grade's change the pitch gyro told over this step, m/s^2, and its variance (set
+# before each predict).
+T_GD, T_GDV = 24, 25
 # The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
 # of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
 E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
@@ -180,7 +183,7 @@ def _pack_tuning(t: FilterTuning):
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
                     + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0,
-                       t.grade_walk_std ** 2])
+                       t.grade_walk_std ** 2, 0.0, 0.0])
 
 
 def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
@@ -767,7 +770,9 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     Q[14, 14] += TU[T_QK] * dt
     Q[15, 15] += TU[T_QK] * dt
     Q[16, 16] += TU[T_QBR] * dt
-    Q[GR, GR] += TU[T_QG] * dt
+    Q[GR, GR] += TU[T_QG] * dt + TU[T_GDV]
+    # The road's pitch change over the step, from the gyros (Attitude.road_pitch_step).
+    x_out[GR] = x[GR] + TU[T_GD]
     return (ex_num + min(ey_num, eys_num)) / e_den, ex_num / e_den
 
 
@@ -1695,6 +1700,8 @@ class LugreEstimator:
         #: sqrt(G / sigma_y) that run reads -0.045 (docs/estimator.md, "Relaxation
         #: lengths").
         self._zy_gain = math.sqrt(min(float(self.TP[K.RHY]), 1.0))
+        # The road's pitch change the gyros saw since the last prediction, rad (rising).
+        self._grade_pitch = 0.0
         #: the wheels' bias measurement needs the model's curve right at low speed too
         self._bias_from_wheels = (self.tu.accel_bias_from_wheels > 0.5
                                   and self.tp.stribeck_reference_speed > 0.0)
@@ -2158,7 +2165,22 @@ class LugreEstimator:
         # The grade walks while the accelerometer bias may be learned (calm driving, the
         # tyres well inside their grip): in a braking the wheels do not tell vx, and a
         # grade free to move there would take the tyre model's errors.
-        self.TU[T_QG] = self.tu.grade_walk_std ** 2 * self._bias_weights()[0]
+        # The road's grade changes along the road, not with time: its walk is per metre
+        # travelled (a parked car's grade stays; walking with time, three parked minutes
+        # moved 0.25 m/s^2 of the IMU's bias into it, and as much phantom force).
+        wb = self._bias_weights()[0]
+        speed = abs(float(kf.x[VX]))
+        self.TU[T_QG] = self.tu.grade_walk_std ** 2 * wb * speed
+        # The grade follows the road's pitch that the gyros saw since the last step
+        # (g cos(grade) times its change), with the gyro's noise over the step; with the
+        # walk, only in calm driving: in a braking the body's pitch fills the gyros, and
+        # a level IMU's attitude filter, levelling towards a braking's pitch that its
+        # accelerometer does not show, puts it into its pitch gyro's bias (+0.0035 rad/s
+        # in a wet braking: the grade drifted 0.2 m/s^2 in 3 s).
+        gd = self._grade_pitch * wb if self.tu.grade_walk_std > 0.0 and speed > 0.5 else 0.0
+        self.TU[T_GD] = V.G * math.cos(math.asin(min(max(kf.x[GR] / V.G, -0.5), 0.5))) * gd
+        self.TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
+        self._grade_pitch = 0.0
         x1, P, self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
             self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,
@@ -2197,6 +2219,7 @@ class LugreEstimator:
             self.attitude.gyro_std = self.noise_std['yaw_rate']
             ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
                                            (roll_rate, pitch_rate, yaw_rate))
+            self._grade_pitch += self.attitude.road_pitch_step
         self._nf['accel'].add(t_ns * 1e-9, (ax, ay))
         self._nf['yaw_rate'].add(t_ns * 1e-9, (yaw_rate,))
         self._noise_update('accel', self.tu.imu_accel_std)

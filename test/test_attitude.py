@@ -67,7 +67,7 @@ def test_without_a_z_channel_nothing_changes():
 
 
 @functools.lru_cache(maxsize=None)
-def _run(name, tilt, compensate=True, gyro_only=False):
+def _run(name, tilt, compensate=True, gyro_only=False, grade_walk=None):
     car = dataclasses.replace(sim.CarTruth(), imu_tilt=tilt)
     run = sim.simulate(sim.scenarios()[name], car=car)
     if gyro_only:
@@ -78,7 +78,8 @@ def _run(name, tilt, compensate=True, gyro_only=False):
             p, q, _ = sim.body_rates(run.truth_at([t - run.t0_ns])[0])
             msgs.append((t, ax, ay, az, gx + p, gy + q, gz))
         run.imu_msgs = msgs
-    tu = FilterTuning(imu_tilt_compensation=1.0 if compensate else 0.0)
+    tu = FilterTuning(imu_tilt_compensation=1.0 if compensate else 0.0,
+                      **({} if grade_walk is None else {'grade_walk_std': grade_walk}))
     # The tyre's own load dependence of its slip stiffness (not the generic default): the
     # lateral forces' split then errs by the attitude alone.
     c = car.tyre.stiffness_load_sensitivity(run.vehicle.mass * sim.G / 4)
@@ -107,9 +108,10 @@ def test_a_tilting_imu_is_levelled(name, axis, limit):
 def test_a_level_imu_is_left_alone(name, gyro_only):
     """An IMU held level in the road axes (the simulator's default) is never corrected,
     not even when its gyro reports the body's roll: the estimates are the uncorrected
-    ones, to the bit."""
-    est, ests, _ = _run(name, False, gyro_only=gyro_only)
-    _, ests0, _ = _run(name, False, compensate=False, gyro_only=gyro_only)
+    ones, to the bit (the road grade held, grade_walk_std 0: the attitude filter also
+    gives the grade its pitch gyro's changes, which the uncorrected run has not)."""
+    est, ests, _ = _run(name, False, gyro_only=gyro_only, grade_walk=0.0)
+    _, ests0, _ = _run(name, False, compensate=False, gyro_only=gyro_only, grade_walk=0.0)
     assert not est.attitude.tilting and est.attitude.evidence <= 0.0
     assert np.array_equal([e.fx for e in ests], [e.fx for e in ests0])
     assert np.array_equal([e.fy for e in ests], [e.fy for e in ests0])

@@ -64,14 +64,16 @@ def _cruise_on(g):
     return dataclasses.replace(sim.scenarios()['cruise'], grade=lambda t: g)
 
 
-def test_a_constant_grade_is_taken_for_a_bias_by_default():
-    """The default (grade_init_std 0: a level road) gives the accelerometer's whole
-    excess over the wheels to its bias: on a 6 % grade the bias state reads the
-    simulator's 0.12 plus g sin(grade), 0.59 m/s^2, and the force sums carry the
-    grade (the limitation that the grade state removes)."""
+def test_a_constant_grade_from_the_start_is_taken_for_a_bias_on_a_level_prior():
+    """grade_init_std 0 (the default: a level road at the start) and no walk: the
+    accelerometer's whole excess over the wheels goes to its bias. On a 6 % grade the
+    bias state reads the simulator's 0.12 plus g sin(grade), 0.59 m/s^2, and the force
+    sums carry the grade (what grade_init_std removes). With the default walk the
+    pitch gyro sees no change here, and the grade state moves by 0.1 at most."""
     g = 0.06
     run = sim.simulate(_cruise_on(g), seed=0)
-    est, ests, _ = run_estimator(run)
+    assert abs(run_estimator(run)[0].kf.x[ekf.GR]) < 0.12
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(grade_walk_std=0.0))
     assert est.kf.x[ekf.BAX] == pytest.approx(0.12 + G * math.sin(g), abs=0.1)
     assert abs(est.kf.x[ekf.GR]) < 1e-3
     # The force sums are m (a_x - b_x): short of the truth by m g sin(grade).
@@ -87,14 +89,19 @@ def test_with_a_grade_prior_a_constant_grade_stays_out_of_the_forces(g):
     """grade_init_std 0.3 m/s^2 (a 3 % grade, one sigma): cruising on a 6 % grade, up or
     down, the grade state takes the grade's share of gravity and the bias stays near the
     simulator's 0.12 (within what the driven wheels' slip tells, the stiffness's 15 %),
-    so every wheel's Fx is within 3 % of its load (6-10 % with the default)."""
+    so the worst wheel's Fx error is at most half the level prior's uphill (1.4 against
+    10.2 % of its load). Downhill the car coasts, its slips tell nothing, and bias and
+    grade share their sum by their priors: the force sums then err by 0.31 of the grade's
+    0.59 m/s^2 plus 0.69 of the bias (0.26 m/s^2 against 0.59 for the level prior), so
+    at most 0.6 of the level prior's there (measured 3.0 against 5.6 %)."""
     run = sim.simulate(_cruise_on(g), seed=0)
-    tu = dataclasses.replace(FilterTuning(), grade_init_std=0.3)
-    est, ests, _ = run_estimator(run, tuning=tu)
+    est, ests, _ = run_estimator(run, tuning=FilterTuning(grade_init_std=0.3))
     total = est.kf.x[ekf.GR] + est.kf.x[ekf.BAX]
     assert total == pytest.approx(0.12 + G * math.sin(g), abs=0.03)
     assert est.kf.x[ekf.GR] == pytest.approx(G * math.sin(g), abs=0.35)
-    assert np.max(score(run, ests)['fx_err']) <= 0.03
+    level = run_estimator(run)[1]
+    share = 0.5 if g > 0 else 0.6
+    assert np.max(score(run, ests)['fx_err']) <= share * np.max(score(run, level)['fx_err'])
     # Published on /diagnostics with its sigma.
     val, sd = est.nuisance()['road_grade_accel']
     assert val == est.kf.x[ekf.GR] and 0.0 < sd < 0.3
@@ -137,3 +144,70 @@ def test_the_wheels_bias_update_is_a_joseph_step_on_the_bias_and_the_grade():
     np.testing.assert_allclose(x1, xe, atol=1e-12)
     assert np.all(x1[[i for i in range(n) if i not in (ekf.BAX, ekf.GR)]] ==
                   x[[i for i in range(n) if i not in (ekf.BAX, ekf.GR)]])
+
+
+def _hill(base, g, t0=4.0):
+    """``base`` started t0 s later, the road's grade growing from 0 to g over 1-4 s."""
+    b = sim.scenarios()[base]
+    st = b.speed_target
+    return dataclasses.replace(
+        b, duration=b.duration + t0, brake_demand=lambda t: b.brake_demand(t - t0),
+        speed_target=lambda t: b.v0 if t < t0 else st(t - t0),
+        mu_scale=lambda t: b.mu_scale(t - t0),
+        grade=lambda t: g * min(max((t - 1.0) / 3.0, 0.0), 1.0))
+
+
+def test_a_level_imu_s_pitch_gyro_is_the_road_s_pitch():
+    """Attitude.road_pitch_step: an IMU that does not tilt (its z channel stays at g)
+    pitching up at 0.02 rad/s for 3 s: the road rose by 0.06 rad, step by step."""
+    from lugre_estimator.attitude import Attitude
+    att = Attitude()
+    total = 0.0
+    for k in range(1, 1401):
+        t = k * 0.005
+        q = -0.02 if 1.0 < t <= 4.0 else 0.0
+        att.correct(t, (0.0, 0.0, G), (0.0, q, 0.0))
+        total += att.road_pitch_step
+    assert not att.tilting
+    assert total == pytest.approx(0.06, rel=0.02)
+
+
+@pytest.mark.parametrize('tilt', [False, True])
+@pytest.mark.parametrize('g', [0.06, -0.06])
+def test_a_grade_reached_after_the_start_is_followed_by_the_pitch_gyro(g, tilt):
+    """The road rises or falls by 6 % over 3 s of cruise before a wet braking. The grade
+    walk (grade_walk_std, 0.05 by default) lets the grade move and the pitch gyro says by
+    how much:
+    by the braking the grade state is g sin(grade) within 0.05 m/s^2, the bias still
+    the simulator's 0.12, and every wheel's Fx within 3 % of its load; with the IMU on
+    the pitching body (imu_tilt) too, whose gyro also carries the body's pitch. Without
+    the pitch gyro (its rate removed from the messages) the walk alone leaves the grade
+    more than 0.1 m/s^2 short."""
+    car = dataclasses.replace(sim.CarTruth(), imu_tilt=tilt)
+    run = sim.simulate(_hill('brake_wet', g), car=car, seed=0)
+    est = ekf.LugreEstimator(run.vehicle)
+    blind = ekf.LugreEstimator(run.vehicle)
+    events = sorted([(t, 0, m) for t, *m in run.wheel_msgs]
+                    + [(t, 1, m) for t, *m in run.steer_msgs]
+                    + [(t, 2, m) for t, *m in run.imu_msgs], key=lambda e: (e[0], e[1]))
+    from lugre_estimator.evaluate import by_wheel
+    ests, at_brake = [], {}
+    onset = run.t0_ns + int(5.4e9)
+    for t, kind, m in events:
+        for e in (est, blind):
+            if kind == 0:
+                e.wheel_speeds(t, by_wheel(*m))
+            elif kind == 1:
+                e.steering(t, m[0])
+            else:
+                out = e.imu(t, m[0], m[1], m[5], az=m[2], roll_rate=m[3],
+                            pitch_rate=m[4] if e is est else 0.0)
+                if e is est and out is not None:
+                    ests.append(out)
+        if t >= onset and not at_brake:
+            at_brake = {'g': est.kf.x[ekf.GR], 'b': est.kf.x[ekf.BAX],
+                        'blind': blind.kf.x[ekf.GR]}
+    assert at_brake['g'] == pytest.approx(G * math.sin(g), abs=0.05)
+    assert at_brake['b'] == pytest.approx(0.12, abs=0.03)
+    assert abs(at_brake['blind'] - G * math.sin(g)) > 0.1
+    assert np.max(score(run, ests)['fx_err']) <= 0.03
