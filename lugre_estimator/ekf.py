@@ -7,7 +7,7 @@ State vector x (named indices below), n = 18:
     ZX[i]    mean longitudinal bristle deflection zbar_x of wheel i, m   (eq. (41))
     ZY[i]    mean lateral bristle deflection zbar_y of wheel i, m
     TH       road friction scale theta, -          (mu_k and mu_s times theta)
-    BAX, BAY accelerometer biases, m/s^2           (road grade, mounting offsets)
+    BAX, BAY accelerometer biases, m/s^2           (mounting offsets; a grade at the start)
     KX, KY   slip-stiffness scales, -              (sigma_0x and sigma_0y times k)
     BR       yaw-rate (gyro) bias, rad/s           (observable through the slip angles)
     GR       road grade, g sin(grade), m/s^2       (slows the car, not its accelerometer)
@@ -2108,6 +2108,7 @@ class LugreEstimator:
         kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
+        self._grade_pitch = 0.0
         self._rec_t, self._rec_f, self._rec_ax = None, 0.0, None
         self._pp_since = None
         self.attitude.reset()
