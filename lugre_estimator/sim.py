@@ -176,6 +176,10 @@ class Scenario:
     # reads the tyre forces (a specific force); the gyro sees the body pitch up as the
     # grade grows.
     grade: callable = lambda t: 0.0
+    # Road bank (cross slope), rad, positive with the left side up: gravity's share across
+    # the road, -g sin(bank) along y, pushes the car to the right; the accelerometer reads
+    # the tyre forces that hold it. (The gyro does not see it: constant banks only.)
+    bank: callable = lambda t: 0.0
 
 
 # --------------------------------------------------------------------------------------
@@ -282,7 +286,7 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T, fzg, xb, xd, ya):
 
 @njit(cache=True)
 def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP, CP, T, out,
-              wheel_mu, grade, fzg, xb, xd, ya):
+              wheel_mu, grade, bank, fzg, xb, xd, ya):
     """Integrate the car; write the truth at every step into ``out`` (n, N_COLS)."""
     m, iz, a, b, tf, tr, h, R, J = VP[0], VP[1], VP[2], VP[3], VP[4], VP[5], VP[6], VP[7], VP[8]
     L = a + b
@@ -310,7 +314,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         t = k * dt
         delta = steer[k]
         # Normal loads: static + dynamic transfers (second-order lag of the quasi-static).
-        cg = math.cos(grade[k])        # the road carries the weight's normal share
+        cg = math.cos(grade[k]) * math.cos(bank[k])   # the weight's normal share
         lat_qs = m * ay_f * h          # total roll moment, N m
         lon_qs = m * ax_f * h / L      # N moved from front axle to rear axle (> 0 when ax > 0)
         lat_dd = wr_ * wr_ * (lat_qs - lat) - 2 * zr_ * wr_ * lat_d
@@ -426,11 +430,12 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
         out[k, 42] = CP[15] * lat_d / (m * h)
         out[k, 43] = -CP[16] * lon_d * L / (m * h)
         out[k, 44] = grade[k]
+        out[k, 45] = bank[k]
         # Body, semi-implicit Euler (forces already at this step); the load transfer
         # follows the specific force (the tyre forces at the ground, under the centre of
         # gravity where the weight acts), so the grade moves load only through them.
         vx += dt * (axs + r * vy - G * math.sin(grade[k]))
-        vy += dt * (ays - r * vx)
+        vy += dt * (ays - r * vx - G * math.sin(bank[k]))
         r += dt * mzs / iz
         ax_f += dt * 40.0 * (axs - ax_f)       # the body's acceleration felt by the transfer
         ay_f += dt * 40.0 * (ays - ay_f)
@@ -446,8 +451,8 @@ SIM_DT = 2.5e-4      # s, integration step
 COLS = dict(t=0, vx=1, vy=2, r=3, fx=slice(4, 8), fy=slice(8, 12), fz=slice(12, 16),
             omega=slice(16, 20), mz=slice(20, 24), kappa=slice(24, 28), alpha=slice(28, 32),
             ax=32, ay=33, steer=34, mu_scale=35, torque=slice(36, 40), roll=40, pitch=41,
-            roll_rate=42, pitch_rate=43, grade=44)
-N_COLS = 45
+            roll_rate=42, pitch_rate=43, grade=44, bank=45)
+N_COLS = 46
 
 
 def imu_specific_force(row, tilt: bool) -> np.ndarray:
@@ -455,7 +460,8 @@ def imu_specific_force(row, tilt: bool) -> np.ndarray:
     (ax, ay) and +g are in the road-aligned axes; with ``tilt`` they are seen in the body
     axes rolled by phi (left side up) and pitched by theta (nose down) instead:
     f_body = R^T f_road with R = Ry(theta) Rx(phi)."""
-    f = np.array([row[COLS['ax']], row[COLS['ay']], G * math.cos(row[COLS['grade']])])
+    f = np.array([row[COLS['ax']], row[COLS['ay']],
+                  G * math.cos(row[COLS['grade']]) * math.cos(row[COLS['bank']])])
     if not tilt:
         return f
     phi, th = row[COLS['roll']], row[COLS['pitch']]
@@ -575,12 +581,13 @@ def simulate(scn: Scenario, vehicle: VehicleParams | None = None, car: CarTruth 
     tdrive = np.array([scn.drive_torque(x) for x in t])
     lam = np.array([scn.mu_scale(x) for x in t])
     grade = np.array([scn.grade(x) for x in t], dtype=float)
+    bank = np.array([scn.bank(x) for x in t], dtype=float)
     out = np.zeros((n, N_COLS))
     T, tab = _pack_tyre(car.tyre)
     _simulate(n, SIM_DT, scn.v0, steer, brake, vtarget, tdrive, lam, scn.abs_enabled,
               scn.tcs_enabled,
               _pack_vehicle(vehicle), _pack_car(car), T, out,
-              np.asarray(scn.wheel_mu, dtype=float), grade, *tab)
+              np.asarray(scn.wheel_mu, dtype=float), grade, bank, *tab)
     peaks = {val: peak_mu(car.tyre, val) for val in np.unique(lam)}
     mu_peak = np.array([peaks[v] for v in lam])
     run = Run(scn, vehicle, car, out, [], [], [], mu_peak, t0_ns)

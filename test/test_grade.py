@@ -50,6 +50,24 @@ def test_the_simulated_grade_slows_the_car_not_its_accelerometer():
     assert slow == pytest.approx(4.0 * G * math.sin(g), rel=0.1)
 
 
+def test_the_simulated_bank_pushes_the_car_across_not_its_accelerometer():
+    """A 3 % bank (left side up), no steering: across the road, dvy/dt + r vx = sum Fy /
+    m - g sin(bank) from the truth's own forces (body axes; the wheels are straight), and
+    the accelerometer (bias -0.08 removed) reads sum Fy / m alone."""
+    vp, bank = VehicleParams(), 0.03
+    run = sim.simulate(dataclasses.replace(_coast(lambda t: 0.0), bank=lambda t: bank), vp,
+                       seed=3)
+    tr = run.truth
+    k = (tr[:, 0] > 1.0) & (tr[:, 0] < 5.0)
+    dvy = np.gradient(tr[:, C['vy']], tr[:, 0])[k] + (tr[:, C['r']] * tr[:, C['vx']])[k]
+    spec = tr[:, C['fy']].sum(1)[k] / vp.mass
+    assert np.mean(dvy - spec) == pytest.approx(-G * math.sin(bank), rel=0.01)
+    imu = np.array([(t - run.t0_ns, ay) for t, _ax, ay, *_ in run.imu_msgs])
+    ki = (imu[:, 0] > 1e9) & (imu[:, 0] < 5e9)
+    spec_at = np.interp(imu[ki, 0] * 1e-9, tr[k, 0], spec)
+    assert abs(np.mean(imu[ki, 1] + 0.08 - spec_at)) < 0.01
+
+
 def test_the_simulated_gyro_sees_the_body_pitch_up_as_the_grade_grows():
     """A grade growing from 0 to 6 % over 3 s pitches the car up at 0.02 rad/s: the pitch
     gyro (y, nose down positive) reads -0.02 there and nothing on the level stretches."""
