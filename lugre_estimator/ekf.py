@@ -2086,6 +2086,7 @@ class LugreEstimator:
         p[GR] = max(self.tu.grade_init_std, GRADE_STD_FLOOR)
         self.kf.x = x
         self.kf.P = np.diag(p ** 2)
+        self._grade_pitch = 0.0           # the road's pitch before the start is not a change
         self._t_ns = t_ns
         self._t_init = t_ns
         self._u_prev[:] = self._u
@@ -2108,7 +2109,6 @@ class LugreEstimator:
         kf.P[TH, TH] = min(kf.P[TH, TH] + self.tu.theta_walk_std ** 2 * gap,
                            self.tu.theta_init_std ** 2)
         self._zh[:] = 0.0
-        self._grade_pitch = 0.0
         self._rec_t, self._rec_f, self._rec_ax = None, 0.0, None
         self._pp_since = None
         self.attitude.reset()
