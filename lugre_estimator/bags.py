@@ -10,10 +10,12 @@ reports, rather than raises, where a truncated or corrupt file stops being reada
 from __future__ import annotations
 
 import os
+import struct
 from dataclasses import dataclass
 
 import yaml
 from mcap.reader import make_reader
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
@@ -69,6 +71,49 @@ QOS_SENSOR = _qos(2, depth=5)       # rclpy's qos_profile_sensor_data: best effo
 QOS_RELIABLE = _qos(1, depth=10)
 
 
+#: an MCAP Message record's head: opcode 0x05, record length, channel id, sequence, log
+#: time, publish time (the record length counts the 22 bytes after it and the data)
+_MESSAGE_HEAD = struct.Struct('<BQHIQQ').pack
+
+
+class _Writer(Writer):
+    """mcap's chunked Writer with the per-message work done in one place: the same
+    statistics, chunk message index and record bytes as ``Writer.add_message``, without
+    its Message record object and six buffer calls a message (about 5 of the 6 us a
+    replay's output message cost in it). ``test_bags_and_replay.py`` checks the files
+    byte for byte against the stock method. It reads mcap 1.6.0's private state
+    (requirements.txt pins it); another version's fails that test loudly."""
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                    sequence: int = 0):
+        cb = self._Writer__chunk_builder
+        if cb is None:
+            return super().add_message(channel_id, log_time, data, publish_time, sequence)
+        st = self._Writer__statistics
+        if st.message_count == 0 or log_time < st.message_start_time:
+            st.message_start_time = log_time
+        if log_time > st.message_end_time:
+            st.message_end_time = log_time
+        st.channel_message_counts[channel_id] += 1
+        st.message_count += 1
+        if cb.num_messages == 0 or log_time < cb.message_start_time:
+            cb.message_start_time = log_time
+        if log_time > cb.message_end_time:
+            cb.message_end_time = log_time
+        index = cb.message_indices.get(channel_id)
+        if index is None:
+            index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id,
+                                                                  records=[])
+        buf = cb.record_writer._buffer
+        index.records.append((log_time, buf.tell()))
+        cb.num_messages += 1
+        buf.write(_MESSAGE_HEAD(0x05, 22 + len(data), channel_id, sequence, log_time,
+                                publish_time))
+        buf.write(data)
+        if buf.tell() > self._Writer__chunk_size:
+            self._Writer__finalize_chunk()
+
+
 class BagWriter:
     """Write ROS 2 messages (as dicts) to an MCAP file the way rosbag2 does."""
 
@@ -77,7 +122,7 @@ class BagWriter:
         # chunk; one large chunk would lose everything.
         self._file = open(path, 'wb')
         comp = CompressionType.ZSTD if compression == 'zstd' else CompressionType.NONE
-        self._w = Writer(self._file, compression=comp, chunk_size=chunk_size)
+        self._w = _Writer(self._file, compression=comp, chunk_size=chunk_size)
         self._w.start(profile='ros2', library='lugre_estimator')
         self._schemas = {}
         self._channels = {}

@@ -177,6 +177,36 @@ def test_written_bag_reads_back_equal(tmp_path):
     assert diag.status[0].level == 1 and diag.status[0].values[0].key == 'age_s'
 
 
+def test_the_writers_message_path_writes_the_stock_writers_bytes(tmp_path, monkeypatch):
+    """bags._Writer.add_message against mcap's own Writer.add_message: the same file byte
+    for byte, over several chunks (128 KiB each, about 1300 wrenches), three channels,
+    log times that step back (a stamp older than the chunk's first) and the summary."""
+    from mcap.writer import Writer
+    from lugre_estimator import bags
+    rng = np.random.default_rng(2)
+    msgs = []
+    for k in range(6000):
+        t = 10_000_000 + 1000 * k + int(rng.integers(-3000, 3000))
+        msgs.append((f'/n/wheel_{"fl fr rl rr".split()[k % 3]}/wrench', t,
+                     convert.wrench(t, k % 4, *rng.normal(0, 2000, 3), rng.normal(0, 50))))
+
+    def write(path):
+        with BagWriter(path) as w:
+            for topic, t, m in msgs:
+                w.write(topic, 'geometry_msgs/msg/WrenchStamped', m, t)
+            w.write('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
+                    convert.diagnostics(msgs[-1][1], [(0, 'n', 'ok', {'a': 1})]), msgs[-1][1])
+        return open(path, 'rb').read()
+
+    fast = write(str(tmp_path / 'fast.mcap'))
+    monkeypatch.setattr(bags, '_Writer', Writer)
+    stock = write(str(tmp_path / 'stock.mcap'))
+    assert len(stock) > 3 * 128 * 1024 // 4 and fast == stock
+    with open(str(tmp_path / 'fast.mcap'), 'rb') as f:
+        summary = make_reader(f).get_summary()
+    assert summary.statistics.message_count == 6001 and summary.statistics.chunk_count >= 3
+
+
 def test_demo_bags_follow_interface():
     seen = {}
     for topic, schema, log_ns, msg in read_messages(os.path.join(BAGS, 'brake_wet.mcap')):
