@@ -1001,7 +1001,7 @@ def _inv3(S):
 
 @kernel
 def _mat_ab(A, B):
-    """A B by loops: for the update's thin products (a few rows against 17 states) BLAS's
+    """A B by loops: for the update's thin products (a few rows against 18 states) BLAS's
     call overhead is most of the cost."""
     n, p, m = A.shape[0], A.shape[1], B.shape[1]
     out = np.empty((n, m))
@@ -1229,7 +1229,7 @@ def _scale_gain(Kg, w_theta, w_kx, w_ky, w_vx, w_bx, w_by, stale, w_zy=1.0):
 @kernel
 def _innovation_gain(P, H, rdiag, y):
     """S = H P H^T + diag(rdiag), the NIS y^T S^-1 y and the gain K = P H^T S^-1 (C order)
-    of a small measurement, by loops and a Cholesky factor of S (a few rows against 17
+    of a small measurement, by loops and a Cholesky factor of S (a few rows against 18
     states: LAPACK's and BLAS's call overhead was most of the cost). An S that is not
     positive definite gives an infinite NIS (gated) and a nil gain."""
     n, m = P.shape[0], H.shape[0]
