@@ -25,26 +25,14 @@ CONFIGS = (('no grade state', dict(grade_walk_std=0.0)), ('default', {}),
            ('grade_init_std 0.3', dict(grade_init_std=0.3)))
 
 
-def after_hill(base: str, g: float, t0: float = 4.0) -> sim.Scenario:
-    """``base`` started t0 s later, the road's grade going from 0 to g over 1-4 s."""
-    b = sim.scenarios()[base]
-    st = b.speed_target
-    return dataclasses.replace(
-        b, name=f'{base} after a hill', duration=b.duration + t0,
-        brake_demand=lambda t: b.brake_demand(t - t0),
-        speed_target=lambda t: b.v0 if t < t0 else st(t - t0),
-        drive_torque=lambda t: b.drive_torque(t - t0), steer=lambda t: b.steer(t - t0),
-        mu_scale=lambda t: b.mu_scale(t - t0),
-        grade=lambda t: g * min(max((t - 1.0) / 3.0, 0.0), 1.0))
-
-
 def constant(base: str, g: float) -> sim.Scenario:
     return dataclasses.replace(sim.scenarios()[base], grade=lambda t: g)
 
 
 def one(job):
     label, kind, base, g, seed = job
-    run = sim.simulate((after_hill if kind == 'hill' else constant)(base, g), seed=seed)
+    scn = sim.after_hill(sim.scenarios()[base], g) if kind == 'hill' else constant(base, g)
+    run = sim.simulate(scn, seed=seed)
     row = []
     for _, tune in CONFIGS:
         s = score(run, run_estimator(run, tuning=FilterTuning(**tune))[1])

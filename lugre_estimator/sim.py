@@ -718,6 +718,21 @@ def scenarios() -> dict[str, Scenario]:
     return {x.name: x for x in s}
 
 
+def after_hill(scn: Scenario, grade: float, delay: float = 4.0) -> Scenario:
+    """``scn`` started ``delay`` s later, after a cruise at its start speed over a road
+    whose grade goes from 0 to ``grade`` (rad) between 1 and 4 s: a grade reached after
+    the start (docs/estimator.md, "Road grade"; examples/road_grade.py)."""
+    st = scn.speed_target
+    return dataclasses.replace(
+        scn, name=f'{scn.name}_after_hill', duration=scn.duration + delay,
+        steer=lambda t: scn.steer(t - delay),
+        brake_demand=lambda t: scn.brake_demand(t - delay),
+        speed_target=lambda t: scn.v0 if t < delay else st(t - delay),
+        drive_torque=lambda t: scn.drive_torque(t - delay),
+        mu_scale=lambda t: scn.mu_scale(t - delay),
+        grade=lambda t: grade * min(max((t - 1.0) / 3.0, 0.0), 1.0))
+
+
 def extra_scenarios() -> dict[str, Scenario]:
     """Scenarios outside the standard set (no bags): the low-speed tight turns of the
     romano2023 comparison (docs/romano.md), the launch on a dry road, where the

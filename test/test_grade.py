@@ -164,17 +164,6 @@ def test_the_wheels_bias_update_is_a_joseph_step_on_the_bias_and_the_grade():
                   x[[i for i in range(n) if i not in (ekf.BAX, ekf.GR)]])
 
 
-def _hill(base, g, t0=4.0):
-    """``base`` started t0 s later, the road's grade growing from 0 to g over 1-4 s."""
-    b = sim.scenarios()[base]
-    st = b.speed_target
-    return dataclasses.replace(
-        b, duration=b.duration + t0, brake_demand=lambda t: b.brake_demand(t - t0),
-        speed_target=lambda t: b.v0 if t < t0 else st(t - t0),
-        mu_scale=lambda t: b.mu_scale(t - t0),
-        grade=lambda t: g * min(max((t - 1.0) / 3.0, 0.0), 1.0))
-
-
 def test_a_level_imu_s_pitch_gyro_is_the_road_s_pitch():
     """Attitude.road_pitch_step: an IMU that does not tilt (its z channel stays at g)
     pitching up at 0.02 rad/s for 3 s: the road rose by 0.06 rad, step by step."""
@@ -202,7 +191,7 @@ def test_a_grade_reached_after_the_start_is_followed_by_the_pitch_gyro(g, tilt):
     the pitch gyro (its rate removed from the messages) the walk alone leaves the grade
     more than 0.1 m/s^2 short."""
     car = dataclasses.replace(sim.CarTruth(), imu_tilt=tilt)
-    run = sim.simulate(_hill('brake_wet', g), car=car, seed=0)
+    run = sim.simulate(sim.after_hill(sim.scenarios()['brake_wet'], g), car=car, seed=0)
     est = ekf.LugreEstimator(run.vehicle)
     blind = ekf.LugreEstimator(run.vehicle)
     events = sorted([(t, 0, m) for t, *m in run.wheel_msgs]
