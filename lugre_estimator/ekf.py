@@ -2163,23 +2163,23 @@ class LugreEstimator:
         # same exact tyre step: one compiled call.
         # theta's gate reads the lateral forces at slip angles this much smaller too.
         self.TU[T_GVY] = self.tu.theta_slip_angle_margin * math.sqrt(max(kf.P[VY, VY], 0.0))
-        # The grade walks while the accelerometer bias may be learned (calm driving, the
-        # tyres well inside their grip): in a braking the wheels do not tell vx, and a
-        # grade free to move there would take the tyre model's errors.
-        # The road's grade changes along the road, not with time: its walk is per metre
-        # travelled (a parked car's grade stays; walking with time, three parked minutes
-        # moved 0.25 m/s^2 of the IMU's bias into it, and as much phantom force).
+        # The road grade (state GR, g sin(grade)) moves only while the accelerometer bias
+        # may be learned (calm driving, the tyres well inside their grip, _bias_weights):
+        # in a braking the wheels do not tell vx, and the body's pitch fills the gyros (a
+        # level IMU's attitude filter, levelling towards a braking's pitch that its
+        # accelerometer does not show, put it into its pitch gyro's bias, +0.0035 rad/s
+        # in a wet braking, and the grade drifted 0.2 m/s^2 in 3 s). There it walks per
+        # metre of road travelled, not per second (a parked car's grade stays: walking
+        # with time, three parked minutes moved 0.25 m/s^2 of the IMU's bias into it, and
+        # as much phantom force), and follows the road's pitch the gyros saw since the
+        # last step (Attitude.road_pitch_step; g cos(grade) times its change, with the
+        # gyro's noise over the step), from 0.5 m/s on.
         wb = self._bias_weights()[0]
         speed = abs(float(kf.x[VX]))
         self.TU[T_QG] = self.tu.grade_walk_std ** 2 * wb * speed
-        # The grade follows the road's pitch that the gyros saw since the last step
-        # (g cos(grade) times its change), with the gyro's noise over the step; with the
-        # walk, only in calm driving: in a braking the body's pitch fills the gyros, and
-        # a level IMU's attitude filter, levelling towards a braking's pitch that its
-        # accelerometer does not show, puts it into its pitch gyro's bias (+0.0035 rad/s
-        # in a wet braking: the grade drifted 0.2 m/s^2 in 3 s).
         gd = self._grade_pitch * wb if self.tu.grade_walk_std > 0.0 and speed > 0.5 else 0.0
-        self.TU[T_GD] = V.G * math.cos(math.asin(min(max(kf.x[GR] / V.G, -0.5), 0.5))) * gd
+        sin_g = min(abs(float(kf.x[GR])) / V.G, 0.5)
+        self.TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
         self.TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
         self._grade_pitch = 0.0
         x1, P, self.elasticity, self.elasticity_x = _predict_step(
