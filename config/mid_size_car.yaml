@@ -204,7 +204,7 @@ lugre_estimator:
       # the tyre forces; the wheels tell only the sum of the two, so what is not grade at
       # the start is taken for an accelerometer bias: on a constant 6 % grade from the start
       # 6-12 % of Fz went into every wheel's Fx. 0 (the default): a level road at the start.
-      # 0.3 for bags that start on a hill (1.4-5.6 % there) costs 0.3-0.7 points of Fz on a
+      # 0.3 for bags that start on a hill (1.4-5.7 % there) costs 0.3-0.7 points of Fz on a
       # level road with an IMU bias. docs/estimator.md, "Road grade".
       grade_init_std: 0.0
       # Road grade random walk, m/s^2 per sqrt(m) of road travelled (0.01: 0.05 m/s^2 per

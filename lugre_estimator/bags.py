@@ -79,8 +79,8 @@ _MESSAGE_HEAD = struct.Struct('<BQHIQQ').pack
 class _Writer(Writer):
     """mcap's chunked Writer with the per-message work done in one place: the same
     statistics, chunk message index and record bytes as ``Writer.add_message``, without
-    its Message record object and six buffer calls a message (about 5 of the 6 us a
-    replay's output message cost in it). ``test_bags_and_replay.py`` checks the files
+    its Message record object and six buffer calls a message (3.3 -> 1.0 us a message,
+    chunk compression included, on this machine). ``test_bags_and_replay.py`` checks the files
     byte for byte against the stock method. It reads mcap 1.6.0's private state
     (requirements.txt pins it); another version's fails that test loudly."""
 

@@ -433,7 +433,7 @@ class FilterTuning:
                                'not grade at the start is taken for an accelerometer bias: '
                                'on a constant 6 % grade from the start 6-12 % of Fz went into '
                                'every wheel\'s Fx. 0 (the default): a level road at the '
-                               'start. 0.3 for bags that start on a hill (1.4-5.6 % there) '
+                               'start. 0.3 for bags that start on a hill (1.4-5.7 % there) '
                                'costs 0.3-0.7 points of Fz on a level road with an IMU '
                                'bias. docs/estimator.md, "Road grade".', 0.0)
     grade_walk_std: float = _f(0.01, 'Road grade random walk, m/s^2 per sqrt(m) of road '
