@@ -20,8 +20,7 @@ import time
 import numpy as np
 
 from .bags import QOS_RELIABLE, BagWriter, bag_files, read_messages_streaming
-from .params import (NODE_NAME, ParameterError, load_tuning, load_tyre, load_vehicle,
-                     load_yaml, ros_parameters)
+from .params import ParameterError, load_params
 from .runner import EstimatorRunner, estimate_array
 
 DEFAULT_TOPICS = {
@@ -33,12 +32,11 @@ DEFAULT_TOPICS = {
 }
 
 
-def load_topics(path: str | None) -> dict:
-    """Input topic names: INTERFACE.md's defaults, overridden by a ``topics`` block."""
+def topics_from(params: dict) -> dict:
+    """Input topic names: INTERFACE.md's defaults, overridden by the ``topics`` block of
+    a parameters file's ``ros__parameters`` mapping."""
     topics = dict(DEFAULT_TOPICS)
-    if path is None:
-        return topics
-    block = ros_parameters(load_yaml(path), NODE_NAME).get('topics') or {}
+    block = params.get('topics') or {}
     for key, value in block.items():
         if key not in topics:
             raise ParameterError(f'unknown parameter topics.{key} (known: '
@@ -53,8 +51,9 @@ def replay(input_path: str, params: str | None, output: str, plot: str | None = 
            progress: bool = True, stream=None) -> int:
     """Replay one bag. Returns the exit status (0 ok, 1 the input could not all be read)."""
     stream = sys.stdout if stream is None else stream
-    runner = EstimatorRunner(load_vehicle(params), load_tyre(params), load_tuning(params))
-    topics = load_topics(params)
+    vehicle, tyre, tuning, block = load_params(params)
+    runner = EstimatorRunner(vehicle, tyre, tuning)
+    topics = topics_from(block)
     kind_of = {v: k for k, v in topics.items()}
     bag_files(input_path)                    # a clear error before anything is written
     errors = []
@@ -168,8 +167,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     try:
         if args.params:
-            load_vehicle(args.params), load_tyre(args.params), load_tuning(args.params)
-            load_topics(args.params)
+            topics_from(load_params(args.params)[3])
     except ParameterError as exc:
         print(f'lugre-replay: {exc}', file=sys.stderr)
         return 2

@@ -1,10 +1,16 @@
 """Parameters: Table 2 defaults, the ROS parameters file, errors that name the parameter."""
 import dataclasses
+import glob
+import os
 
 import pytest
+import yaml
 
-from lugre_estimator.params import (ParameterError, TyreParams, VehicleParams, load_tyre,
-                                    load_vehicle, to_ros_yaml)
+from lugre_estimator.params import (ParameterError, TyreParams, VehicleParams, load_params,
+                                    load_tuning, load_tyre, load_vehicle, load_yaml,
+                                    to_ros_yaml)
+
+CONFIGS = sorted(glob.glob(os.path.join(os.path.dirname(__file__), '..', 'config', '*.yaml')))
 
 
 def test_defaults_are_table2():
@@ -74,6 +80,18 @@ def test_bad_files(tmp_path):
         load_tyre(write(tmp_path, 'a: [1, 2\n'))
     with pytest.raises(ParameterError, match='ros__parameters'):
         load_tyre(write(tmp_path, 'other_node:\n  ros__parameters: {}\n'))
+
+
+@pytest.mark.parametrize('path', CONFIGS, ids=os.path.basename)
+def test_shipped_files_read_alike_by_either_parser_and_in_one_read(path):
+    """load_yaml's parser (libyaml where the wheel has it) against PyYAML's pure-Python
+    safe loader on every shipped parameters file, and load_params (one read) against the
+    three loaders."""
+    with open(path, encoding='utf-8') as stream:
+        assert load_yaml(path) == yaml.safe_load(stream)
+    vehicle, tyre, tuning, params = load_params(path)
+    assert (vehicle, tyre, tuning) == (load_vehicle(path), load_tyre(path), load_tuning(path))
+    assert 'vehicle' in params
 
 
 def test_direct_construction_is_validated():
