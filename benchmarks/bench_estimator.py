@@ -8,9 +8,11 @@ the cost of one IMU cycle (predict to the stamp, update, build the estimate) in 
 real-time factor of the core filter over a whole simulated scenario (bag time / wall
 time, messages already decoded; the fastest of RUNS runs spread over a few seconds, and
 their median); and that of lugre-replay on the same scenario's bag (decoding, validation,
-estimation and writing every output).
+estimation and writing every output), in the process and as a command from process start
+to exit (imports, numba's cache and the peak table included).
 """
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -74,8 +76,17 @@ def bench(name, model):
         t0 = time.perf_counter()
         replay(bag, None, out, progress=False, stream=open(os.devnull, 'w'))
         rw = time.perf_counter() - t0
+        # The command as a user runs it, from process start to exit: the interpreter, the
+        # imports, numba's cache and the peak table come on top of the replay itself.
+        cmd = [sys.executable, '-m', 'lugre_estimator.replay', bag, '--output', out, '--quiet']
+        walls = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            walls.append(time.perf_counter() - t0)
     print(f'lugre-replay (decode, estimate, write {6 * n_imu + 7} outputs): real-time factor '
-          f'{run.scenario.duration / rw:.0f}x')
+          f'{run.scenario.duration / rw:.0f}x; as a command, process start to exit '
+          f'{min(walls):.2f} s (fastest of 3), {min(walls) - rw:.2f} s of it fixed')
     return np.nan
 
 
