@@ -1,6 +1,7 @@
 """Issue 3's criteria over five cars, both tyres and several noise seeds.
 
-    python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--vehicle FILE] [--damper-body]
+    python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--cars table1,...] [--vehicle FILE]
+                                     [--damper-body]
                                      [--rates wheel=50,...] [--noise acc=0.2,...] [--jobs N]
 
 The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
@@ -43,6 +44,8 @@ def car_of(name, damper):
         car = sim.tir_car(TIRS[name])
     elif name == 'touring':
         car = sim.CarTruth(tyre=sim.TOURING_TYRE, brake_front_share=sim.TOURING_BRAKE_SHARE)
+    elif name == 'brush':
+        car = sim.CarTruth(tyre=sim.BRUSH_TYRE)
     else:
         car = sim.CarTruth(tyre=sim.SPORT_TYRE if name == 'sport' else sim.MFTyre())
     return dataclasses.replace(car, load_transfer_damper=damper)
@@ -72,17 +75,21 @@ def main(argv=None):
     ap.add_argument('--noise', type=parse_noise, default=None,
                     help='the simulated sensors\' noise, one sigma (evaluate --noise), '
                          'e.g. acc=0.2')
+    ap.add_argument('--cars', default=','.join(CARS),
+                    help=f'comma-separated cars, of {", ".join(CARS + ("brush",))} (brush: '
+                         'a brush-model tyre, sim.BrushTyre, not in the default set)')
     ap.add_argument('--jobs', type=int, default=os.cpu_count())
     args = ap.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(',')]
+    cars = tuple(args.cars.split(','))
     vehicle = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates, args.noise)
             for seed in seeds
-            for c in CARS for own in (False, True) for sc in sim.scenarios()]
+            for c in cars for own in (False, True) for sc in sim.scenarios()]
     with ProcessPoolExecutor(args.jobs) as ex:
         res = dict(ex.map(one, jobs, chunksize=4))
     order = list(sim.scenarios())
-    runs = sorted({k[:3] for k in res}, key=lambda k: (CARS.index(k[0]), k[1], order.index(k[2])))
+    runs = sorted({k[:3] for k in res}, key=lambda k: (cars.index(k[0]), k[1], order.index(k[2])))
     print(f'{len(runs)} runs per seed, seeds {seeds}\n')
     print('| criterion | ' + ' | '.join(f'seed {s}' for s in seeds) + ' |')
     print('| --- |' + ' --- |' * len(seeds))

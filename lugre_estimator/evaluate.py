@@ -1,6 +1,6 @@
 """Run the estimator over a simulated scenario and score it against the truth.
 
-    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport|touring |
+    python -m lugre_estimator.evaluate [SCENARIO ...] [--tyre table1|sport|touring|brush |
                                        --tir FILE] [--params FILE | --own] [--markdown]
                                        [--model velenis2005|romano2023] [--torques]
                                        [--velocity] [--radius-scale S]
@@ -44,8 +44,8 @@ def _lugre_fit(args, what: str) -> TyreParams:
         return load_tyre(out)
 
 
-def fitted_tyre(mf: 'sim.MFTyre', relaxation: bool = False) -> TyreParams:
-    """lugre-fit (default options) on a simulated Magic Formula tyre's own pure-slip curves
+def fitted_tyre(mf: 'sim.MFTyre | sim.BrushTyre', relaxation: bool = False) -> TyreParams:
+    """lugre-fit (default options) on a simulated tyre's own pure-slip curves
     (sim.pure_slip_forces) at 60 km/h, given as measured points (--csv) on lugre-fit's own
     grids for a Magic Formula source (slip 0 to -1 in 201 points, slip angle 0-15 deg in
     151) at 0.6, 1 and 1.4 times its nominal load: the block is fitted at the nominal load
@@ -215,9 +215,11 @@ def parse_noise(text: str) -> dict:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('scenarios', nargs='*')
-    ap.add_argument('--tyre', choices=('table1', 'sport', 'touring'), default='table1',
-                    help='the simulated car\'s Magic Formula tyre (touring: a car brakes '
-                         '60/40 on it, added after the tuning as a check on it)')
+    ap.add_argument('--tyre', choices=('table1', 'sport', 'touring', 'brush'),
+                    default='table1',
+                    help='the simulated car\'s tyre: a Magic Formula (touring: a car brakes '
+                         '60/40 on it, added after the tuning as a check on it) or a brush '
+                         'model (sim.BrushTyre: no peak, full sliding at mu Fz)')
     ap.add_argument('--tir', help='instead: the car rolls on this Magic Formula 5.2 / 6.1 '
                     '.tir file\'s tyre (and --own fits it with lugre-fit --tir)')
     src = ap.add_mutually_exclusive_group()
@@ -266,6 +268,8 @@ def main(argv=None):
     elif args.tyre == 'touring':
         car = dataclasses.replace(car, tyre=sim.TOURING_TYRE,
                                   brake_front_share=sim.TOURING_BRAKE_SHARE)
+    elif args.tyre == 'brush':
+        car = dataclasses.replace(car, tyre=sim.BRUSH_TYRE)
     if args.tir:
         car = sim.tir_car(args.tir, rolling_radius_scale=(args.radius_scale,) * 4)
     if args.rear_drive:

@@ -81,11 +81,16 @@ class Curve:
         return float(np.max(np.abs(self.value / self.fz)))
 
     def has_peak(self) -> bool:
-        """True when |value| has its maximum inside the sweep, not at its far end."""
+        """True when |value| reaches its maximum inside the sweep: it falls after it, or
+        it levels off there, holding it within 0.5 % over the last fifth of the sweep at
+        least (a tyre whose locked friction is its peak, mu_s = mu_k: a brush model's
+        full sliding). False while it still rises at the sweep's far end."""
         order = np.argsort(self.x)
-        y = np.abs(self.value[order])
+        x, y = self.x[order], np.abs(self.value[order])
         i = int(np.argmax(y))
-        return i < len(y) - 1 and y[-1] < 0.995 * y[i]
+        if i < len(y) - 1 and y[-1] < 0.995 * y[i]:
+            return True
+        return bool(y[-1] > 0.0 and x[int(np.argmax(y >= 0.995 * y[i]))] <= 0.8 * x[-1])
 
 
 @dataclass
@@ -418,7 +423,8 @@ def fit(curves, base: TyreParams | None = None, fit_shape=False, peak_weight=1.0
         except (ValueError, FloatingPointError) as exc:   # pragma: no cover - scipy guard
             notes.append(f'a start failed: {exc}')
             continue
-        if best is None or res.cost < best.cost:
+        # a start that converged beats one cut off at max_nfev, whatever their costs
+        if best is None or (res.status > 0, -res.cost) > (best.status > 0, -best.cost):
             best = res
     if best is None or best.status <= 0 or not np.all(np.isfinite(best.x)):
         why = 'no start converged' if best is None else best.message

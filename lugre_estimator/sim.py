@@ -80,6 +80,32 @@ TOURING_BRAKE_SHARE = 0.6
 
 
 @dataclass(frozen=True)
+class BrushTyre:
+    """Brush model of a tyre (Pacejka, Tyre and Vehicle Dynamics, ch. 3): bristles on a
+    parabolic pressure distribution with one friction coefficient, so that the force
+    grows from its slip stiffness to full sliding at mu Fz and stays there (no peak, no
+    fall past it: a shape neither the Magic Formula tyres above nor LuGre's Stribeck
+    curve have). Combined slip on the theoretical slips: with psi = (kx sx, ky sy) / (3
+    mu), F = mu Fz (3 |psi| - 3 |psi|^2 + |psi|^3) along psi up to |psi| = 1, mu Fz
+    beyond. kx, ky are the slip stiffnesses per unit load (per unit slip, per rad of tan
+    alpha), which stay with the load; mu = mu0 (1 + d_mu dfz) with dfz = (Fz - fz0) / fz0,
+    and the road's friction scale multiplies it."""
+
+    kx: float = 22.0          # longitudinal slip stiffness / Fz, per unit slip
+    ky: float = 15.0          # cornering stiffness / Fz, per rad
+    mu: float = 1.0
+    d_mu: float = -0.08
+    fz0: float = 3700.0       # N
+    relax_x: float = 0.12     # m
+    relax_y: float = 0.4      # m
+    trail: float = 0.035      # m, pneumatic trail at small slip angles (Mz truth)
+
+
+#: a brush-model tyre whose friction and stiffness are Table 1's order of magnitude
+BRUSH_TYRE = BrushTyre()
+
+
+@dataclass(frozen=True)
 class TirTruthTyre:
     """A tyre from a Magic Formula 5.2 / 6.1 ``.tir`` file: its own pure-slip curves
     Fx0(kappa, Fz), Fy0(alpha, Fz) (:mod:`lugre_estimator.mf`, with the file's load
@@ -104,7 +130,7 @@ class TirTruthTyre:
 class CarTruth:
     """Properties of the simulated car beyond INTERFACE.md's vehicle block."""
 
-    tyre: MFTyre | TirTruthTyre = field(default_factory=MFTyre)
+    tyre: MFTyre | TirTruthTyre | BrushTyre = field(default_factory=MFTyre)
     brake_front_share: float = 0.7
     drive_front: bool = True
     drag_coef: float = 0.42         # N / (m/s)^2: 0.5 rho Cd A
@@ -263,6 +289,14 @@ def _tyre_forces(kappa, tan_alpha, fz, lam, T, fzg, xb, xd, ya):
     s = math.sqrt(sx * sx + sy * sy)
     if s < 1e-12:
         return 0.0, 0.0
+    if T[10] > 1.5:
+        # BrushTyre: T[0], T[1] the stiffnesses per unit load, T[2] the friction.
+        mu = lam * T[2] * max(1.0 + T[8] * (fz - T[9]) / T[9], 0.1)
+        px = T[0] * sx / (3.0 * mu)
+        py = T[1] * sy / (3.0 * mu)
+        p = math.sqrt(px * px + py * py)
+        f = mu * fz * (3.0 * p - 3.0 * p * p + p * p * p) if p < 1.0 else mu * fz
+        return f * px / p, -f * py / p
     if T[10] > 0.5:
         # The file's curve at the practical slip whose theoretical slip is s / lam:
         # |kappa| = s / (1 + s) braking, s / (1 - s) driving (pure slip: the file's own).
@@ -496,8 +530,12 @@ def _pack_car(car: CarTruth):
                      car.radius_load_slope])
 
 
-def _pack_tyre(t: MFTyre | TirTruthTyre):
-    """(T, its tables): T[10] = 1 for a TirTruthTyre, T[11:14] its tables' slip ranges."""
+def _pack_tyre(t: MFTyre | TirTruthTyre | BrushTyre):
+    """(T, its tables): T[10] = 1 for a TirTruthTyre, T[11:14] its tables' slip ranges;
+    T[10] = 2 for a BrushTyre."""
+    if isinstance(t, BrushTyre):
+        return np.array([t.kx, t.ky, t.mu, 0.0, 0.0, 0.0, 0.0, 0.0, t.d_mu, t.fz0, 2.0, 0.0,
+                         0.0, 0.0, t.trail]), _NO_TABLE
     if isinstance(t, TirTruthTyre):
         fz0, fzg, xb, xd, ya = _tir_tables(t.path)
         T = np.zeros(15)
@@ -507,7 +545,7 @@ def _pack_tyre(t: MFTyre | TirTruthTyre):
                      0.0, 0.0, 0.0, 0.0, t.trail]), _NO_TABLE
 
 
-def pure_slip_forces(tyre: MFTyre | TirTruthTyre, kappa, alpha, fz: float,
+def pure_slip_forces(tyre: MFTyre | TirTruthTyre | BrushTyre, kappa, alpha, fz: float,
                      lam: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The simulated tyre's own steady-state pure-slip curves: Fx over the practical slip
     ``kappa`` (alpha = 0) and Fy over the slip angle ``alpha`` (rad, kappa = 0), N at the
@@ -523,7 +561,8 @@ def pure_slip_forces(tyre: MFTyre | TirTruthTyre, kappa, alpha, fz: float,
     return fx, fy
 
 
-def peak_mu(tyre: MFTyre | TirTruthTyre, lam: float, fz: float | None = None) -> float:
+def peak_mu(tyre: MFTyre | TirTruthTyre | BrushTyre, lam: float,
+            fz: float | None = None) -> float:
     """The road's peak friction coefficient for this tyre: max |Fx| / Fz over slip."""
     fz = tyre.fz0 if fz is None else fz
     fx, _ = pure_slip_forces(tyre, -np.linspace(0.0, 1.0, 4001), (), fz, lam)

@@ -308,10 +308,30 @@ def test_bad_files_and_options_are_named(tmp_path, capsys):
            '--road-scaling 2: must be within [0, 1]')
 
 
-def test_a_curve_without_a_peak_is_refused(tmp_path, capsys):
-    # C = 1: D sin(atan(B x)) rises monotonically, no peak to identify mu_s from
-    _fails(tmp_path, capsys, ['--mf', '0.178,1.0,2193,0', '--fz', '2000', '--speed', '16.7'],
-           'has no peak')
+def test_a_curve_still_rising_at_the_end_of_its_sweep_is_refused(tmp_path, capsys):
+    # Table 1's braking curve measured to 4 % slip only: it peaks near 12 %, and nothing in
+    # the points tells mu_s from mu_k
+    data = tmp_path / 'short.csv'
+    with open(data, 'w') as f:
+        f.write('slip,fz,speed,fx\n')
+        for s in np.linspace(0.0, 0.04, 30):
+            f.write(f'{-s},2000,16.7,{-magic_formula(100 * s, 0.178, 1.55, 2193.0, 0.432)}\n')
+    _fails(tmp_path, capsys, ['--csv', str(data)], 'has no peak')
+
+
+def test_a_curve_that_levels_off_is_fitted_with_mu_s_at_mu_k(tmp_path):
+    # C = 1: D sin(atan(B x)) never falls; from 47 % slip on it is within 0.5 % of D: its
+    # locked-wheel friction is its peak. lugre-fit had refused it as a curve without a
+    # peak; it has one, at the level it keeps.
+    code, out = run_fit(tmp_path, '--mf', '0.178,1.0,2193,0', '--fz', '2000', '--speed',
+                        '16.7')
+    assert code == 0
+    tp = load_tyre(str(out))
+    s = np.linspace(0.0, 1.0, 201)
+    fx = -tyre.steady_state_slip(-s, 0.0, 16.7, 2000.0, tp).fx
+    target = magic_formula(100 * s, 0.178, 1.0, 2193.0, 0.0)
+    assert rms_over_peak(fx, target) < 0.01
+    assert abs(fx.max() / target.max() - 1.0) < 0.01
 
 
 def test_a_fit_that_cannot_follow_the_data_is_refused(tmp_path, capsys):
