@@ -5,7 +5,8 @@
                                      [--rates wheel=50,...] [--noise acc=0.2,...] [--jobs N]
 
 The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
-Formula tyres, and the two .tir files of test/data), each with the estimator on Table 2
+Formula tyres, and the two .tir files of test/data; --cars brush for a brush-model
+tyre's, or any subset), each with the estimator on Table 2
 and on the car's own tyre (lugre-fit), for each noise seed of the simulator: 90 runs a
 seed. Prints, per criterion, how many runs miss it on each seed, then every run that
 misses one on some seed, with the range of its figures over the seeds. The criteria, as
