@@ -3,10 +3,11 @@
 Deliberately *not* the estimator's model (no inverse crime): the tyres are Magic Formula
 tyres (Bakker, Nyborg and Pacejka 1987 form, or a .tir file's curves) or a brush model,
 with combined slip through the theoretical slip vector, load sensitivity and a
-relaxation-length lag; the estimator runs the lumped LuGre model. The car is a two-track model with wheel spin dynamics, roll and pitch load
-transfer with their own dynamics (second-order, so that the loads follow the body's
-roll rather than the instantaneous acceleration), aerodynamic drag, a brake system with
-a 70/30 balance and a simple ABS, and a speed controller driving one axle.
+relaxation-length lag; the estimator runs the lumped LuGre model. The car is a two-track
+model with wheel spin dynamics, roll and pitch load transfer with their own dynamics
+(second-order, so that the loads follow the body's roll rather than the instantaneous
+acceleration), aerodynamic drag, a brake system with a 70/30 balance and a simple ABS,
+and a speed controller driving one axle.
 
 Sensors: wheel speeds at 100 Hz, steering at 50 Hz, IMU at 200 Hz, each with noise, a
 small timing jitter and, for the IMU, constant biases. Truth (forces in the wheel frames,
