@@ -47,12 +47,13 @@ def _lugre_fit(args, what: str) -> TyreParams:
 def fitted_tyre(mf: 'sim.MFTyre | sim.BrushTyre', relaxation: bool = False) -> TyreParams:
     """lugre-fit (default options) on a simulated tyre's own pure-slip curves
     (sim.pure_slip_forces) at 60 km/h, given as measured points (--csv) on lugre-fit's own
-    grids for a Magic Formula source (slip 0 to -1 in 201 points, slip angle 0-15 deg in
-    151) at 0.6, 1 and 1.4 times its nominal load: the block is fitted at the nominal load
+    grids for a Magic Formula source (fit.braking_slips, slip angle 0-15 deg in 151
+    points) at 0.6, 1 and 1.4 times its nominal load: the block is fitted at the nominal load
     (--fz) and carries the tyre's load laws, measured across the three, as --tir takes a
     file's. With ``relaxation`` also its lateral relaxation length
     (--relaxation-length-y), as a tyre's data sheet gives it."""
-    slip = -np.linspace(0.0, 1.0, 201)
+    from .fit import braking_slips
+    slip = braking_slips()
     alpha = np.radians(np.linspace(0.0, 15.0, 151))
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, 'curves.csv')
