@@ -33,9 +33,11 @@ def test_the_own_tyre_is_fitted_to_the_car_s_own_curve(name):
     |kappa| / (1 - |kappa|) (written out here at the nominal load, where d_mu drops out),
     which is not the Table 1 form at kappa: past the peak the car's tyre grips less, by
     4-6 % of the peak at 30 % slip and 8-11 % locked. The own tyre (evaluate.fitted_tyre)
-    is lugre-fit on the car's curve: its steady-state LuGre curve is within 1 % of the
+    is lugre-fit on the car's curve: its steady-state LuGre curve is within 1.5 % of the
     peak of it from 10 % slip to locked (until session 27 it was fitted to the Table 1
-    form, and so gripped that much more past the peak than the car)."""
+    form, and so gripped that much more past the peak than the car). 1.5 %, not the 1.2
+    % of an even sweep: since session 31 lugre-fit's sweep weighs the slips below 40 %
+    more (fit.braking_slips), and the sport tyre's locked end is 1.3 % off."""
     mf = {'table1': sim.MFTyre(), 'sport': sim.SPORT_TYRE, 'touring': sim.TOURING_TYRE}[name]
 
     def magic(b, c, d, e, x):
@@ -51,7 +53,7 @@ def test_the_own_tyre_is_fitted_to_the_car_s_own_curve(name):
     far = k >= 0.3
     assert np.all(table1[far] - car[far] > 0.035 * peak) and table1[-1] - car[-1] > 0.08 * peak
     lugre = -tyre.steady_state_slip(-k, 0.0 * k, 16.67, mf.fz0, fitted_tyre(mf)).fx / mf.fz0
-    assert np.max(np.abs(lugre - car)) < 0.012 * peak
+    assert np.max(np.abs(lugre - car)) < 0.015 * peak
 
 
 @functools.lru_cache(maxsize=None)
