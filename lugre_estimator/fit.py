@@ -113,14 +113,15 @@ class FitResult:
 def braking_slips(points: int = 201) -> np.ndarray:
     """A Magic Formula source's braking sweep, from 0 to a locked wheel (-1): five eighths
     of the points up to 40 % slip, the rest beyond. Anti-lock brakes hold a wheel at 5-20
-    % slip on a dry road, where the estimator learns theta, and the road scaling of a wet
-    or snowy road (stribeck_road_scaling) reads its slips on the dry curve up to about
-    twice as far. Spread evenly, the points gave the sliding tail four fifths of the
-    fit's weight: a brush-model tyre's fitted curve ran 3.3 % under it at an anti-lock
-    braking's 8-10 % slip, and its own-tyre dry braking erred high (+0.050 to +0.067 over
-    seeds 0-4; +0.032 to +0.045 with this sweep). The Magic Formula cars' own-tyre runs
-    move by less than 0.3 % of Fz; the PAC2002 file's fit at a road scale of 0.3 is 4.9
-    % of its peak off the file's (RMS, 0-100 % slip), 4.6 % with the even sweep."""
+    % slip on a dry road, where the estimator learns theta, and the road scaling
+    (stribeck_road_scaling) reads a lower road's slips on the dry curve at the slip over
+    the road's friction scale (a snow braking's 3-10 % at 10-33 %). Spread evenly, the
+    points gave the sliding tail four fifths of the fit's weight: a brush-model tyre's
+    fitted curve ran 3.3 % under it at an anti-lock braking's 8-10 % slip, and its
+    own-tyre dry braking erred high (+0.050 to +0.067 over seeds 0-4; +0.032 to +0.045
+    with this sweep). The Magic Formula cars' own-tyre runs move by less than 0.3 % of
+    Fz; the PAC2002 file's fit at a road scale of 0.3 is 4.9 % of its peak off the
+    file's (RMS, 0-100 % slip), 4.6 % with the even sweep."""
     near = (5 * points + 4) // 8
     return -np.concatenate([np.linspace(0.0, 0.4, near),
                             np.linspace(0.4, 1.0, points - near + 1)[1:]])
