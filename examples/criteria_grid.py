@@ -1,7 +1,7 @@
 """Issue 3's criteria over five cars, both tyres and several noise seeds.
 
     python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--cars table1,...] [--vehicle FILE]
-                                     [--damper-body]
+                                     [--damper-body] [--imu-bias AX,AY,GZ]
                                      [--rates wheel=50,...] [--noise acc=0.2,...] [--jobs N]
 
 The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
@@ -53,16 +53,25 @@ def car_of(name, damper):
 
 
 def one(job):
-    name, own, scenario, seed, vehicle, damper, rates, noise = job
+    name, own, scenario, seed, vehicle, damper, rates, noise, bias = job
     car = car_of(name, damper)
     tp = (fitted_tir(TIRS[name]) if name in TIRS else fitted_tyre(car.tyre)) if own else None
+    extra = {} if bias is None else {'imu_bias': bias}
     run = sim.simulate(sim.scenarios()[scenario], vehicle, car, seed=seed, rates=rates,
-                       noise=noise)
+                       noise=noise, **extra)
     _, ests, wall = run_estimator(run, tyre=tp)
     s = score(run, ests, wall)
     figures = dict(fx=float(np.max(s['fx_err'])), cover=float(s['mu_cover']),
                    err=float(s['mu_err_hard']), sig=float(s['sig_hard']))
     return (name, own, scenario, seed), figures
+
+
+def _bias(text):
+    """--imu-bias: three comma-separated numbers."""
+    values = tuple(float(v) for v in text.split(','))
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError('three numbers: a_x, a_y, yaw rate')
+    return values
 
 
 def main(argv=None):
@@ -76,6 +85,10 @@ def main(argv=None):
     ap.add_argument('--noise', type=parse_noise, default=None,
                     help='the simulated sensors\' noise, one sigma (evaluate --noise), '
                          'e.g. acc=0.2')
+    ap.add_argument('--imu-bias', type=_bias, default=None,
+                    help='the simulated IMU\'s constant biases a_x, a_y (m/s^2) and yaw '
+                         'rate (rad/s), e.g. --imu-bias=-0.3,0.2,-0.003 (default '
+                         'sim.simulate\'s 0.12,-0.08,0.0015)')
     ap.add_argument('--cars', default=','.join(CARS),
                     help=f'comma-separated cars, of {", ".join(CARS + ("brush",))} (brush: '
                          'a brush-model tyre, sim.BrushTyre, not in the default set)')
@@ -84,7 +97,8 @@ def main(argv=None):
     seeds = [int(s) for s in args.seeds.split(',')]
     cars = tuple(args.cars.split(','))
     vehicle = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
-    jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates, args.noise)
+    jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates, args.noise,
+             args.imu_bias)
             for seed in seeds
             for c in cars for own in (False, True) for sc in sim.scenarios()]
     with ProcessPoolExecutor(args.jobs) as ex:
