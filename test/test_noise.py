@@ -134,9 +134,40 @@ def test_the_grid_and_evaluate_simulate_the_noise_asked(monkeypatch):
     monkeypatch.setattr(criteria_grid, 'run_estimator', spy)
     monkeypatch.setattr(evaluate, 'run_estimator', spy)
     criteria_grid.one(('table1', False, 'cruise', 0, None, False, None,
-                       evaluate.parse_noise('acc=0.2')))
+                       evaluate.parse_noise('acc=0.2'), None))
     evaluate.main(['cruise', '--noise', 'acc=0.2'])
     assert len(seen) == 2                   # one run through each command line
     for est in seen:
         assert est._nf['accel'].sigma() == pytest.approx(0.2, rel=0.15)
         assert est._nf['wheel'].sigma() == pytest.approx(0.04, rel=0.15)
+
+
+def test_the_grid_simulates_the_imu_bias_asked(monkeypatch):
+    """criteria_grid --imu-bias reaches the simulator: the IMU messages' mean over the
+    launch's first 0.9 s, coasting at 2 m/s before its drive torque (drag 0.001 m/s^2),
+    is the bias asked (the noise averaged over 180 samples), and without the option the
+    simulator's own."""
+    import os
+    monkeypatch.syspath_prepend(os.path.join(os.path.dirname(os.path.dirname(__file__)),
+                                             'examples'))
+    import criteria_grid
+    from lugre_estimator import sim
+    runs = []
+    real = sim.simulate
+
+    def spy(*a, **kw):
+        runs.append(real(*a, **kw))
+        return runs[-1]
+
+    monkeypatch.setattr(criteria_grid.sim, 'simulate', spy)
+    monkeypatch.setattr(criteria_grid, 'run_estimator', lambda run, **kw: (None, [], 0.0))
+    monkeypatch.setattr(criteria_grid, 'score', lambda run, ests, wall: dict(
+        fx_err=np.zeros(4), mu_cover=1.0, mu_err_hard=0.0, sig_hard=0.0))
+    scenario = 'traction_low_speed'            # no drive torque for its first second
+    for bias in ((-0.3, 0.2, -0.003), None):
+        criteria_grid.one(('table1', False, scenario, 0, None, False, None, None, bias))
+    for run, want in zip(runs, ((-0.3, 0.2, -0.003), (0.12, -0.08, 0.0015))):
+        m = np.array([msg[1:] for msg in run.imu_msgs if (msg[0] - run.t0_ns) < 0.9e9])
+        assert m[:, 0].mean() == pytest.approx(want[0], abs=0.02)
+        assert m[:, 1].mean() == pytest.approx(want[1], abs=0.02)
+        assert m[:, 5].mean() == pytest.approx(want[2], abs=5e-4)
