@@ -214,12 +214,11 @@ lugre_estimator:
       # the worst wheel, 10.1 % without). 0: the grade stays what it started at, and neither
       # moves it.
       grade_walk_std: 0.01
-      # 1: with a fitted tyre (tyre.stribeck_reference_speed > 0), in calm straight driving
-      # the longitudinal accelerometer bias is also measured against the wheels' mean spin
-      # acceleration times the radius, the body's acceleration whatever the tyres do; vx
-      # then stays right through a braking (a .tir car's wet ABS braking: vx RMS 0.065 ->
-      # 0.016 m/s). Not with Table 2: its curve's rise at low speed needs the vx drift this
-      # removes. 0: off.
+      # 1: in calm straight driving the longitudinal accelerometer bias is also measured
+      # against the wheels' mean spin acceleration times the radius, the body's acceleration
+      # whatever the tyres do; vx then stays right through a braking (a .tir car's wet ABS
+      # braking: vx RMS 0.065 -> 0.016 m/s), and with Table 2 the brakings no longer depend
+      # on the sign of the IMU's bias. 0: off.
       accel_bias_from_wheels: 1.0
       # One-sigma initial yaw-rate (gyro) bias, rad/s.
       gyro_bias_init_std: 0.005

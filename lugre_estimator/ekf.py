@@ -279,6 +279,11 @@ def _clamp_state(x, theta_min, theta_max, bias_max):
 #: spin-acceleration variance counted as its noise (the filters lag a changing one)
 WHEEL_BIAS_CALM = (3.0, 0.1, 0.05, 0.02, 0.05)
 WHEEL_BIAS_NOISE = 20.0
+#: wheel speeds older than this, s, are not measured against (as the steering's 0.1 s): a
+#: held spin acceleration is no new measurement, and through an outage its repeated error
+#: walked the grade state (a 0.6 s wheel-speed outage before a wet braking: grade 0 ->
+#: 0.047 m/s^2, vx 0.1 m/s low by the car's 12 m/s, the worst wheel 2.1 -> 3.8 % of Fz)
+WHEEL_BIAS_STALE = 0.1
 #: ... and only while the four wheels turn within this share of each other: a launch
 #: without traction control on snow spins the driven wheels up steadily (their slip
 #: grew to 50 in 3 s), calm to their pre-filters, and the bias had taken their spin
@@ -1702,9 +1707,9 @@ class LugreEstimator:
         self._zy_gain = math.sqrt(min(float(self.TP[K.RHY]), 1.0))
         # The road's pitch change the gyros saw since the last prediction, rad (rising).
         self._grade_pitch = 0.0
-        #: the wheels' bias measurement needs the model's curve right at low speed too
-        self._bias_from_wheels = (self.tu.accel_bias_from_wheels > 0.5
-                                  and self.tp.stribeck_reference_speed > 0.0)
+        #: the wheels' bias measurement, with every tyre (Table 2 too since session 32:
+        #: without it Table 2's brakings depended on the sign of the IMU's bias)
+        self._bias_from_wheels = self.tu.accel_bias_from_wheels > 0.5
         self._shape_limit = (self.tu.shape_uncertainty_generic if self.generic_tyre
                              else self.tu.shape_uncertainty_limit)
         self.kf = ExtendedKalmanFilter(dim_x=N_STATE, dim_z=3)
@@ -2309,7 +2314,7 @@ class LugreEstimator:
             self._lt, self._imu_buf[1] = lt_new, self._lt
             self._update(y, H, S, self._R_imu, *self._gain_weights(), Kg)
             if self._bias_from_wheels:
-                self._wheel_bias_update(ax)
+                self._wheel_bias_update(t_ns, ax)
             self.counters.imu_updates += 1
             self._torque_update()
         self._theta_lower_bound()
@@ -2910,10 +2915,10 @@ class LugreEstimator:
         sport car's friction drop, and cost coverage 0.90 -> 0.72)."""
         return min(float(self.kf.x[KX]), 1.0) if self.generic_tyre else 1.0
 
-    def _wheel_bias_update(self, ax: float) -> None:
+    def _wheel_bias_update(self, t_ns: int, ax: float) -> None:
         """The longitudinal accelerometer bias from the wheels (accel_bias_from_wheels,
-        :func:`_wheel_bias`)."""
-        if self._have_wheels:
+        :func:`_wheel_bias`), while their speeds are fresh (WHEEL_BIAS_STALE)."""
+        if self._have_wheels and (t_ns - self._w_t) * 1e-9 <= WHEEL_BIAS_STALE:
             _wheel_bias(self.kf.x, self.kf.P, ax, self._w, self._wP, self._w_eps, self._acc_f,
                         self._u[4], self.vp.wheel_radius, self.noise_std['accel'] ** 2,
                         self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max,

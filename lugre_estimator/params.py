@@ -444,15 +444,14 @@ class FilterTuning:
                                'start: a wet braking after a 6 % descent 2.1 % of Fz on the '
                                'worst wheel, 10.1 % without). 0: the grade stays what it '
                                'started at, and neither moves it.', 0.0)
-    accel_bias_from_wheels: float = _f(1.0, '1: with a fitted tyre (tyre.'
-                                       'stribeck_reference_speed > 0), in calm straight '
-                                       'driving the longitudinal accelerometer bias is also '
+    accel_bias_from_wheels: float = _f(1.0, '1: in calm straight driving the '
+                                       'longitudinal accelerometer bias is also '
                                        'measured against the wheels\' mean spin acceleration '
                                        'times the radius, the body\'s acceleration whatever '
                                        'the tyres do; vx then stays right through a braking '
                                        '(a .tir car\'s wet ABS braking: vx RMS 0.065 -> '
-                                       '0.016 m/s). Not with Table 2: its curve\'s rise at '
-                                       'low speed needs the vx drift this removes. 0: off.',
+                                       '0.016 m/s), and with Table 2 the brakings no longer '
+                                       'depend on the sign of the IMU\'s bias. 0: off.',
                                        0.0, 1.0)
     gyro_bias_init_std: float = _f(0.005, 'One-sigma initial yaw-rate (gyro) bias, rad/s.', 0.0,
                                    lo_open=True)

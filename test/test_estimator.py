@@ -298,15 +298,18 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
     """Braking at 0.5 g in a 0.5 g turn: while the car brakes and turns, vx follows the
     accelerometer (as an anti-lock reference speed does) and not the force innovations,
     which carry the lateral model's errors through the combined slip. vx within 0.02
-    m/s RMS (0.014) and every wheel within issue 3's 3 % of its load (2.8 %): the outer
+    m/s RMS (0.016) and every wheel within issue 3's 3 % of its load (1.9 %): the outer
     wheels are no longer given too much of an equal brake pressure's force. Taking the
-    innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.034 m/s, 3.6 %."""
+    innovations (vx_trust_turn_accel 0), vx runs high after the onset: 0.036 m/s, 3.7 %
+    on the filter of then (0.024 m/s, 3.1 % with the wheels' bias measurement, which
+    Table 2 did not have before session 32)."""
     run = sim.simulate(sim.scenarios()['brake_in_turn'])
     # The control on the filter before session 17: with the held wheel speeds' sigma
     # (the default) it gives 0.030 m/s and 3.5 %. Its forces on the model's own split
     # (before session 23): the one torque an axle's pair shares takes the outer wheels'
     # excess out of the published forces (2.8 % with the innovations' vx).
-    before = {} if turn > 0 else dict(held_speed_sigma=0.0, equal_axle_torque=0.0)
+    before = {} if turn > 0 else dict(held_speed_sigma=0.0, equal_axle_torque=0.0,
+                                      accel_bias_from_wheels=0.0)
     est, ests, _ = run_estimator(run, tuning=FilterTuning(vx_trust_turn_accel=turn,
                                                           **before))
     s = score(run, ests)
@@ -475,13 +478,16 @@ def test_the_wheels_at_their_limit_take_the_force_innovation():
     tyre states, the gain's part is 0-0.6 % (4.6-7.7 % against 5.2-7.7 %). And both
     without session 26's past-peak hold (theta_past_peak_hold), which keeps theta from
     learning the fronts' deepest slips and so takes part of the same error: with it the
-    rears' margin is 0.5 % (6.8 against 7.2 %)."""
+    rears' margin is 0.5 % (6.8 against 7.2 %). And without session 32's wheels' bias
+    measurement on Table 2, which takes out the vx drift behind most of the control's
+    excess: with it the gain's part is 0.2-0.5 % (4.6-6.4 % against 5.1-6.7 %)."""
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
     rms = []
     for gain in (FilterTuning().force_model_limit_gain, 0.0):
         ests = run_estimator(run, tuning=FilterTuning(force_model_limit_gain=gain,
                                                       held_speed_sigma=0.0,
-                                                      theta_past_peak_hold=0.0))[1]
+                                                      theta_past_peak_hold=0.0,
+                                                      accel_bias_from_wheels=0.0))[1]
         tr = run.truth_at(np.array([e.stamp_ns for e in ests]) - run.t0_ns)
         err = (np.array([e.fx for e in ests]) - tr[:, C['fx']]) / tr[:, C['fz']].mean(0)
         slip = np.min(tr[:, C['kappa']], 1)
@@ -1027,12 +1033,14 @@ def test_an_anti_lock_dive_does_not_drag_vx(d_mu, monkeypatch):
     assert est.counters.divergence_resets == 0
     # Once locked the wheels' spins no longer part from the body; the least-slip pull
     # stays off for the slip they dived to (ekf.DIVE_HOLD). Without that (the control)
-    # it took vx 0.22-0.24 m/s low within 0.15 s.
+    # it takes vx 0.17-0.19 m/s low within 0.15 s, from 0.03 m/s high before the drop
+    # (0.25-0.27 low from 0.06 high before session 32, whose wheels' bias measurement
+    # took that drift out).
     assert (vx - tr[k][:, C['vx']]).min() >= -0.1
     monkeypatch.setattr(ekf, 'DIVE_HOLD', 0.0)
     _, ests_ctl, _ = run_estimator(run)
     vx_ctl = np.array([e.vx for e in ests_ctl])[k]
-    assert (vx_ctl - tr[k][:, C['vx']]).min() < -0.2
+    assert (vx_ctl - tr[k][:, C['vx']]).min() < -0.15
 
 
 def test_accelerometer_bias_is_learned_while_cruising():

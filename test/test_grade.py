@@ -111,11 +111,15 @@ def test_with_a_grade_prior_a_constant_grade_stays_out_of_the_forces(g):
     10.2 % of its load). Downhill the car coasts, its slips tell nothing, and bias and
     grade share their sum by their priors: the force sums then err by 0.31 of the grade's
     0.59 m/s^2 plus 0.69 of the bias (0.26 m/s^2 against 0.59 for the level prior), so
-    at most 0.6 of the level prior's there (measured 3.0 against 5.6 %)."""
+    at most 0.6 of the level prior's there (measured 3.0 against 5.6 %). Their sum is
+    within 0.05 m/s^2 of bias plus grade: the wheels' bias measurement takes the driven
+    wheels' spin acceleration for the body's, and their slip changes with the torque
+    (v ds/dt: 0.002 over 1 s at 20 m/s is 0.04 m/s^2), so uphill it wanders 0.68-0.77
+    about the 0.71."""
     run = sim.simulate(_cruise_on(g), seed=0)
     est, ests, _ = run_estimator(run, tuning=FilterTuning(grade_init_std=0.3))
     total = est.kf.x[ekf.GR] + est.kf.x[ekf.BAX]
-    assert total == pytest.approx(0.12 + G * math.sin(g), abs=0.03)
+    assert total == pytest.approx(0.12 + G * math.sin(g), abs=0.05)
     assert est.kf.x[ekf.GR] == pytest.approx(G * math.sin(g), abs=0.35)
     level = run_estimator(run)[1]
     share = 0.5 if g > 0 else 0.6
@@ -188,12 +192,15 @@ def test_a_grade_reached_after_the_start_is_followed_by_the_pitch_gyro(g, tilt):
     by the braking the grade state is g sin(grade) within 0.05 m/s^2, the bias still
     the simulator's 0.12, and every wheel's Fx within 3 % of its load; with the IMU on
     the pitching body (imu_tilt) too, whose gyro also carries the body's pitch. Without
-    the pitch gyro (its rate removed from the messages) the walk alone leaves the grade
-    more than 0.1 m/s^2 short."""
+    the pitch gyro (its rate removed from the messages) the wheels' bias measurement,
+    which sees bias plus grade, follows it too (within 0.03 m/s^2 on Table 2's tyre,
+    which had that measurement only from session 32); without both, the walk alone
+    leaves the grade more than 0.1 m/s^2 short (0.26-0.31)."""
     car = dataclasses.replace(sim.CarTruth(), imu_tilt=tilt)
     run = sim.simulate(sim.after_hill(sim.scenarios()['brake_wet'], g), car=car, seed=0)
     est = ekf.LugreEstimator(run.vehicle)
     blind = ekf.LugreEstimator(run.vehicle)
+    walk = ekf.LugreEstimator(run.vehicle, tuning=FilterTuning(accel_bias_from_wheels=0.0))
     events = sorted([(t, 0, m) for t, *m in run.wheel_msgs]
                     + [(t, 1, m) for t, *m in run.steer_msgs]
                     + [(t, 2, m) for t, *m in run.imu_msgs], key=lambda e: (e[0], e[1]))
@@ -201,7 +208,7 @@ def test_a_grade_reached_after_the_start_is_followed_by_the_pitch_gyro(g, tilt):
     ests, at_brake = [], {}
     onset = run.t0_ns + int(5.4e9)
     for t, kind, m in events:
-        for e in (est, blind):
+        for e in (est, blind, walk):
             if kind == 0:
                 e.wheel_speeds(t, by_wheel(*m))
             elif kind == 1:
@@ -213,8 +220,9 @@ def test_a_grade_reached_after_the_start_is_followed_by_the_pitch_gyro(g, tilt):
                     ests.append(out)
         if t >= onset and not at_brake:
             at_brake = {'g': est.kf.x[ekf.GR], 'b': est.kf.x[ekf.BAX],
-                        'blind': blind.kf.x[ekf.GR]}
+                        'blind': blind.kf.x[ekf.GR], 'walk': walk.kf.x[ekf.GR]}
     assert at_brake['g'] == pytest.approx(G * math.sin(g), abs=0.05)
     assert at_brake['b'] == pytest.approx(0.12, abs=0.03)
-    assert abs(at_brake['blind'] - G * math.sin(g)) > 0.1
+    assert at_brake['blind'] == pytest.approx(G * math.sin(g), abs=0.05)
+    assert abs(at_brake['walk'] - G * math.sin(g)) > 0.1
     assert np.max(score(run, ests)['fx_err']) <= 0.03

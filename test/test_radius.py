@@ -194,10 +194,12 @@ def test_the_calibrated_radii_are_on_diagnostics():
 def test_a_radius_that_shrinks_with_load_is_followed(name):
     """A Magic Formula 6.1 tyre's effective radius shrinks with its load
     (test/data/mf61_205_55R16.tir at 3.6 kN: -5.7e-7 m/N, which lugre-fit --tir writes).
-    In the turns the outer wheels then seem to spin slower: per-wheel Fx 5-8 % of Fz
-    with a fixed radius, within 2 % with tyre.radius_load_slope set. (The contrast is on
-    the model's own split, equal_axle_torque 0: the published pair sharing one torque,
-    session 23, leaves a fixed radius 1.2-1.6 % of Fz.)"""
+    In the turns the outer wheels then seem to spin slower: within 2 % of Fz with
+    tyre.radius_load_slope set (1.0-1.4 %). The contrast is on the model's own split,
+    equal_axle_torque 0: its worst wheel 2.7-3.0 % with a fixed radius against 1.1-1.5 %
+    with the slope (it was 5-8 % against 2 % before the filter learned the radius and
+    the bias from the wheels; the published pair sharing one torque, session 23, leaves
+    a fixed radius 1.2-1.6 % of Fz)."""
     from lugre_estimator.params import TyreParams
     slope = -5.683e-07
     car = dataclasses.replace(sim.CarTruth(), radius_load_slope=slope)
@@ -208,7 +210,7 @@ def test_a_radius_that_shrinks_with_load_is_followed(name):
     told = score(run, run_estimator(run, tyre=tp)[1])
     told0 = score(run, run_estimator(run, tyre=tp, tuning=model)[1])
     assert np.all(told['fx_err'] < 0.02), told['fx_err']
-    assert np.max(fixed['fx_err']) > 2.0 * np.max(told0['fx_err'])
+    assert np.max(fixed['fx_err']) > 1.7 * np.max(told0['fx_err'])
 
 
 @pytest.mark.parametrize('slope', [-5.683e-07, 0.0], ids=['mf61', 'none'])

@@ -113,11 +113,18 @@ def test_equal_radii_with_a_ground_speed_stay_equal(name):
 def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
     """In ABS braking the wheels hardly tell vx (it integrates the accelerometer, held to
     the wheels by the braking bound): the ground speed (0.05 m/s of noise at 10 Hz) brings
-    vx within 0.035 m/s RMS (0.025), below its error without it (0.033; 0.05-0.08 m/s
-    while the accelerometer's integration lagged it by one and a half samples)."""
-    _, s = _run('brake_dry', 1.0)
-    _, s0 = _run('brake_dry', 1.0, velocity=False)
-    assert s['vx_err'] < 0.035 and s['vx_err'] < 0.85 * s0['vx_err']
+    vx within 0.035 m/s RMS (0.024), below its error with neither it nor the wheels' bias
+    measurement (0.035; 0.05-0.08 m/s while the accelerometer's integration lagged it by
+    one and a half samples). That measurement alone, which Table 2 has had since session
+    32, does as much here (0.024): the bias it learns before the braking is what the
+    ground speed corrected during it."""
+    run = sim.simulate(sim.scenarios()['brake_dry'])
+    s = score(run, run_estimator(run)[1])
+    blind = sim.simulate(sim.scenarios()['brake_dry'], velocity=False)
+    wheels = score(blind, run_estimator(blind)[1])
+    s0 = score(blind, run_estimator(blind, tuning=FilterTuning(accel_bias_from_wheels=0.0))[1])
+    assert s['vx_err'] < 0.035 and s['vx_err'] < 0.85 * s0['vx_err'], (s['vx_err'], s0)
+    assert wheels['vx_err'] < 0.85 * s0['vx_err'], (wheels['vx_err'], s0['vx_err'])
 
 
 def _started(tuning=None):
