@@ -282,7 +282,7 @@ WHEEL_BIAS_NOISE = 20.0
 #: wheel speeds older than this, s, are not measured against (as the steering's 0.1 s): a
 #: held spin acceleration is no new measurement, and through an outage its repeated error
 #: walked the grade state (a 0.6 s wheel-speed outage before a wet braking: grade 0 ->
-#: 0.047 m/s^2, vx 0.1 m/s low by the car's 12 m/s, the worst wheel 2.1 -> 3.8 % of Fz)
+#: 0.047 m/s^2, vx 0.1 m/s low by 4 s, the worst wheel 2.1 -> 3.8 % of Fz)
 WHEEL_BIAS_STALE = 0.1
 #: ... and only while the four wheels turn within this share of each other: a launch
 #: without traction control on snow spins the driven wheels up steadily (their slip
