@@ -107,14 +107,19 @@ def test_callbacks_give_the_replays_answers(ros, tmp_path, window):
 
 def test_live_over_dds_equals_replay(tmp_path):
     """The node as its own process on an isolated domain, fed over DDS with /clock and
-    the bag's timing by the rclpy player, recorded, and compared with lugre-replay."""
+    the bag's timing by the rclpy player, recorded, and compared with lugre-replay. At
+    half the bag's rate: on a slow, loaded host (session 32's, with one other busy
+    process on its two cores) the node fell behind at the bag's rate and the live
+    outputs missed wrenches the replay has (299 of 1199 in one CI run); at half the
+    rate it passed there. Both clocks are the bag's, so the outputs are the same."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     rec = str(tmp_path / 'live.mcap')
     with node_process(env, '-p', 'use_sim_time:=true', '-p', 'input_reliability:=reliable',
                       '-p', 'reorder_window:=0.5', cwd=ROOT):  # > any executor backlog
         player = subprocess.run([sys.executable, '-m', 'lugre_estimator.player', BAG,
-                                 '--record', rec, '--record-for', '3.0'], env=env, cwd=ROOT,
+                                 '--rate', '0.5', '--record', rec, '--record-for', '3.0'],
+                                env=env, cwd=ROOT,
                                 capture_output=True, text=True, timeout=120)
     assert player.returncode == 0, player.stdout + player.stderr
     ref_path = str(tmp_path / 'ref.mcap')
