@@ -65,11 +65,11 @@ def test_a_sample_far_beyond_its_noise_is_skipped():
 
 
 @functools.lru_cache(maxsize=None)
-def _run(name, scale, velocity=True, calibrate=True):
+def _run(name, scale, velocity=True, calibrate=True, **tuning):
     car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=(scale,) * 4)
     run = sim.simulate(sim.scenarios()[name], car=car, velocity=velocity)
     est, ests, _ = run_estimator(run, tuning=FilterTuning(
-        calibrate_wheel_radii=1.0 if calibrate else 0.0))
+        calibrate_wheel_radii=1.0 if calibrate else 0.0, **tuning))
     return est, score(run, ests)
 
 
@@ -118,11 +118,9 @@ def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
     one and a half samples). That measurement alone, which Table 2 has had since session
     32, does as much here (0.024): the bias it learns before the braking is what the
     ground speed corrected during it."""
-    run = sim.simulate(sim.scenarios()['brake_dry'])
-    s = score(run, run_estimator(run)[1])
-    blind = sim.simulate(sim.scenarios()['brake_dry'], velocity=False)
-    wheels = score(blind, run_estimator(blind)[1])
-    s0 = score(blind, run_estimator(blind, tuning=FilterTuning(accel_bias_from_wheels=0.0))[1])
+    _, s = _run('brake_dry', 1.0)
+    _, wheels = _run('brake_dry', 1.0, velocity=False)
+    _, s0 = _run('brake_dry', 1.0, velocity=False, accel_bias_from_wheels=0.0)
     assert s['vx_err'] < 0.035 and s['vx_err'] < 0.85 * s0['vx_err'], (s['vx_err'], s0)
     assert wheels['vx_err'] < 0.85 * s0['vx_err'], (wheels['vx_err'], s0['vx_err'])
 
