@@ -2945,11 +2945,13 @@ class LugreEstimator:
         (their slips are the small force's, known to a few hundredths of a percent):
         there the ground speed calibrates the four wheels' common rolling radius
         (lugre_estimator.radius), the one thing only it tells. Otherwise (braking,
-        cornering, wheel spin, below AXLE_CAL_SPEED) it updates vx, its noise widened by
-        the common radius's uncertainty, and vy only with velocity_use_lateral (with the
-        slip angles pinned, a tyre shape unlike the model's drags theta in the turns).
-        An update whose normalised innovation exceeds gate_nis is rejected and counted
-        (velocity_rejected_gate)."""
+        cornering, wheel spin, below AXLE_CAL_SPEED) it updates vx and the common radius
+        together, each by its share of the uncertainty (the radius's is its one-sigma
+        times the speed), and vy only with velocity_use_lateral (with the slip angles
+        pinned, a tyre shape unlike the model's drags theta in the turns). theta and the
+        stiffness scales take what the IMU's update would give them (_gain_weights):
+        nothing in the tyres' linear range. An update whose normalised innovation exceeds
+        gate_nis is rejected and counted (velocity_rejected_gate)."""
         if not self._initialised:
             return
         self._predict_to(t_ns)
@@ -2969,8 +2971,26 @@ class LugreEstimator:
         if not nis <= self.tu.gate_nis:
             self.counters.velocity_rejected_gate += 1
             return
-        self.kf.update(z, lambda _x: H, lambda x: x[idx], Rm)
+        # theta and the stiffness scales learn from it as from the IMU (_gain_weights):
+        # its information on them is the same force model's, mismatched in the linear
+        # range alike.
+        self._update(y, H, S, Rm, *self._gain_weights())
         self.counters.velocity_updates += 1
+        if sc > 0.0:
+            # The common radius as a state beside vx (z = vx_wheels exp(c), its part of
+            # S the (sc z)^2 above): its share of the innovation goes to the radius, which
+            # rescales the body's speed with the wheels' (a Schmidt pair: the cross-
+            # covariance is dropped). Left out, a radius calibrated 2 sigma off leaves a
+            # persistent innovation that vx, pinned by the wheels, cannot take; theta did.
+            si_z = np.linalg.solve(S, z)
+            dc = sc * sc * float(si_z @ y)
+            var = sc * sc * (1.0 - sc * sc * float(z @ si_z))
+            if var > 0.0:
+                before = self.radii.common
+                if self.radii.common_correct(dc, 1.0 / var, self._w, self._u, self._u_prev):
+                    k = math.exp(self.radii.common - before)
+                    self.kf.x[VX] *= k
+                    self.kf.x[VY] *= k
 
     def _common_radius(self, t_ns: int, vx: float, vy: float) -> bool:
         """One ground-speed sample for the wheels' common rolling radius, taken in calm

@@ -180,6 +180,20 @@ def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_
 
 
 @kernel
+def _common_correct(st, scale, delta, info, limit, w, u, u_prev):
+    """The common radius moved by ``delta`` (its log) with information ``info`` (see
+    RadiusCalibration.common_correct)."""
+    if not (math.isfinite(delta) and math.isfinite(info)) or info <= 0.0:
+        return False
+    old = scale.copy()
+    st[_CS] = min(max(st[_CS] + delta, -limit), limit)
+    st[_NC] = min(max(info, st[_NC]), 1.0 / COMMON_FLOOR_STD ** 2)
+    _set_scales(st, scale)
+    _rescale_spins(w, u, u_prev, old, scale)
+    return True
+
+
+@kernel
 def _slope_update(st, omega, v, fz, fx0, fx1, radius):
     """Radius against load (see RadiusCalibration.slope_update)."""
     took = False
@@ -301,6 +315,18 @@ class RadiusCalibration:
                               np.asarray(v_centre, dtype=float),
                               np.asarray(slip, dtype=float), float(radius),
                               float(sample_std), self.limit, u, u_prev)
+
+    def common_correct(self, delta: float, info: float, w, u, u_prev) -> bool:
+        """Move the common log radius by ``delta`` and set its information (one over its
+        variance) to ``info``: the share of a ground-speed innovation outside calm driving
+        that the radius's own uncertainty explains (the estimator's velocity update, with
+        the radius as a state beside vx). The wheels' pre-filter states ``w`` and held
+        spins ``u``, ``u_prev`` are rescaled as in :meth:`common_update`; the one-sigma
+        stays at or above COMMON_FLOOR_STD. Returns True if applied."""
+        if not self.enabled:
+            return False
+        return _common_correct(self.state, self.scale, float(delta), float(info),
+                               self.limit, w, u, u_prev)
 
     @property
     def common_std(self) -> float:

@@ -64,6 +64,29 @@ def test_a_sample_far_beyond_its_noise_is_skipped():
         w, 0.0, np.full(4, 19.8), np.zeros(4), 0.3, 0.05, u, u)
 
 
+def test_a_radius_correction_moves_the_scale_and_keeps_the_slips():
+    """common_correct (the ground speed's update outside calm driving): the log radius
+    moves by the given step, its one-sigma is the given information's (never below the
+    floor), and the pre-filter states and held spins move with the scale."""
+    cal = RadiusCalibration(tau=30.0, limit=0.03)
+    w = np.stack([np.full(4, 60.0), np.full(4, 1.0)], axis=1)
+    u, u_prev = np.full(9, 60.0), np.full(9, 60.0)
+    assert cal.common_correct(0.004, 0.002 ** -2, w, u, u_prev)
+    assert cal.common == pytest.approx(0.004)
+    assert cal.common_std == pytest.approx(0.002)
+    k = math.exp(0.004)
+    assert cal.scale == pytest.approx(np.full(4, k), rel=1e-12)
+    assert w[:, 0] == pytest.approx(np.full(4, 60.0 * k), rel=1e-12)
+    assert u[0:4] == pytest.approx(w[:, 0], rel=1e-12) and u[4] == 60.0
+    assert cal.common_correct(-0.001, 1e12, w, u, u_prev)
+    assert cal.common_std == pytest.approx(COMMON_FLOOR_STD)
+    assert not cal.common_correct(math.nan, 1e6, w, u, u_prev)
+    assert cal.common_correct(0.1, 1e6, w, u, u_prev)
+    assert cal.common == pytest.approx(0.03)                  # held at the limit
+    assert not RadiusCalibration(30.0, 0.03, enabled=False).common_correct(
+        0.001, 1e6, w, u, u_prev)
+
+
 @functools.lru_cache(maxsize=None)
 def _run(name, scale, velocity=True, calibrate=True, **tuning):
     car = dataclasses.replace(sim.CarTruth(), rolling_radius_scale=(scale,) * 4)
@@ -87,16 +110,18 @@ def test_a_common_radius_error_is_learned_from_the_ground_speed(scale):
 
 
 def test_dry_braking_with_a_ground_speed_and_small_radii():
-    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load (1.7 %;
-    2.9 % with the calibration off, vx then 0.11 m/s off against 0.03), and mu errs low,
-    not high, while the tyres work hard (median at most +0.05)."""
+    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load (1.5 %;
+    2.1 % with the calibration off, vx then 0.093 m/s off against 0.021), and mu errs
+    low, not high, while the tyres work hard (median at most +0.05). (Session 33: the
+    control was 2.4 %, vx 0.062 m/s, while the ground speed's updates also moved theta
+    in the tyres' linear range, fighting wheels that seemed to drive at 1 % slip.)"""
     _, s = _run('brake_dry', 0.99)
     assert s['mu_err_hard'] <= 0.05
     assert s['mu_cover'] >= 0.9
     assert np.all(s['fx_err'] < 0.03), s['fx_err']
     _, s0 = _run('brake_dry', 0.99, calibrate=False)
-    assert np.max(s0['fx_err']) > 1.5 * np.max(s['fx_err'])
-    assert s0['vx_err'] > 2.0 * s['vx_err']
+    assert np.max(s0['fx_err']) > 1.25 * np.max(s['fx_err'])
+    assert s0['vx_err'] > 3.0 * s['vx_err']
 
 
 @pytest.mark.parametrize('name', ['cruise', 'brake_dry'])
@@ -123,6 +148,34 @@ def test_the_ground_speed_keeps_vx_in_anti_lock_braking():
     _, s0 = _run('brake_dry', 1.0, velocity=False, accel_bias_from_wheels=0.0)
     assert s['vx_err'] < 0.035 and s['vx_err'] < 0.85 * s0['vx_err'], (s['vx_err'], s0)
     assert wheels['vx_err'] < 0.85 * s0['vx_err'], (wheels['vx_err'], s0['vx_err'])
+
+
+@pytest.mark.parametrize('scale', [0.99, 1.01])
+def test_a_common_radius_error_is_learned_outside_calm_driving(scale):
+    """Traction from 2 m/s, radii all 1 % off: the car is never calm above 5 m/s, so no
+    calm radius sample is taken, and the ground speed's updates learn the radius beside
+    vx (the radius's share of each innovation by its uncertainty). The common radius
+    ends within 0.25 % of ln(scale) (0.15-0.16 %; left at its prior, 1 % off, while
+    the radius only widened the ground speed's noise), and vx within 0.03 m/s RMS (0.017-
+    0.018 against 0.107-0.117: the ground speed's 0.05 m/s at 10 Hz)."""
+    est, s = _run('traction_low_speed', scale)
+    assert est.counters.velocity_radius_samples == 0
+    assert est.counters.velocity_updates > 50
+    assert abs(est.radii.common - math.log(scale)) < 2.5e-3, est.radii.common
+    assert s['vx_err'] < 0.03, s['vx_err']
+
+
+def test_the_ground_speed_moves_theta_only_where_the_imu_does():
+    """A step steer below the limit (Table 1 car, Table 2): the IMU's updates leave theta
+    at its prior (the tyres' linear range, where a shape unlike the model's would drag
+    it), and the ground speed's do the same (it takes the IMU's gain weights). Before,
+    its 49 updates took theta 0.90 -> 1.07 through the filter's vx-theta correlation."""
+    from lugre_estimator.ekf import TH
+    est, _ = _run('step_steer', 1.0)
+    est0, _ = _run('step_steer', 1.0, velocity=False)
+    assert est.counters.velocity_updates > 40
+    assert float(est.kf.x[TH]) == pytest.approx(float(est0.kf.x[TH]), abs=0.005)
+    assert float(est.kf.P[TH, TH]) == pytest.approx(float(est0.kf.P[TH, TH]), rel=0.05)
 
 
 def _started(tuning=None):
