@@ -155,6 +155,20 @@ def _rescale_spins(w, u, u_prev, old, scale):
 
 
 @kernel
+def _common_correct(st, scale, delta, info, limit, w, u, u_prev):
+    """The common radius moved by ``delta`` (its log) with information ``info`` (see
+    RadiusCalibration.common_correct)."""
+    if not (math.isfinite(delta) and math.isfinite(info)) or info <= 0.0:
+        return False
+    old = scale.copy()
+    st[_CS] = min(max(st[_CS] + delta, -limit), limit)
+    st[_NC] = min(max(info, st[_NC]), 1.0 / COMMON_FLOOR_STD ** 2)
+    _set_scales(st, scale)
+    _rescale_spins(w, u, u_prev, old, scale)
+    return True
+
+
+@kernel
 def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_prev):
     """The common radius from a ground speed (see RadiusCalibration.common_update)."""
     d = 0.0
@@ -170,27 +184,7 @@ def _common_update(st, scale, w, w_dt, v, slip, radius, sample_std, limit, u, u_
     if not math.isfinite(d) or d * d > 9.0 * (var + 1.0 / st[_NC]):
         return False          # not calm after all, or a bad sample
     info = min(st[_NC] + 1.0 / var, 1.0 / COMMON_FLOOR_STD ** 2)
-    cs = min(max(st[_CS] - d / (var * info), -limit), limit)
-    st[_NC] = info
-    old = scale.copy()
-    st[_CS] = cs
-    _set_scales(st, scale)
-    _rescale_spins(w, u, u_prev, old, scale)
-    return True
-
-
-@kernel
-def _common_correct(st, scale, delta, info, limit, w, u, u_prev):
-    """The common radius moved by ``delta`` (its log) with information ``info`` (see
-    RadiusCalibration.common_correct)."""
-    if not (math.isfinite(delta) and math.isfinite(info)) or info <= 0.0:
-        return False
-    old = scale.copy()
-    st[_CS] = min(max(st[_CS] + delta, -limit), limit)
-    st[_NC] = min(max(info, st[_NC]), 1.0 / COMMON_FLOOR_STD ** 2)
-    _set_scales(st, scale)
-    _rescale_spins(w, u, u_prev, old, scale)
-    return True
+    return _common_correct(st, scale, -d / (var * info), info, limit, w, u, u_prev)
 
 
 @kernel
