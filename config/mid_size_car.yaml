@@ -435,6 +435,11 @@ lugre_estimator:
       # (lugre-fit fits the braking branch; the driving one is the model's own), with
       # shape_uncertainty_limit as its floor. -.
       shape_uncertainty_driving_slope: 0.6
+      # With a fitted tyre, the relative uncertainty of the peak added (in quadrature to
+      # shape_uncertainty_limit) on a road unlike the one the fit describes: this times (1 -
+      # theta)^2. On snow (theta about 0.35) the car's own curve, scaled by theta, read the
+      # road 10-15 % high once vx was exact (the optional ground speed). -.
+      shape_uncertainty_road: 0.15
       # Speed at which the published peak friction is taken until the tyres first work at
       # their limit, m/s; from then on, the speed at which theta was learned. The LuGre
       # model's peak depends on speed (Stribeck), a road's grip hardly does. 16.67 m/s = 60

@@ -1484,6 +1484,7 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
      shape_limit, shape_rel, mu_z, sigma_cap, theta_upper, lf_pub, slip_stiffness,
      eq_weight) = (PC[0], PC[1], PC[2], PC[3], PC[4], PC[5], PC[6], PC[7] > 0.5, PC[8],
                    PC[9], PC[10], PC[11], PC[12], PC[13], PC[14], PC[15], PC[16])
+    road_shape = PC[17]
     if eq_on:
         _axle_gates(x, u, VP, r_w, eps, mu_prev, slip_stiffness, eq_hold, eq_dt, eq_weight,
                     eq)
@@ -1533,7 +1534,10 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
         shape = mu * math.hypot(math.hypot(generic_slope * (1.0 - u_theta), shape_limit),
                                 past)
     else:
-        shape = mu * max(shape_rel * (1.0 - uu), shape_limit)
+        # The fit is the car's curve on its nominal road (theta = 1); on another road
+        # the shape is theta's scaling of it, not measured (shape_uncertainty_road).
+        lim = math.hypot(shape_limit, road_shape * (1.0 - x[11]) ** 2)
+        shape = mu * max(shape_rel * (1.0 - uu), lim)
         if drive > 0.0:
             # A theta learned while the tyres drive: lugre-fit fitted the braking branch
             # only, so the driving branch's shape is the model's, as a generic one's is.
@@ -3085,7 +3089,8 @@ class LugreEstimator:
                          self.vp.wheel_inertia, tu.split_prior_rel, tu.split_prior_abs,
                          tu.split_speed, float(self.generic_tyre), slope, self._shape_limit,
                          tu.shape_uncertainty, self._mu_z, tu.mu_sigma_cap, tu.theta_max,
-                         self._lf_pub, self._slip_stiffness, tu.equal_axle_torque],
+                         self._lf_pub, self._slip_stiffness, tu.equal_axle_torque,
+                         tu.shape_uncertainty_road],
                         dtype=float)
 
     def _pack_wheel_update(self) -> np.ndarray:

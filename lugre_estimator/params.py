@@ -710,6 +710,13 @@ class FilterTuning:
                                                 'the driving one is the model\'s own), with '
                                                 'shape_uncertainty_limit as its floor. -.',
                                                 0.0)
+    shape_uncertainty_road: float = _f(0.15, 'With a fitted tyre, the relative uncertainty '
+                                       'of the peak added (in quadrature to '
+                                       'shape_uncertainty_limit) on a road unlike the one '
+                                       'the fit describes: this times (1 - theta)^2. On '
+                                       'snow (theta about 0.35) the car\'s own curve, '
+                                       'scaled by theta, read the road 10-15 % high once '
+                                       'vx was exact (the optional ground speed). -.', 0.0)
     mu_reference_speed: float = _f(16.67, 'Speed at which the published peak friction is '
                                    'taken until the tyres first work at their limit, m/s; '
                                    'from then on, the speed at which theta was learned. The '

@@ -272,3 +272,27 @@ def test_vx_integrates_the_accelerometer_by_the_trapezoid():
     for (t0, a0, v0, _), (t1, a1, v1, b1) in onset:
         dt = (t1 - t0) * 1e-9
         assert v1 - v0 == pytest.approx(dt * (0.5 * (a0 + a1) - b1), abs=2e-4)
+
+
+@functools.lru_cache(maxsize=None)
+def _sport_snow(road_shape):
+    from lugre_estimator.evaluate import fitted_tyre
+    run = sim.simulate(sim.scenarios()['brake_snow'], car=sim.CarTruth(tyre=sim.SPORT_TYRE),
+                       velocity=True)
+    tu = FilterTuning(shape_uncertainty_road=road_shape)
+    return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE), tuning=tu)[1])
+
+
+def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
+    """The sport car's snow braking with its own fitted tyre and the ground speed: with vx
+    exact, theta scales the car's curve from its nominal road to one with a third of its
+    grip, and reads it 10-15 % high (+0.052 while working hard). The shape's uncertainty
+    away from the fit's road (shape_uncertainty_road, times (1 - theta)^2) keeps the
+    truth within 2 sigma 90 % of the time (0.99; 0.75 without it) and the error within
+    +0.05 (+0.048: the published mu is a lower quantile), with sigma still far below
+    0.3 mu (0.11 mu; 0.08 without)."""
+    s = _sport_snow(FilterTuning().shape_uncertainty_road)
+    s0 = _sport_snow(0.0)
+    assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
+    assert s['sig_hard'] <= 0.15
+    assert s0['mu_cover'] < 0.9, s0['mu_cover']
