@@ -2,7 +2,8 @@
 
     python examples/criteria_grid.py [--seeds 0,1,2,3,4] [--cars table1,...] [--vehicle FILE]
                                      [--damper-body] [--imu-bias AX,AY,GZ]
-                                     [--rates wheel=50,...] [--noise acc=0.2,...] [--jobs N]
+                                     [--rates wheel=50,...] [--noise acc=0.2,...] [--velocity]
+                                     [--set KEY=VALUE,...] [--jobs N]
 
 The nine scenarios on the five simulated cars (the Table 1, sport and touring Magic
 Formula tyres, and the two .tir files of test/data; --cars brush for a brush-model
@@ -14,6 +15,9 @@ python -m lugre_estimator.evaluate scores them: the worst wheel's Fx RMS <= 3 % 
 mean load after the first second; the truth within 2 sigma >= 90 % of the time; the
 median signed mu error while the tyres work hard <= +0.05; the median sigma / mu there
 <= 0.3. The shipped tables are seed 0; the hidden evaluation has its own noise.
+--velocity gives every run the optional ground speed (evaluate --velocity: 10 Hz, 0.05
+m/s); --set runs the estimator with some of its tuning (the parameters file's
+estimator block, docs/parameters.md) set otherwise, e.g. --set stiffness_init_std=0.1.
 """
 import argparse
 import dataclasses
@@ -26,7 +30,8 @@ import numpy as np
 from lugre_estimator import sim
 from lugre_estimator.evaluate import (fitted_tir, fitted_tyre, parse_noise, parse_rates,
                                       run_estimator, score)
-from lugre_estimator.params import VehicleParams, load_vehicle
+from lugre_estimator.params import (FilterTuning, ParameterError, VehicleParams,
+                                    from_mapping, load_vehicle, validate)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TIRS = {'mf61': os.path.join(ROOT, 'test', 'data', 'mf61_205_55R16.tir'),
@@ -53,13 +58,13 @@ def car_of(name, damper):
 
 
 def one(job):
-    name, own, scenario, seed, vehicle, damper, rates, noise, bias = job
+    name, own, scenario, seed, vehicle, damper, rates, noise, bias, velocity, tuning = job
     car = car_of(name, damper)
     tp = (fitted_tir(TIRS[name]) if name in TIRS else fitted_tyre(car.tyre)) if own else None
     extra = {} if bias is None else {'imu_bias': bias}
     run = sim.simulate(sim.scenarios()[scenario], vehicle, car, seed=seed, rates=rates,
-                       noise=noise, **extra)
-    _, ests, wall = run_estimator(run, tyre=tp)
+                       noise=noise, velocity=velocity, **extra)
+    _, ests, wall = run_estimator(run, tyre=tp, tuning=tuning)
     s = score(run, ests, wall)
     figures = dict(fx=float(np.max(s['fx_err'])), cover=float(s['mu_cover']),
                    err=float(s['mu_err_hard']), sig=float(s['sig_hard']))
@@ -72,6 +77,26 @@ def _bias(text):
     if len(values) != 3:
         raise argparse.ArgumentTypeError('three numbers: a_x, a_y, yaw rate')
     return values
+
+
+def parse_tuning(text: str) -> FilterTuning:
+    """--set: 'KEY=VALUE,...' of the estimator block -> the tuning (numbers as floats,
+    a choice as its word), checked as a parameters file's would be."""
+    values = {}
+    for pair in text.split(','):
+        key, sep, value = pair.partition('=')
+        if not sep or not key.strip() or not value.strip():
+            raise argparse.ArgumentTypeError(f'{pair!r}: expected KEY=VALUE')
+        try:
+            values[key.strip()] = float(value)
+        except ValueError:
+            values[key.strip()] = value.strip()
+    try:
+        tuning = from_mapping(FilterTuning, values, 'estimator')
+        validate(tuning, 'estimator')
+    except ParameterError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return tuning
 
 
 def main(argv=None):
@@ -89,6 +114,12 @@ def main(argv=None):
                     help='the simulated IMU\'s constant biases a_x, a_y (m/s^2) and yaw '
                          'rate (rad/s), e.g. --imu-bias=-0.3,0.2,-0.003 (default '
                          'sim.simulate\'s 0.12,-0.08,0.0015)')
+    ap.add_argument('--velocity', action='store_true',
+                    help='every run also has the optional ground speed, /vehicle/velocity '
+                         '(evaluate --velocity)')
+    ap.add_argument('--set', type=parse_tuning, default=None, metavar='KEY=VALUE,...',
+                    dest='tuning', help='the estimator\'s tuning (the parameters file\'s '
+                    'estimator block) set otherwise, e.g. stiffness_init_std=0.1')
     ap.add_argument('--cars', default=','.join(CARS),
                     help=f'comma-separated cars, of {", ".join(CARS + ("brush",))} (brush: '
                          'a brush-model tyre, sim.BrushTyre, not in the default set)')
@@ -98,7 +129,7 @@ def main(argv=None):
     cars = tuple(args.cars.split(','))
     vehicle = load_vehicle(args.vehicle) if args.vehicle else VehicleParams()
     jobs = [(c, own, sc, seed, vehicle, args.damper_body, args.rates, args.noise,
-             args.imu_bias)
+             args.imu_bias, args.velocity, args.tuning)
             for seed in seeds
             for c in cars for own in (False, True) for sc in sim.scenarios()]
     with ProcessPoolExecutor(args.jobs) as ex:

@@ -134,7 +134,7 @@ def test_the_grid_and_evaluate_simulate_the_noise_asked(monkeypatch):
     monkeypatch.setattr(criteria_grid, 'run_estimator', spy)
     monkeypatch.setattr(evaluate, 'run_estimator', spy)
     criteria_grid.one(('table1', False, 'cruise', 0, None, False, None,
-                       evaluate.parse_noise('acc=0.2'), None))
+                       evaluate.parse_noise('acc=0.2'), None, False, None))
     evaluate.main(['cruise', '--noise', 'acc=0.2'])
     assert len(seen) == 2                   # one run through each command line
     for est in seen:
@@ -165,9 +165,49 @@ def test_the_grid_simulates_the_imu_bias_asked(monkeypatch):
         fx_err=np.zeros(4), mu_cover=1.0, mu_err_hard=0.0, sig_hard=0.0))
     scenario = 'traction_low_speed'            # no drive torque for its first second
     for bias in ((-0.3, 0.2, -0.003), None):
-        criteria_grid.one(('table1', False, scenario, 0, None, False, None, None, bias))
+        criteria_grid.one(('table1', False, scenario, 0, None, False, None, None, bias,
+                           False, None))
     for run, want in zip(runs, ((-0.3, 0.2, -0.003), (0.12, -0.08, 0.0015))):
         m = np.array([msg[1:] for msg in run.imu_msgs if (msg[0] - run.t0_ns) < 0.9e9])
         assert m[:, 0].mean() == pytest.approx(want[0], abs=0.02)
         assert m[:, 1].mean() == pytest.approx(want[1], abs=0.02)
         assert m[:, 5].mean() == pytest.approx(want[2], abs=5e-4)
+
+
+def test_the_grid_gives_the_ground_speed_and_the_tuning_asked(monkeypatch):
+    """criteria_grid --velocity gives each run the optional ground speed (10 Hz over the
+    run, as evaluate --velocity) and --set the estimator's tuning, checked as a parameters
+    file's estimator block is: an unknown key or a value out of its range is refused."""
+    import argparse
+    import os
+    monkeypatch.syspath_prepend(os.path.join(os.path.dirname(os.path.dirname(__file__)),
+                                             'examples'))
+    import criteria_grid
+    from lugre_estimator import evaluate
+    tuning = criteria_grid.parse_tuning('stiffness_init_std=0.1,driven_wheels=front')
+    assert (tuning.stiffness_init_std, tuning.driven_wheels) == (0.1, 'front')
+    assert tuning.theta_init_std == FilterTuning().theta_init_std   # the rest default
+    for bad in ('stiffness_init_std', 'no_such_key=1', 'stiffness_init_std=-0.1',
+                'driven_wheels=middle'):
+        with pytest.raises(argparse.ArgumentTypeError):
+            criteria_grid.parse_tuning(bad)
+    seen = []
+    real = evaluate.run_estimator
+
+    def spy(run, **kw):
+        out = real(run, **kw)
+        seen.append((run, out[0]))
+        return out
+
+    monkeypatch.setattr(criteria_grid, 'run_estimator', spy)
+    criteria_grid.one(('table1', False, 'cruise', 0, None, False, None, None, None, True,
+                       criteria_grid.parse_tuning('stiffness_init_std=0.1')))
+    criteria_grid.one(('table1', False, 'cruise', 0, None, False, None, None, None, False,
+                       None))
+    (run_v, est_v), (run_0, est_0) = seen
+    duration = run_v.scenario.duration
+    assert abs(len(run_v.velocity_msgs) - 10 * duration) <= 2
+    assert est_v.counters.velocity_updates + est_v.counters.velocity_radius_samples > 0
+    assert run_0.velocity_msgs == [] and est_0.counters.velocity_updates == 0
+    assert est_v.tu.stiffness_init_std == 0.1
+    assert est_0.tu.stiffness_init_std == FilterTuning().stiffness_init_std
