@@ -95,6 +95,21 @@ lugre_estimator:
       # is not the model's then drags theta in the turns (sport car, own tyre, braking in a
       # turn: truth within 2 sigma 43 % of the time).
       velocity_use_lateral: 0.0
+      # [ADVANCED] A ground speed (/vehicle/velocity) taken within this many seconds
+      # switches to the ground_speed_* tuning below, s. 0: never.
+      ground_speed_hold: 1.0
+      # [ADVANCED] With a ground speed (ground_speed_hold): vx's process noise while it
+      # integrates the accelerometer, m/s^2 per sqrt(s), in place of accel_process_std (vy
+      # keeps that). Without one the looser vx keeps the fitted curve's small-slip error out
+      # of theta.
+      ground_speed_vx_process_std: 0.03
+      # [ADVANCED] With a ground speed: the stiffness scales' random walk, 1/sqrt(s), in
+      # place of stiffness_walk_std. The slips are then known, and k follows those the tyres
+      # work at.
+      ground_speed_stiffness_walk_std: 0.1
+      # [ADVANCED] With a ground speed and a fitted tyre: the fitted longitudinal gate of
+      # theta fades in combined slip as 1 - f |a_y| / |a| with this f (1 without one).
+      ground_speed_combined_fade: 2.0
       # [ADVANCED] Unmodelled body acceleration (wind, grade changes), m/s^2 per sqrt(s).
       # Small, so that a constant accelerometer bias (grade, mounting) is learned instead of
       # absorbed by vx, which would then drift by the bias in every braking.

@@ -86,6 +86,9 @@ T_QG = 23           # grade_walk_std^2 times the speed, m^2/s^5 (set before each
 # The grade's change the pitch gyro told over this step, m/s^2, and its variance (set
 # before each predict).
 T_GD, T_GDV = 24, 25
+# vx's process noise while it integrates the accelerometer, m^2/s^3 (accel_process_std's,
+# or ground_speed_vx_process_std's with a ground speed; set before each predict).
+T_QVX = 26
 # The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
 # of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
 E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
@@ -183,7 +186,7 @@ def _pack_tuning(t: FilterTuning):
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
                     + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0,
-                       t.grade_walk_std ** 2, 0.0, 0.0])
+                       t.grade_walk_std ** 2, 0.0, 0.0, t.accel_process_std ** 2])
 
 
 def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
@@ -766,7 +769,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         Q[0, 0] += TU[T_QA] * dt * dt
     F[1, 0] -= dt * r
     F[1, 2] -= dt * vx
-    Q[0, 0] += TU[T_QV] * dt
+    Q[0, 0] += (TU[T_QVX] if TU[T_KIN] > 0.5 else TU[T_QV]) * dt
     Q[1, 1] += TU[T_QV] * dt
     Q[2, 2] += TU[T_QR] * dt
     Q[11, 11] += TU[T_QTH] * dt
@@ -1744,6 +1747,7 @@ class LugreEstimator:
         self._initialised = False
         self._t_ns = None
         self._t_init = None                      # stamp of the last (re)initialisation
+        self._gs_t = None                        # stamp of the last ground speed taken
         self._radius_w_t = None                  # wheel stamp of the last radius sample
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
         self._turn_since = None                  # stamp a steady turn began
@@ -2191,6 +2195,11 @@ class LugreEstimator:
         self.TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
         self.TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
         self._grade_pitch = 0.0
+        gs = self._ground_speed_on(t_ns)
+        tu = self.tu
+        self.TU[T_QVX] = (tu.ground_speed_vx_process_std if gs else tu.accel_process_std) ** 2
+        self.TU[T_QK] = (tu.ground_speed_stiffness_walk_std if gs else
+                         tu.stiffness_walk_std) ** 2
         x1, P, self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
             self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,
@@ -2647,7 +2656,8 @@ class LugreEstimator:
             a_x, a_y = self._acc_f.tolist()
             a = math.hypot(a_x, a_y)
             if a > COMBINED_MIN_ACCEL:
-                wf *= 1.0 - abs(a_y) / a
+                f = self.tu.ground_speed_combined_fade if self._ground_speed_on() else 1.0
+                wf *= max(1.0 - f * abs(a_y) / a, 0.0)
             w = max(w, wf)
         return w
 
@@ -2961,6 +2971,7 @@ class LugreEstimator:
         self._predict_to(t_ns)
         if self._common_radius(t_ns, vx, vy):
             self.counters.velocity_radius_samples += 1
+            self._gs_t = t_ns
             return
         # The common radius's own uncertainty is the ground speed's against the wheels'.
         sc = self.radii.common_std if self.radii.enabled else 0.0
@@ -2980,6 +2991,7 @@ class LugreEstimator:
         # range alike.
         self._update(y, H, S, Rm, *self._gain_weights())
         self.counters.velocity_updates += 1
+        self._gs_t = t_ns
         if sc > 0.0:
             # The common radius as a state beside vx (z = vx_wheels exp(c), its part of
             # S the (sc z)^2 above): its share of the innovation goes to the radius, which
@@ -2995,6 +3007,14 @@ class LugreEstimator:
                     k = math.exp(self.radii.common - before)
                     self.kf.x[VX] *= k
                     self.kf.x[VY] *= k
+
+    def _ground_speed_on(self, t_ns: int | None = None) -> bool:
+        """Whether a ground speed was taken within ground_speed_hold of ``t_ns`` (the
+        filter's time by default): the ground_speed_* tuning is then in use."""
+        if self._gs_t is None:
+            return False
+        t = self._t_ns if t_ns is None else t_ns
+        return t is not None and (t - self._gs_t) * 1e-9 <= self.tu.ground_speed_hold
 
     def _common_radius(self, t_ns: int, vx: float, vy: float) -> bool:
         """One ground-speed sample for the wheels' common rolling radius, taken in calm

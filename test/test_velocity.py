@@ -110,17 +110,20 @@ def test_a_common_radius_error_is_learned_from_the_ground_speed(scale):
 
 
 def test_dry_braking_with_a_ground_speed_and_small_radii():
-    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load (1.5 %;
-    2.1 % with the calibration off, vx then 0.093 m/s off against 0.021), and mu errs
-    low, not high, while the tyres work hard (median at most +0.05). (Session 33: the
-    control was 2.4 %, vx 0.062 m/s, while the ground speed's updates also moved theta
-    in the tyres' linear range, fighting wheels that seemed to drive at 1 % slip.)"""
+    """Radii 1 % small and a ground speed: every wheel's Fx within 3 % of its load (1.6 %;
+    1.8 % with the calibration off, vx then 0.106 m/s off against 0.013), and mu errs
+    low, not high, while the tyres work hard (median at most +0.05). Since session 35's
+    ground-speed tuning the stiffness scales, free to follow the slips, take up most of
+    what an uncalibrated radius does to the forces (2.1 % before, against 1.5 %), but not
+    vx's error. (Session 33: the control was 2.4 %, vx 0.062 m/s, while the ground
+    speed's updates also moved theta in the tyres' linear range, fighting wheels that
+    seemed to drive at 1 % slip.)"""
     _, s = _run('brake_dry', 0.99)
     assert s['mu_err_hard'] <= 0.05
     assert s['mu_cover'] >= 0.9
     assert np.all(s['fx_err'] < 0.03), s['fx_err']
     _, s0 = _run('brake_dry', 0.99, calibrate=False)
-    assert np.max(s0['fx_err']) > 1.25 * np.max(s['fx_err'])
+    assert np.max(s0['fx_err']) > 1.05 * np.max(s['fx_err'])
     assert s0['vx_err'] > 3.0 * s['vx_err']
 
 
@@ -274,25 +277,70 @@ def test_vx_integrates_the_accelerometer_by_the_trapezoid():
         assert v1 - v0 == pytest.approx(dt * (0.5 * (a0 + a1) - b1), abs=2e-4)
 
 
+@functools.lru_cache(maxsize=1)
+def _sport_snow_run():
+    return sim.simulate(sim.scenarios()['brake_snow'], car=sim.CarTruth(tyre=sim.SPORT_TYRE),
+                        velocity=True)
+
+
 @functools.lru_cache(maxsize=None)
-def _sport_snow(road_shape):
+def _sport_snow(road_shape, **tuning):
     from lugre_estimator.evaluate import fitted_tyre
-    run = sim.simulate(sim.scenarios()['brake_snow'], car=sim.CarTruth(tyre=sim.SPORT_TYRE),
-                       velocity=True)
-    tu = FilterTuning(shape_uncertainty_road=road_shape)
+    run = _sport_snow_run()
+    tu = FilterTuning(shape_uncertainty_road=road_shape, **tuning)
     return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE), tuning=tu)[1])
 
 
 def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
     """The sport car's snow braking with its own fitted tyre and the ground speed: with vx
-    exact, theta scales the car's curve from its nominal road to one with a third of its
-    grip, and reads it 10-15 % high (+0.052 while working hard). The shape's uncertainty
-    away from the fit's road (shape_uncertainty_road, times (1 - theta)^2) keeps the
-    truth within 2 sigma 90 % of the time (0.99; 0.75 without it) and the error within
-    +0.05 (+0.048: the published mu is a lower quantile), with sigma still far below
-    0.3 mu (0.11 mu; 0.08 without)."""
-    s = _sport_snow(FilterTuning().shape_uncertainty_road)
-    s0 = _sport_snow(0.0)
+    exact and the stiffness scales slow (ground_speed_hold 0: stiffness_walk_std's
+    0.005/sqrt(s), k_x 0.52 at the end), theta scales the car's curve from its nominal
+    road to one with a third of its grip, and reads it 10-15 % high (+0.052 while
+    working hard). The shape's uncertainty away from the fit's road
+    (shape_uncertainty_road, times (1 - theta)^2) keeps the truth within 2 sigma 90 % of
+    the time (0.99; 0.75 without it) and the error within +0.05 (+0.048: the published
+    mu is a lower quantile), with sigma still far below 0.3 mu (0.11 mu; 0.08 without).
+    With session 35's ground-speed tuning k_x follows the slips to 0.40, and the term is
+    no longer what holds the truth within 2 sigma (1.00 with it, 0.99 without; error
+    +0.036)."""
+    slow = dict(ground_speed_hold=0.0)
+    s = _sport_snow(FilterTuning().shape_uncertainty_road, **slow)
+    s0 = _sport_snow(0.0, **slow)
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
     assert s['sig_hard'] <= 0.15
     assert s0['mu_cover'] < 0.9, s0['mu_cover']
+    s = _sport_snow(FilterTuning().shape_uncertainty_road)
+    assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
+    assert s['sig_hard'] <= 0.15
+
+
+@functools.lru_cache(maxsize=None)
+def _sport_turn(seed, **tuning):
+    from lugre_estimator.evaluate import fitted_tyre
+    run = sim.simulate(sim.scenarios()['brake_in_turn'], car=sim.CarTruth(tyre=sim.SPORT_TYRE),
+                       velocity=True, seed=seed)
+    return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
+                                    tuning=FilterTuning(**tuning))[1])
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_with_a_ground_speed_a_braking_in_a_turn_errs_low(seed):
+    """The sport car's braking in a turn with its own fitted tyre and the ground speed
+    (sessions 32-35's run that erred high): with the ground-speed tuning (vx's noise
+    ground_speed_vx_process_std, the stiffness walk ground_speed_stiffness_walk_std, the
+    fitted gate's combined-slip fade ground_speed_combined_fade) mu errs low while the
+    tyres work hard (-0.117 and -0.197 on seeds 0 and 1) and the truth is within 2 sigma
+    all the time. The tuning without a ground speed (ground_speed_hold 0) read it high on
+    seed 0 (+0.112) and lost the truth on seed 1 (0.61 within 2 sigma, k_x 1.57: the
+    stiffness taking what vx could not); the fade alone, 1 - |a_y| / |a| as without a
+    ground speed, leaves it high (+0.198, +0.079: theta learning from the combined
+    slip's forces, which the pure-slip fit does not describe)."""
+    s = _sport_turn(seed)
+    assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
+    assert s['sig_hard'] <= 0.3
+    assert np.max(s['fx_err']) < 0.03, s['fx_err']
+    old = _sport_turn(seed, ground_speed_hold=0.0)
+    assert old['mu_err_hard'] > 0.05 or old['mu_cover'] < 0.9, \
+        (old['mu_err_hard'], old['mu_cover'])
+    nofade = _sport_turn(seed, ground_speed_combined_fade=1.0)
+    assert nofade['mu_err_hard'] > s['mu_err_hard'] + 0.1, nofade['mu_err_hard']
