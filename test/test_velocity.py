@@ -344,3 +344,32 @@ def test_with_a_ground_speed_a_braking_in_a_turn_errs_low(seed):
         (old['mu_err_hard'], old['mu_cover'])
     nofade = _sport_turn(seed, ground_speed_combined_fade=1.0)
     assert nofade['mu_err_hard'] > s['mu_err_hard'] + 0.1, nofade['mu_err_hard']
+
+
+def test_the_ground_speed_tuning_is_in_use_only_while_one_arrives():
+    """The ground_speed_* tuning follows the sensor, not the parameters file: without a
+    ground speed every estimate is the same whatever those parameters say (a bag without
+    /vehicle/velocity is read as before session 35), and after the ground speed's last
+    sample the filter returns to the tuning without one once ground_speed_hold has
+    passed."""
+    from lugre_estimator.ekf import T_QK, T_QVX
+    run = sim.simulate(sim.scenarios()['brake_wet'])
+    odd = FilterTuning(ground_speed_vx_process_std=1.0, ground_speed_stiffness_walk_std=1.0,
+                       ground_speed_combined_fade=5.0)
+    a, b = run_estimator(run)[1], run_estimator(run, tuning=odd)[1]
+    assert len(a) == len(b) > 1000
+    assert all(np.array_equal(x.fx, y.fx) and x.mu == y.mu and x.mu_sigma == y.mu_sigma
+               for x, y in zip(a, b))
+    tu = FilterTuning()
+    est, t = _started()
+    est._predict_to(t + 1_000_000)
+    assert est.TU[T_QVX] == pytest.approx(tu.accel_process_std ** 2)
+    est.velocity(t + 2_000_000, float(est.kf.x[0]), 0.0)
+    assert est.counters.velocity_updates + est.counters.velocity_radius_samples == 1
+    est._predict_to(t + 3_000_000)
+    assert est.TU[T_QVX] == pytest.approx(tu.ground_speed_vx_process_std ** 2)
+    assert est.TU[T_QK] == pytest.approx(tu.ground_speed_stiffness_walk_std ** 2)
+    late = t + 2_000_000 + int(1e9 * tu.ground_speed_hold) + 5_000_000
+    est._predict_to(late)
+    assert est.TU[T_QVX] == pytest.approx(tu.accel_process_std ** 2)
+    assert est.TU[T_QK] == pytest.approx(tu.stiffness_walk_std ** 2)
