@@ -3008,6 +3008,12 @@ class LugreEstimator:
                     self.kf.x[VX] *= k
                     self.kf.x[VY] *= k
 
+    @property
+    def ground_speed_tuning(self) -> bool:
+        """Whether the ground_speed_* tuning is in use now (a ground speed taken within
+        ground_speed_hold)."""
+        return self._ground_speed_on()
+
     def _ground_speed_on(self, t_ns: int | None = None) -> bool:
         """Whether a ground speed was taken within ground_speed_hold of ``t_ns`` (the
         filter's time by default): the ground_speed_* tuning is then in use."""

@@ -260,6 +260,8 @@ class EstimatorRunner:
         values['radius_load_slope'] = f'{self.est.radius_load_slope:.3e}'
         # The driven axle in use (driven_wheels auto: the one detected, or unknown).
         values['driven_wheels'] = self.est.driven_wheels
+        # 1 while a ground speed arrives and its tuning (estimator.ground_speed_*) is used.
+        values['ground_speed_tuning'] = int(self.est.ground_speed_tuning)
         if e is not None:
             values.update({'mu': f'{e.mu:.3f}', 'mu_sigma': f'{e.mu_sigma:.3f}',
                            'theta': f'{e.theta:.3f}', 'theta_sigma': f'{e.theta_sigma:.3f}',

@@ -381,3 +381,12 @@ def test_no_diagnostic_value_is_a_non_finite_number():
     filt = {name: v for _, name, _, v in r.diagnostic_statuses(r.newest_ns)}[
         'lugre_estimator: filter']
     assert 0.0 < float(filt['nis_mean']) < 30.0 and filt['nis_dof'] == 3
+
+
+def test_the_filter_status_says_when_the_ground_speed_tuning_is_in_use():
+    """/diagnostics' filter status carries ground_speed_tuning: 1 at the end of a bag whose
+    /vehicle/velocity runs to its end, 0 in one without it."""
+    with_gs = filter_diagnostics(sim.simulate(sim.scenarios()['cruise'], velocity=True))
+    without = filter_diagnostics(sim.simulate(sim.scenarios()['cruise']))
+    assert with_gs['ground_speed_tuning'] == 1 and without['ground_speed_tuning'] == 0
+    assert int(with_gs['velocity_updates']) + int(with_gs['velocity_radius_samples']) > 50
