@@ -321,6 +321,15 @@ lugre_estimator:
       # [ADVANCED] With a fitted tyre, theta takes its full gain above this longitudinal
       # part of the elasticity.
       theta_elasticity_on_fitted: 0.6
+      # [ADVANCED] With a fitted tyre, the longitudinal part of the elasticity that opens
+      # theta's gate is read at theta plus this many sigma(theta), not at theta: the forces
+      # tell theta only if the tyre is near its limit for every theta still believed. At the
+      # estimate, IMU noise that lowered theta opened the gate further, and theta and k_x
+      # slid down their ridge (braking in a turn at 5 m/s: theta 0.89 -> 0.42, the truth
+      # within 2 sigma 73-86 % of the time). While braking only: in a launch the gate held
+      # shut let k_x take the fitted curve's driving branch, and theta slid the other way (a
+      # dry launch below the limit: 0.46 within 2 sigma, 1.00 at theta). 0: at theta.
+      theta_gate_sigma_margin: 1.0
       # [ADVANCED] Lateral load ratio (the wheels' Fz/Fz_static weighted by their |Fy|)
       # above which theta's gain falls, to 0 at theta_lateral_load_off, in proportion to the
       # lateral share of the force. A curve fitted at one load and carried to 1.6-1.8 times

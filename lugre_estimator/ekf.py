@@ -1444,6 +1444,45 @@ def _ridge_theta(x, u, VP, TP, TU, fz, fw, i, kx, thetas):
     return thetas[-1]
 
 
+@kernel
+def _fx_elasticity(vrx, vry, wr, fz, th, TPi):
+    """The steady-state longitudinal force's logarithmic derivative in the friction
+    scale th (the wheel's, load factor included), by a 1 % difference; 0 where the force
+    is nil."""
+    zx = K.steady_states(vrx, vry, wr, th, TPi)[0]
+    a = abs(fz * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+    zx = K.steady_states(vrx, vry, wr, th * 1.01, TPi)[0]
+    b = abs(fz * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+    if not (a > 1e-6 and b > 1e-6):
+        return 0.0
+    return math.log(b / a) / math.log(1.01)
+
+
+@kernel
+def _gate_ratio(x, u, VP, TP, TU, fz, fw, th_up):
+    """How much of the longitudinal elasticity that opens theta's fitted gate remains
+    at theta = th_up (theta_gate_sigma_margin sigma above the estimate): the steady-state
+    elasticity of the hardest-working wheel's |Fx| (the largest |Fx| / Fz of this IMU
+    cycle's forces fw) there over the one at the estimate, at its present relative
+    velocity, the filter's stiffness scales and load factors (as _ridge_theta); 0 to 1.
+    1 where the estimate's is nil."""
+    i = 0
+    best = -1.0
+    for j in range(4):
+        q = abs(fw[j, 0]) / max(fz[j], 1.0)
+        if q > best:
+            best, i = q, j
+    TPi, _, _ = _wheel_tp(TP, x[14], x[15], fz[i])
+    d = u[4] if i < 2 else 0.0
+    vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
+    lf = _load_factor(fz[i], TU)
+    e_now = _fx_elasticity(vrx, vry, wr, fz[i], x[TH] * lf, TPi)
+    if not e_now > 1e-3:
+        return 1.0
+    e_up = _fx_elasticity(vrx, vry, wr, fz[i], th_up * lf, TPi)
+    return min(max(e_up / e_now, 0.0), 1.0)
+
+
 #: the theta grid on which _ridge solves the steady state (theta's bounds and beyond)
 _RIDGE_THETAS = np.linspace(0.05, 2.5, 50)
 #: _ridge is taken every this many ns (20 Hz; its information-weighted mean every
@@ -2647,12 +2686,31 @@ class LugreEstimator:
         lateral share of the acceleration, 1 - |a_y| / |a| (none in a steady turn):
         braking in a turn on the sport car's own tyre it had theta learned high at the
         onset, mu +0.050 while working hard (+0.010 to +0.039 on seeds 1-4), now +0.022
-        (-0.060 to +0.022)."""
+        (-0.060 to +0.022).
+
+        While braking, that part is read at theta + theta_gate_sigma_margin sigma(theta),
+        not at the estimate (_gate_ratio): the forces tell theta only if the tyre works
+        near its limit for every theta still believed. Read at the estimate, IMU noise
+        that lowered theta opened the gate further and one that raised it closed it, a
+        ratchet down the theta-k_x ridge (the Table 1 car's own-tyre braking in a turn
+        with a ground speed, near 5.5 m/s: theta 0.89 -> 0.42, the truth within 2 sigma
+        0.73-0.86 of the time; now 1.00). Not while driving: lugre-fit fitted the braking
+        branch, and in a launch the gate held shut let k_x take the driving branch's
+        mismatch and theta slid down the ridge the other way (a dry rear-drive launch
+        below the limit, the Table 1 car: 0.46 within 2 sigma, against 1.00)."""
         e0, e1 = self.tu.theta_elasticity_off, self.tu.theta_elasticity_on
         w = min(max((self.elasticity - e0) / (e1 - e0), 0.0), 1.0)
         if not self.generic_tyre:
             f0, f1 = self.tu.theta_elasticity_off_fitted, self.tu.theta_elasticity_on_fitted
-            wf = min(max((self.elasticity_x - f0) / (f1 - f0), 0.0), 1.0)
+            ex = self.elasticity_x
+            c = self.tu.theta_gate_sigma_margin
+            if ex > f0 and c > 0.0 and self._acc_f[0] < -DRIVE_ACCEL:
+                x = self.kf.x
+                th_up = min(float(x[TH]) + c * math.sqrt(max(float(self.kf.P[TH, TH]), 0.0)),
+                            self.tu.theta_max)
+                ex *= _gate_ratio(x, self._u, self.VP, self.TP, self.TU, self._fz, self._fw,
+                                  th_up)
+            wf = min(max((ex - f0) / (f1 - f0), 0.0), 1.0)
             a_x, a_y = self._acc_f.tolist()
             a = math.hypot(a_x, a_y)
             if a > COMBINED_MIN_ACCEL:

@@ -349,10 +349,11 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
     """The Table 1 car's dry ABS braking from 25 m/s on its own tyre, fitted at 16.67 m/s.
     With the fitted curve kept at every speed (stribeck_reference_above, which lugre-fit
     writes), 1 s after the true utilisation first reaches 0.8 the published mu is within
-    0.02 of the truth (-0.005), the error half of issue 3's sharpness. With a fixed
-    Stribeck velocity above the fit speed (0) the model's peak is 7 % lower at 25 m/s than
-    where the car ends its braking: theta is learned high at the start, falls as the car
-    slows, and mu reads -0.036."""
+    issue 3's 0.05 of the truth (-0.026; -0.019 with the fitted gate read at theta,
+    theta_gate_sigma_margin 0, which opens it sooner). With a fixed Stribeck velocity
+    above the fit speed (0) the model's peak is 7 % lower at 25 m/s than where the car
+    ends its braking: theta is learned high at the start, falls as the car slows, and mu
+    reads -0.060 (-0.052)."""
     run = sim.simulate(sim.scenarios()['brake_dry'])
     own = fitted_tyre(sim.MFTyre())
     assert own.stribeck_reference_above == 1.0
@@ -370,8 +371,8 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
         assert util[i] >= 0.8 and tr[i, C['vx']] > 20.0       # at the limit above 20 m/s
         j = np.searchsorted(tr[:, 0], tr[i, 0] + 1.0)
         errs.append(ests[j].mu - mu_t[j])
-    assert abs(errs[0]) <= 0.02, errs
-    assert errs[1] < -0.025, errs                  # what the curve kept at speed is for
+    assert abs(errs[0]) <= 0.035, errs
+    assert errs[1] < errs[0] - 0.025, errs          # what the curve kept at speed is for
 
 
 @pytest.mark.parametrize('dy', [0.0, 0.15, 0.4])
@@ -805,18 +806,71 @@ def test_a_fitted_tyre_s_longitudinal_gate_fades_in_combined_slip(monkeypatch):
     """lugre-fit fits the car's pure braking curve, and with it theta learns from the
     longitudinal forces from lower on (theta_elasticity_off_fitted). In combined slip the
     curve is the model's own: braking in a turn on the sport car's own tyre (a_x -5,
-    a_y 4.3 m/s^2) theta was learned high at the braking's onset, mu +0.050 while the
-    tyres work hard against issue 3's +0.05 for erring low. With that part of the gate
-    fading with the lateral share of the acceleration: +0.022, the truth within 2 sigma
-    throughout."""
+    a_y 4.3 m/s^2), with the gate read at theta (theta_gate_sigma_margin 0), theta was
+    learned high at the braking's onset, mu +0.048 while the tyres work hard against
+    issue 3's +0.05 for erring low. With that part of the gate fading with the lateral
+    share of the acceleration: +0.022, the truth within 2 sigma throughout. With the gate
+    read at theta + sigma(theta) (the default) it stays shut there, fade or not (-0.245,
+    the truth within 2 sigma throughout)."""
     car = sim.CarTruth(tyre=sim.SPORT_TYRE)
     run = sim.simulate(sim.scenarios()['brake_in_turn'], car=car)
     tp = fitted_tyre(sim.SPORT_TYRE)
-    s = score(run, run_estimator(run, tyre=tp)[1])
+    at = FilterTuning(theta_gate_sigma_margin=0.0)
+    s = score(run, run_estimator(run, tyre=tp, tuning=at)[1])
+    d = score(run, run_estimator(run, tyre=tp)[1])
     monkeypatch.setattr(ekf, 'COMBINED_MIN_ACCEL', math.inf)
-    s0 = score(run, run_estimator(run, tyre=tp)[1])
+    s0 = score(run, run_estimator(run, tyre=tp, tuning=at)[1])
     assert s['mu_err_hard'] < 0.035 and s['mu_cover'] >= 0.9
     assert s0['mu_err_hard'] > s['mu_err_hard'] + 0.02
+    assert d['mu_err_hard'] < 0.035 and d['mu_cover'] >= 0.9
+
+
+def test_theta_s_fitted_gate_reads_the_elasticity_at_theta_plus_sigma(monkeypatch):
+    """The fitted gate's longitudinal elasticity is scaled by how much of it remains at
+    theta + theta_gate_sigma_margin sigma(theta): the hardest-working wheel's steady-state
+    d ln|Fx| / d ln theta there over the one at the estimate (_gate_ratio). Checked here
+    against the model core's own steady state (tyre.steady_state at the wheel's load laws,
+    tyre.at_load, and the filter's stiffness scales) by central differences, on the Table 1
+    car's dry ABS braking with its own fitted tyre, at every cycle in which the gate used
+    it; and the ratio does close the gate there (below 0.9 in some cycles)."""
+    run = sim.simulate(sim.scenarios()['brake_dry'])
+    tp = fitted_tyre(sim.MFTyre())
+    calls = []
+    orig = ekf._gate_ratio
+
+    def spy(x, u, VP, TP, TU, fz, fw, th_up):
+        r = orig(x, u, VP, TP, TU, fz, fw, th_up)
+        calls.append((x.copy(), u.copy(), fz.copy(), fw.copy(), th_up, r))
+        return r
+
+    monkeypatch.setattr(ekf, '_gate_ratio', spy)
+    est = run_estimator(run, tyre=tp)[0]
+    assert len(calls) > 50
+    vp = run.vehicle
+    static = vp.mass * V.G / 4.0
+
+    def fx(vrx, vry, wr, fz, wheel, th):
+        ss = tyre.steady_state(np.array([vrx]), np.array([vry]), np.array([wr]), fz, wheel, th)
+        return abs(float(np.ravel(ss.fx)[0]))
+
+    def elasticity(vrx, vry, wr, fz, wheel, th):
+        f = [fx(vrx, vry, wr, fz, wheel, t) for t in (th * (1 - 1e-4), th * (1 + 1e-4))]
+        return (math.log(f[1]) - math.log(f[0])) / (math.log(1 + 1e-4) - math.log(1 - 1e-4))
+
+    ratios = []
+    for x, u, fz, fw, th_up, r in calls[::max(len(calls) // 60, 1)]:
+        i = int(np.argmax(np.abs(fw[:, 0]) / np.maximum(fz, 1.0)))
+        wheel, factor = tyre.at_load(est.tp, float(fz[i]), static)
+        wheel = dataclasses.replace(wheel, sigma0_x=wheel.sigma0_x * x[ekf.KX],
+                                    sigma0_y=wheel.sigma0_y * x[ekf.KY])
+        vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0,
+                                             u[i], i, est.VP)
+        e_now = elasticity(vrx, vry, wr, fz[i], wheel, x[ekf.TH] * factor)
+        e_up = elasticity(vrx, vry, wr, fz[i], wheel, th_up * factor)
+        want = min(max(e_up / e_now, 0.0), 1.0) if e_now > 1e-3 else 1.0
+        assert r == pytest.approx(want, abs=0.02), (r, want, e_now, e_up)
+        ratios.append(r)
+    assert min(ratios) < 0.9
 
 
 def test_a_fitted_tyre_s_theta_learns_below_the_limit_in_a_dry_braking():

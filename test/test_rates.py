@@ -57,7 +57,8 @@ def test_held_wheel_speeds_as_uncertain_as_their_prediction_keep_a_dry_braking_l
     a grippier road, which theta keeps: mu errs high by about +0.29, the dangerous way.
     With estimator.held_speed_sigma the held speeds are as uncertain as their pre-filters'
     predictions to each stamp, and the median error while the tyres work hard meets
-    issue 3's +0.05."""
+    issue 3's +0.05 (-0.120). Since theta's fitted gate is read at theta + sigma(theta)
+    (theta_gate_sigma_margin) the control errs +0.167 (+0.269 with the gate at theta)."""
     tir = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
     run = sim.simulate(sim.scenarios()['brake_dry'], car=sim.tir_car(tir),
                        rates=dict(wheel=50.0))
@@ -68,4 +69,4 @@ def test_held_wheel_speeds_as_uncertain_as_their_prediction_keep_a_dry_braking_l
         s = score(run, ests)
         err[on] = s['mu_err_hard']
         assert s['mu_cover'] >= 0.9
-    assert err[1.0] <= 0.05 < 0.2 < err[0.0]
+    assert err[1.0] <= 0.05 and err[0.0] > 0.1, err

@@ -326,24 +326,59 @@ def _sport_turn(seed, **tuning):
 @pytest.mark.parametrize('seed', [0, 1])
 def test_with_a_ground_speed_a_braking_in_a_turn_errs_low(seed):
     """The sport car's braking in a turn with its own fitted tyre and the ground speed
-    (sessions 32-35's run that erred high): with the ground-speed tuning (vx's noise
+    (sessions 32-35's run that erred high): mu errs low while the tyres work hard (-0.215
+    and -0.238 on seeds 0 and 1) and the truth is within 2 sigma all the time. Two
+    mechanisms each mend it. On the fitted gate read at theta (theta_gate_sigma_margin 0,
+    the filter of session 35), the ground-speed tuning (vx's noise
     ground_speed_vx_process_std, the stiffness walk ground_speed_stiffness_walk_std, the
-    fitted gate's combined-slip fade ground_speed_combined_fade) mu errs low while the
-    tyres work hard (-0.117 and -0.197 on seeds 0 and 1) and the truth is within 2 sigma
-    all the time. The tuning without a ground speed (ground_speed_hold 0) read it high on
+    fitted gate's combined-slip fade ground_speed_combined_fade) read it -0.117 and
+    -0.197, where the tuning without a ground speed (ground_speed_hold 0) read it high on
     seed 0 (+0.112) and lost the truth on seed 1 (0.61 within 2 sigma, k_x 1.57: the
-    stiffness taking what vx could not); the fade alone, 1 - |a_y| / |a| as without a
-    ground speed, leaves it high (+0.198, +0.079: theta learning from the combined
-    slip's forces, which the pure-slip fit does not describe)."""
+    stiffness taking what vx could not), and the fade alone, 1 - |a_y| / |a| as without a
+    ground speed, left it high (+0.198, +0.079: theta learning from the combined slip's
+    forces, which the pure-slip fit does not describe). With the gate read at theta +
+    sigma(theta) (the default) the tuning without a ground speed reads it -0.242 and
+    -0.244, the truth within 2 sigma throughout."""
     s = _sport_turn(seed)
     assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
     assert s['sig_hard'] <= 0.3
     assert np.max(s['fx_err']) < 0.03, s['fx_err']
-    old = _sport_turn(seed, ground_speed_hold=0.0)
+    at = dict(theta_gate_sigma_margin=0.0)
+    s_at = _sport_turn(seed, **at)
+    assert s_at['mu_err_hard'] <= 0.05 and s_at['mu_cover'] >= 0.9, \
+        (s_at['mu_err_hard'], s_at['mu_cover'])
+    old = _sport_turn(seed, ground_speed_hold=0.0, **at)
     assert old['mu_err_hard'] > 0.05 or old['mu_cover'] < 0.9, \
         (old['mu_err_hard'], old['mu_cover'])
-    nofade = _sport_turn(seed, ground_speed_combined_fade=1.0)
-    assert nofade['mu_err_hard'] > s['mu_err_hard'] + 0.1, nofade['mu_err_hard']
+    nofade = _sport_turn(seed, ground_speed_combined_fade=1.0, **at)
+    assert nofade['mu_err_hard'] > s_at['mu_err_hard'] + 0.1, nofade['mu_err_hard']
+    above = _sport_turn(seed, ground_speed_hold=0.0)
+    assert above['mu_err_hard'] <= 0.05 and above['mu_cover'] >= 0.9, \
+        (above['mu_err_hard'], above['mu_cover'])
+
+
+@functools.lru_cache(maxsize=None)
+def _table1_turn(seed, **tuning):
+    from lugre_estimator.evaluate import fitted_tyre
+    run = sim.simulate(sim.scenarios()['brake_in_turn'], velocity=True, seed=seed)
+    return score(run, run_estimator(run, tyre=fitted_tyre(sim.MFTyre()),
+                                    tuning=FilterTuning(**tuning))[1])
+
+
+def test_theta_s_gate_read_above_theta_stops_the_ridge_ratchet():
+    """The Table 1 car's braking in a turn with its own fitted tyre and the ground speed.
+    At its end, near 5.5 m/s with the braking at half the grip, the fitted gate read the
+    longitudinal elasticity at theta's own estimate: IMU noise that lowered theta opened
+    it further (a step up closed it), and theta and k_x slid down their ridge, theta
+    0.89 -> 0.42 with sigma 0.07, the truth within 2 sigma 0.73-0.86 of the time on seeds
+    0-2 (theta_gate_sigma_margin 0, the control). Read at theta + sigma(theta) (the
+    default) the tyre is not near its limit for every theta still believed, the gate
+    stays shut, and the truth is within 2 sigma throughout."""
+    s = _table1_turn(0)
+    assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
+    assert s['sig_hard'] <= 0.3
+    old = _table1_turn(0, theta_gate_sigma_margin=0.0)
+    assert old['mu_cover'] < 0.9, old['mu_cover']
 
 
 def test_the_ground_speed_tuning_is_in_use_only_while_one_arrives():
