@@ -1419,6 +1419,14 @@ def _interp_peak_two(thetas, speeds, kxs, table, theta, speed, speed2, kx, drive
 
 
 @kernel
+def _steady_fx(vrx, vry, wr, fz, th, TPi):
+    """|Fx| of a wheel's steady state (the model core's states in the IMU model's force,
+    _imu_model) at friction scale th and the wheel's parameters TPi (_wheel_tp)."""
+    zx = K.steady_states(vrx, vry, wr, th, TPi)[0]
+    return abs(fz * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+
+
+@kernel
 def _ridge_theta(x, u, VP, TP, TU, fz, fw, i, kx, thetas):
     """The theta at which wheel i's steady-state longitudinal force, with the slip
     stiffness scale kx (and the filter's k_y), is its force fw[i, 0] at its present
@@ -1433,8 +1441,7 @@ def _ridge_theta(x, u, VP, TP, TU, fz, fw, i, kx, thetas):
     target = abs(fw[i, 0])
     best, prev = 0.0, thetas[0]
     for j in range(thetas.size):
-        zx, zy, zh = K.steady_states(vrx, vry, wr, thetas[j] * lf, TPi)
-        f = abs(fz[i] * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+        f = _steady_fx(vrx, vry, wr, fz[i], thetas[j] * lf, TPi)
         if f >= target:
             if j == 0 or f <= best:
                 return thetas[j]
@@ -1449,10 +1456,8 @@ def _fx_elasticity(vrx, vry, wr, fz, th, TPi):
     """The steady-state longitudinal force's logarithmic derivative in the friction
     scale th (the wheel's, load factor included), by a 1 % difference; 0 where the force
     is nil."""
-    zx = K.steady_states(vrx, vry, wr, th, TPi)[0]
-    a = abs(fz * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
-    zx = K.steady_states(vrx, vry, wr, th * 1.01, TPi)[0]
-    b = abs(fz * (TPi[K.S0X] * zx + TPi[K.S2X] * vrx))
+    a = _steady_fx(vrx, vry, wr, fz, th, TPi)
+    b = _steady_fx(vrx, vry, wr, fz, th * 1.01, TPi)
     if not (a > 1e-6 and b > 1e-6):
         return 0.0
     return math.log(b / a) / math.log(1.01)
@@ -1472,7 +1477,7 @@ def _gate_ratio(x, u, VP, TP, TU, fz, fw, th_up):
         q = abs(fw[j, 0]) / max(fz[j], 1.0)
         if q > best:
             best, i = q, j
-    TPi, _, _ = _wheel_tp(TP, x[14], x[15], fz[i])
+    TPi, _, _ = _wheel_tp(TP, x[KX], x[KY], fz[i])
     d = u[4] if i < 2 else 0.0
     vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
     lf = _load_factor(fz[i], TU)
