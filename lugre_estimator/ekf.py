@@ -1170,19 +1170,20 @@ def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
 
 
 @kernel
-def _pick_wheel(x, u, VP, fastest):
-    """(slip, omega r, v_wx, index) of one wheel: the one that slips least (for the
-    least-slip constraint; slip over the larger of omega r and v_wx, bounded either way)
-    or, with ``fastest``, the one that turns fastest relative to the ground under it (the
-    largest driving slip over v_wx, for the braking bound)."""
-    best_s, best_wr, best_vwx, best_i = (-1e9 if fastest else 1e9), 0.0, 0.0, 0
+def _pick_wheel(x, u, VP, mode):
+    """(slip, omega r, v_wx, index) of one wheel: with ``mode`` 0 the one that slips least
+    (for the least-slip constraint; slip over the larger of omega r and v_wx, bounded
+    either way); with 1 the one that turns fastest relative to the ground under it (the
+    largest driving slip over v_wx, for the braking bound); with -1 the slowest (the
+    largest braking slip over v_wx, for the propulsion bound)."""
+    best_s, best_wr, best_vwx, best_i = (1e9 if mode == 0 else -1e9 * mode), 0.0, 0.0, 0
     for i in range(4):
         d = u[4] if i < 2 else 0.0
         vwx, _ = V.k_wheel_velocity(x[0], x[1], x[2], d, i, VP)
         wr = u[i] * VP[V.RW]
-        if fastest:
+        if mode != 0:
             s = (wr - vwx) / max(abs(vwx), 1e-3)
-            better = s > best_s
+            better = s * mode > best_s * mode
         else:
             s = (wr - vwx) / max(abs(wr), abs(vwx), 1e-3)
             better = abs(s) < abs(best_s)
@@ -2377,6 +2378,7 @@ class LugreEstimator:
         self._theta_lower_bound()
         self._least_slip_constraint()
         self._braking_bound()
+        self._propulsion_bound()
         self._standstill_update()
         self._track_theta_speed(p_theta)
         P = self.kf.P
@@ -2530,7 +2532,7 @@ class LugreEstimator:
         if abs(vx) < 1.0:
             return
         smax = self.tu.max_least_slip
-        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, False)
+        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, 0)
         # Divergence: every wheel slips (|s| > 0.15) while the body hardly accelerates
         # (< 0.1 g): forces the IMU would see are not there, so vx has left the wheels.
         if abs(s) > 0.15 and math.hypot(self._acc_f[0], self._acc_f[1]) < 0.1 * V.G:
@@ -2573,8 +2575,9 @@ class LugreEstimator:
         the least-slip constraint and the braking bound. Left when its NIS exceeds
         ``gate``; counted (counters.slip_constraint).
 
-        ``one_sided``: a lower bound, vx at least dy (> 0) more (the braking bound). It tells vx
-        no more than the normal N(vx, P + std^2) truncated at it (_bounded_sigma) does:
+        ``one_sided``: a bound, vx at least dy (> 0) more (the braking bound) or at most dy
+        (< 0) more (the propulsion bound). It tells vx no more than the normal N(vx, P +
+        std^2) truncated at it (_bounded_sigma) does:
         its noise is raised, if need be, to what leaves vx that variance. A bound barely
         crossed (dy near 0) then leaves vx's sigma at about 0.6 of what it was, where the
         plain pull had taken it to std. In the touring car's own-tyre wet braking on
@@ -2589,7 +2592,8 @@ class LugreEstimator:
             return
         if one_sided:
             vx = float(self.kf.x[VX])
-            sz = _bounded_sigma(vx, math.sqrt(s), vx + dy)
+            sz = _bounded_sigma(vx, math.sqrt(s), vx + dy) if dy > 0.0 else \
+                _bounded_sigma(-vx, math.sqrt(s), -(vx + dy))   # an upper bound, mirrored
             var = p - p * p / s * (1.0 - sz * sz / s)       # vx's, truncated
             if 0.0 < var < p:
                 r = max(r, p * var / (p - var))
@@ -2615,7 +2619,7 @@ class LugreEstimator:
         vx = float(x[VX])
         if tol <= 0.0 or vx < 2.0 or self._acc_f[0] > -self.tu.braking_bound_accel * V.G:
             return
-        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, True)
+        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, 1)
         # (the pre-filter's sigma at the message: in ABS cycles the held speed's is wide,
         # and the bound is for exactly then)
         tol += 2.0 * math.sqrt(self._wP[iw, 0, 0]) * self.vp.wheel_radius / vx
@@ -2623,6 +2627,41 @@ class LugreEstimator:
             return
         # The change of vx that puts it at the bound.
         self._pull_vx(wr / (1.0 + tol) - vwx, self.tu.braking_bound_std * vx,
+                      self.tu.gate_nis, one_sided=True)
+
+    def _propulsion_bound(self) -> None:
+        """The braking bound's mirror: a propelled car's wheels do not turn slower than the
+        ground under them (a driven wheel slips forward, a free one rolls, within its
+        rolling resistance's 0.05 % of slip). With driven_wheels unknown or all (no axle
+        ever known to roll free), while the car accelerates forward in a straight line
+        (above braking_bound_accel, |a_y| under 0.1 g: an ESP braking one wheel acts in
+        turns), a wheel that the estimate has turning slower than propulsion_bound_slip
+        (plus two sigma of its pre-filtered speed) says vx has drifted high. The driven
+        wheels' forces are then near their limit and tell vx little, and a free wheel the
+        filter has braking at 0.3 % of slip is given 10-20 % of its load, which the IMU's
+        sum hands to the driven ones, and theta climbs: the rear-drive Table 1 car's
+        own-tyre launch had every wheel 12-13 % of Fz off and mu +0.106 while working hard
+        (3.7 % and -0.007 with the bound). vx is pulled, one-sided (_pull_vx), to the speed
+        at which that wheel is at the bound, with braking_bound_std; counted with the
+        least-slip pulls.
+
+        Not with driven_wheels auto, before its axle is found: tried there, the wheel-spin
+        launches' worst wheels went 1.9-2.2 -> 1.2-1.8 % and the dry launches below the
+        limit mostly gained coverage, but with Table 2 the snow launches' did not (2.2-2.6
+        -> 3.2-5.7 %): vx, now right at the spin's onset, gives the driven wheels the
+        generic curve's force past its peak, and k_x fell (1.0 -> 0.72) to explain it."""
+        tol = self.tu.propulsion_bound_slip
+        x = self.kf.x
+        vx = float(x[VX])
+        if tol <= 0.0 or self.tu.driven_wheels not in ('unknown', 'all') or vx < 2.0 or \
+                self._acc_f[0] < self.tu.braking_bound_accel * V.G or \
+                abs(self._acc_f[1]) > 0.1 * V.G or self._free_roll_measured():
+            return
+        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, -1)
+        tol += 2.0 * math.sqrt(self._wP[iw, 0, 0]) * self.vp.wheel_radius / vx
+        if s >= -tol:
+            return
+        self._pull_vx(wr / (1.0 - tol) - vwx, self.tu.braking_bound_std * vx,
                       self.tu.gate_nis, one_sided=True)
 
     def _theta_weight(self) -> float:

@@ -696,6 +696,16 @@ class FilterTuning:
                                    'the wheels with it (the touring car on snow: 5.5 -> 2.1 % '
                                    'of Fz with Table 2, 2.6 -> 2.0 % with its own tyre). 0 to '
                                    'disable. -.', 0.0)
+    propulsion_bound_slip: float = _f(0.002, '[ADVANCED] The braking bound\'s mirror: a '
+                                      'propelled car\'s wheels do not turn slower than the '
+                                      'ground under them. With driven_wheels unknown or all, '
+                                      'while the car accelerates forward in a straight line '
+                                      '(above braking_bound_accel), a wheel that the estimate '
+                                      'has turning slower than this slip (plus its speed '
+                                      'sensor\'s noise) means vx has drifted high, and vx is '
+                                      'pulled down to it. Without it a rear-drive launch had '
+                                      'every wheel 12-13 % of Fz off and mu erring +0.11 (3.7 '
+                                      '% and -0.01 with it). 0 to disable. -.', 0.0)
     braking_bound_std: float = _f(0.005, '[ADVANCED] One-sigma of that pull on vx, as a '
                                   'fraction of vx (the wheels\' rolling radii are known to '
                                   'about this). -.', 0.0, lo_open=True)

@@ -57,11 +57,16 @@ def test_no_axle_is_found_without_a_wheel_spin(name):
 def test_a_launch_with_the_driven_axle_found_is_split_right(front):
     """Front- and rear-drive Table 1 cars, full throttle on a wet road from 2 m/s: every
     wheel within 4 % of its load (2.9-3.9 % measured; the model-free split 29-33 %), less than
-    half of the error with the drivetrain held unknown (14-15 % front drive, 8-9 % rear)."""
+    half of the error with the drivetrain held unknown and vx left to drift high there
+    (14-15 % front drive, 9 % rear, without the propulsion bound), and less than with the
+    drivetrain unknown and the bound (3.8-3.9 %: the free wheels' speeds bound vx but do
+    not measure it)."""
     _, s = _run('traction_low_speed', front)
-    _, s0 = _run('traction_low_speed', front, driven_wheels='unknown')
+    _, s0 = _run('traction_low_speed', front, driven_wheels='unknown', propulsion_bound_slip=0.0)
+    _, s1 = _run('traction_low_speed', front, driven_wheels='unknown')
     assert np.all(s['fx_err'] < 0.04), s['fx_err']
     assert np.max(s['fx_err']) < 0.5 * np.max(s0['fx_err'])
+    assert np.max(s['fx_err']) < np.max(s1['fx_err'])
     assert np.all(s['fx_err'] < 0.5 * s['fx_base'])
     assert s['mu_cover'] >= 0.9
 
@@ -580,3 +585,69 @@ def test_a_dry_launch_below_the_limit_carries_the_stiffness_ridge(ridge, monkeyp
     assert s['mu_err_hard'] < -0.2
     assert (s['mu_cover'] >= 0.9) == ridge
     assert s['sig_hard'] <= 0.3
+
+
+@functools.lru_cache(maxsize=None)
+def _unknown_rear_launch(bound):
+    """The rear-drive Table 1 car's wet launch from 2 m/s on its own fitted tyre, the
+    drivetrain held unknown, with the propulsion bound at ``bound``: (run, estimator,
+    estimates)."""
+    car = dataclasses.replace(sim.CarTruth(), drive_front=False)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
+    tuning = FilterTuning(driven_wheels='unknown', propulsion_bound_slip=bound)
+    est, ests, _ = run_estimator(run, tyre=_own_tyre(False), tuning=tuning)
+    return run, est, ests
+
+
+def test_with_the_drivetrain_unknown_the_slowest_wheel_bounds_vx_from_above():
+    """A propelled car's wheels do not turn slower than the ground under them. With the
+    drivetrain held unknown no axle is known to roll free, and in a rear-drive launch vx
+    had drifted 0.2-0.35 % high (0.03-0.06 m/s): the free fronts then read 0.3 % of
+    braking slip, the stiff fitted curve gives them 15-20 % of their load as braking
+    force, the IMU's sum hands it to the driven rears, and theta climbs to let them make
+    it: every wheel 12-13 % of Fz off, mu +0.106 while working hard (beyond issue 3's
+    +0.05). The truth's free fronts roll at -0.04 % of slip (rolling resistance). With
+    the bound (propulsion_bound_slip 0.002) the worst wheel is 3.7 % and mu -0.007
+    (measured). Asserted: every wheel within 5 % of its load and less than half the
+    control's error, mu within issue 3's +0.05 while working hard, the truth within
+    2 sigma 90 % of the time, and vx closer to the truth than without the bound."""
+    scores, pulls = {}, {}
+    for bound in (0.002, 0.0):
+        run, est, ests = _unknown_rear_launch(bound)
+        scores[bound], pulls[bound] = score(run, ests), est.counters.slip_constraint
+    s, s0 = scores[0.002], scores[0.0]
+    assert s0['mu_err_hard'] > 0.05 and np.max(s0['fx_err']) > 0.1, s0   # the control
+    assert np.all(s['fx_err'] < 0.05), s['fx_err']
+    assert np.max(s['fx_err']) < 0.5 * np.max(s0['fx_err'])
+    assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, s
+    assert s['vx_err'] < s0['vx_err']
+    assert pulls[0.002] > pulls[0.0]      # counted with the least-slip pulls
+
+
+def test_the_propulsion_bound_acts_only_while_propelled_with_no_axle_known(monkeypatch):
+    """The bound pulls vx down only with the drivetrain held unknown (or all), and there
+    only while the car accelerates forward in a straight line: never in a braking, a
+    turn or a step steer, and not with driven_wheels auto or a told axle (the free
+    wheels' own measurement holds vx there; in auto, before the axle is found, it was
+    tried and made Table 2's snow launches worse, _propulsion_bound)."""
+    calls = []
+    real = ekf.LugreEstimator._pull_vx
+
+    def spy(self, dy, std, gate=math.inf, one_sided=False):
+        if one_sided and dy < 0.0:
+            calls.append((float(self._acc_f[0]), float(self._acc_f[1]),
+                          self._free_roll_measured()))
+        return real(self, dy, std, gate, one_sided)
+    monkeypatch.setattr(ekf.LugreEstimator, '_pull_vx', spy)
+    for name in ('brake_dry', 'brake_in_turn', 'step_steer'):
+        run = sim.simulate(sim.scenarios()[name])
+        run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
+        assert not calls, (name, calls[:3])
+    car = dataclasses.replace(sim.CarTruth(), drive_front=False)
+    run = sim.simulate(sim.scenarios()['traction_low_speed'], car=car)
+    for dw in ('auto', 'rear'):
+        run_estimator(run, tuning=FilterTuning(driven_wheels=dw))
+        assert not calls, (dw, calls[:3])
+    run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
+    assert len(calls) > 10
+    assert all(ax > 0.1 * G and abs(ay) <= 0.1 * G and not free for ax, ay, free in calls)

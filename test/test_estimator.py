@@ -631,10 +631,13 @@ def test_load_sensitivity_of_friction_improves_the_split():
 def test_known_driven_axle_keeps_the_launch_off_the_free_wheels():
     """Without torques a front-wheel-drive launch at the limit cannot tell the front
     wheels' force from a rear drive the slips hardly show: the rears were given 12-20 %
-    of their load. With driven_wheels: front the rears roll free while the car
-    accelerates (T = 0 in J w' = T - r Fx), and the force sum goes where it belongs."""
+    of their load (vx left to drift high, without the propulsion bound, which with the
+    drivetrain unknown takes them to 3-4 %). With driven_wheels: front the rears roll free
+    while the car accelerates (T = 0 in J w' = T - r Fx), and the force sum goes where it
+    belongs."""
     run, _, _, t, tr, mu_t = scenario('traction_low_speed')
-    _, ests, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
+    _, ests, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='unknown',
+                                                        propulsion_bound_slip=0.0))
     known, kn, _ = run_estimator(run, tuning=FilterTuning(driven_wheels='front'))
     keep = t > 1.0
     truth, fz = tr[keep][:, C['fx']], tr[keep][:, C['fz']].mean(0)
@@ -1007,7 +1010,8 @@ def test_a_heavier_car_s_step_steer_keeps_sigma_no_blanket():
 
 
 def test_published_mu_is_a_lower_quantile():
-    """A rear-drive launch at the limit (driven wheels unknown): vx drifts high, the free
+    """A rear-drive launch at the limit (driven wheels unknown, without the propulsion
+    bound, which holds vx there): vx drifts high, the free
     fronts are given braking force and theta climbs, so the posterior mean errs high
     (+0.058, beyond the issue's +0.05). The published mu is its 1/3 quantile
     (mu_quantile, pinball loss with erring high twice as costly), which errs low enough:
@@ -1020,7 +1024,8 @@ def test_published_mu_is_a_lower_quantile():
     errs, pub = {}, {}
     for q in (0.5, 1.0 / 3.0):
         est, ests, _ = run_estimator(run, tuning=FilterTuning(mu_quantile=q,
-                                                              driven_wheels='unknown'))
+                                                              driven_wheels='unknown',
+                                                              propulsion_bound_slip=0.0))
         st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
         tr = run.truth_at(st)
         idx = np.clip(np.searchsorted(run.truth[:, 0], st * 1e-9, side='right') - 1, 0, None)
