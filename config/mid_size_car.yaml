@@ -425,7 +425,7 @@ lugre_estimator:
       # accelerates forward in a straight line (above braking_bound_accel), a wheel that the
       # estimate has turning slower than this slip (plus its speed sensor's noise) means vx
       # has drifted high, and vx is pulled down to it. Without it a rear-drive launch had
-      # every wheel 12-13 % of Fz off and mu erring +0.11 (3.7 % and -0.01 with it). 0 to
+      # every wheel 12-13 % of Fz off and mu erring +0.11 (3.6 % and -0.01 with it). 0 to
       # disable. -.
       propulsion_bound_slip: 0.002
       # [ADVANCED] One-sigma of that pull on vx, as a fraction of vx (the wheels' rolling

@@ -2592,8 +2592,8 @@ class LugreEstimator:
             return
         if one_sided:
             vx = float(self.kf.x[VX])
-            sz = _bounded_sigma(vx, math.sqrt(s), vx + dy) if dy > 0.0 else \
-                _bounded_sigma(-vx, math.sqrt(s), -(vx + dy))   # an upper bound, mirrored
+            # (an upper bound is the lower one mirrored about vx: the same sigma)
+            sz = _bounded_sigma(vx, math.sqrt(s), vx + abs(dy))
             var = p - p * p / s * (1.0 - sz * sz / s)       # vx's, truncated
             if 0.0 < var < p:
                 r = max(r, p * var / (p - var))
@@ -2641,7 +2641,7 @@ class LugreEstimator:
         filter has braking at 0.3 % of slip is given 10-20 % of its load, which the IMU's
         sum hands to the driven ones, and theta climbs: the rear-drive Table 1 car's
         own-tyre launch had every wheel 12-13 % of Fz off and mu +0.106 while working hard
-        (3.7 % and -0.007 with the bound). vx is pulled, one-sided (_pull_vx), to the speed
+        (3.6 % and -0.011 with the bound). vx is pulled, one-sided (_pull_vx), to the speed
         at which that wheel is at the bound, with braking_bound_std; counted with the
         least-slip pulls.
 

@@ -704,7 +704,7 @@ class FilterTuning:
                                       'has turning slower than this slip (plus its speed '
                                       'sensor\'s noise) means vx has drifted high, and vx is '
                                       'pulled down to it. Without it a rear-drive launch had '
-                                      'every wheel 12-13 % of Fz off and mu erring +0.11 (3.7 '
+                                      'every wheel 12-13 % of Fz off and mu erring +0.11 (3.6 '
                                       '% and -0.01 with it). 0 to disable. -.', 0.0)
     braking_bound_std: float = _f(0.005, '[ADVANCED] One-sigma of that pull on vx, as a '
                                   'fraction of vx (the wheels\' rolling radii are known to '

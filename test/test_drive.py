@@ -607,7 +607,7 @@ def test_with_the_drivetrain_unknown_the_slowest_wheel_bounds_vx_from_above():
     force, the IMU's sum hands it to the driven rears, and theta climbs to let them make
     it: every wheel 12-13 % of Fz off, mu +0.106 while working hard (beyond issue 3's
     +0.05). The truth's free fronts roll at -0.04 % of slip (rolling resistance). With
-    the bound (propulsion_bound_slip 0.002) the worst wheel is 3.7 % and mu -0.007
+    the bound (propulsion_bound_slip 0.002) the worst wheel is 3.6 % and mu -0.011
     (measured). Asserted: every wheel within 5 % of its load and less than half the
     control's error, mu within issue 3's +0.05 while working hard, the truth within
     2 sigma 90 % of the time, and vx closer to the truth than without the bound."""

@@ -375,12 +375,14 @@ def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
     assert errs[1] < errs[0] - 0.025, errs          # what the curve kept at speed is for
 
 
-@pytest.mark.parametrize('dy', [0.0, 0.15, 0.4])
+@pytest.mark.parametrize('dy', [0.0, 0.15, 0.4, -0.15, -0.4])
 def test_a_one_sided_pull_tells_vx_what_the_truncated_normal_does(dy):
     """The braking bound is a bound: vx at least b = vx + dy, known to std. Its update
     leaves vx's variance at that of the posterior N(vx; m, P) Phi((vx - b) / std)
     (computed here by quadrature), or at the plain pull's P std^2 / (P + std^2) if that
-    is larger. A bound barely crossed (dy = 0) keeps 0.6 of vx's sigma, not std."""
+    is larger. A bound barely crossed (dy = 0) keeps 0.6 of vx's sigma, not std. The
+    propulsion bound's (dy < 0) is its mirror: vx at most b, the weight Phi((b - vx) /
+    std)."""
     run = sim.simulate(sim.scenarios()['cruise'])
     est = ekf.LugreEstimator(run.vehicle, TyreParams(), FilterTuning())
     for t, *m in run.wheel_msgs[:20]:
@@ -394,7 +396,8 @@ def test_a_one_sided_pull_tells_vx_what_the_truncated_normal_does(dy):
     m0 = float(est.kf.x[ekf.VX])
     v = m0 + np.linspace(-8, 8, 200001) * math.sqrt(p)
     from scipy.special import ndtr
-    w = np.exp(-0.5 * (v - m0) ** 2 / p) * ndtr((v - (m0 + dy)) / std)
+    side = 1.0 if dy >= 0.0 else -1.0
+    w = np.exp(-0.5 * (v - m0) ** 2 / p) * ndtr(side * (v - (m0 + dy)) / std)
     mean = np.sum(w * v) / np.sum(w)
     var = np.sum(w * (v - mean) ** 2) / np.sum(w)
     expect = max(var, p * std ** 2 / (p + std ** 2))
