@@ -2646,10 +2646,10 @@ class LugreEstimator:
         least-slip pulls.
 
         Not with driven_wheels auto, before its axle is found: tried there, the wheel-spin
-        launches' worst wheels went 1.9-2.2 -> 1.2-1.8 % and the dry launches below the
+        launches' worst wheels went 1.9-2.2 -> 1.1-1.8 % and the dry launches below the
         limit mostly gained coverage, but with Table 2 the snow launches' did not (2.2-2.6
-        -> 3.2-5.7 %): vx, now right at the spin's onset, gives the driven wheels the
-        generic curve's force past its peak, and k_x fell (1.0 -> 0.72) to explain it."""
+        -> 3.1-4.8 %): vx, now right at the spin's onset, gives the driven wheels the
+        generic curve's force past its peak, and k_x fell (1.0 -> 0.78) to explain it."""
         tol = self.tu.propulsion_bound_slip
         x = self.kf.x
         vx = float(x[VX])
