@@ -4,6 +4,7 @@
                                        --tir FILE] [--params FILE | --own] [--markdown]
                                        [--model velenis2005|romano2023] [--torques]
                                        [--velocity] [--radius-scale S]
+                                       [--rear-drive | --awd SHARE]
 
 ``--own`` gives the estimator the car's own tyre the way a user (and the hidden
 evaluation) gets it: ``lugre-fit`` with default options on the simulated car's Magic
@@ -240,6 +241,9 @@ def main(argv=None):
                          'vehicle.wheel_radius, all four wheels (default 1)')
     ap.add_argument('--rear-drive', action='store_true',
                     help='the simulated car drives its rear wheels (default: its fronts)')
+    ap.add_argument('--awd', type=float, default=None, metavar='SHARE',
+                    help='instead: the simulated car drives all four wheels, SHARE (0..1) of '
+                         'the torque to the front axle (a fixed split)')
     ap.add_argument('--vehicle', help='parameters file whose vehicle block the simulated car '
                     'and the estimator both use (default INTERFACE.md\'s), e.g. '
                     'config/large_car.yaml')
@@ -275,6 +279,10 @@ def main(argv=None):
         car = sim.tir_car(args.tir, rolling_radius_scale=(args.radius_scale,) * 4)
     if args.rear_drive:
         car = dataclasses.replace(car, drive_front=False)
+    if args.awd is not None:
+        if not 0.0 <= args.awd <= 1.0:
+            ap.error('--awd: the front axle\'s share is between 0 and 1')
+        car = dataclasses.replace(car, drive_front_share=args.awd)
     if args.damper_body:
         car = dataclasses.replace(car, load_transfer_damper=True)
     own = (fitted_tir(args.tir) if args.tir else fitted_tyre(car.tyre)) if args.own else None

@@ -134,6 +134,9 @@ class CarTruth:
     tyre: MFTyre | TirTruthTyre | BrushTyre = field(default_factory=MFTyre)
     brake_front_share: float = 0.7
     drive_front: bool = True
+    #: the front axle's share of the drive torque, 0..1 (an all-wheel drive with a fixed
+    #: split); negative: all of it to the axle drive_front names
+    drive_front_share: float = -1.0
     drag_coef: float = 0.42         # N / (m/s)^2: 0.5 rho Cd A
     roll_freq: float = 1.4          # Hz, roll mode of the load transfer
     roll_damping: float = 0.45
@@ -418,7 +421,8 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
             else:
                 gain[i] = 1.0
             td = 0.0
-            if (CP[1] > 0.5 and i < 2) or (CP[1] <= 0.5 and i >= 2):
+            axle_share = CP[1] if i < 2 else 1.0 - CP[1]    # of the drive torque
+            if axle_share > 0.0:
                 # Traction control: cut the torque above 0.15 slip, restore below 0.08.
                 if not tcs_on:
                     tgain[i] = 1.0
@@ -426,7 +430,7 @@ def _simulate(n, dt, v0, steer, brake, vtarget, tdrive, lam, abs_on, tcs_on, VP,
                     tgain[i] = max(tgain[i] - 6.0 * dt, 0.1)
                 elif kappa < 0.08:
                     tgain[i] = min(tgain[i] + 2.0 * dt, 1.0)
-                td = drive / 2 * tgain[i]
+                td = drive * axle_share / 2 * tgain[i]
             # Wheel spin, J w' = T - r Fx; a brake cannot reverse the wheel.
             out[k, 36 + i] = td - (tb if omega[i] >= 0.0 else -tb)   # net torque, N m
             wdot = (td - re * fx[i]) / J
@@ -523,7 +527,9 @@ def _pack_vehicle(vp: VehicleParams):
 
 
 def _pack_car(car: CarTruth):
-    return np.array([car.brake_front_share, 1.0 if car.drive_front else 0.0, car.drag_coef,
+    drive = car.drive_front_share if car.drive_front_share >= 0.0 else \
+        (1.0 if car.drive_front else 0.0)
+    return np.array([car.brake_front_share, drive, car.drag_coef,
                      1.0 if car.load_transfer_damper else 0.0, car.roll_freq,
                      car.roll_damping, car.pitch_freq, car.pitch_damping,
                      car.roll_front_share, *car.rolling_radius_scale, car.tyre.relax_x,

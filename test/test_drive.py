@@ -651,3 +651,39 @@ def test_the_propulsion_bound_acts_only_while_propelled_with_no_axle_known(monke
     run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
     assert len(calls) > 10
     assert all(ax > 0.1 * G and abs(ay) <= 0.1 * G and not free for ax, ay, free in calls)
+
+
+def test_an_all_wheel_drive_car_splits_its_drive_torque_as_told():
+    """The simulator's all-wheel drive (CarTruth.drive_front_share): before the traction
+    control cuts in, each front wheel gets share / 2 of the drive torque and each rear
+    (1 - share) / 2; with the share unset the drive goes to the axle drive_front names,
+    as it always did."""
+    C = sim.COLS
+    scn = sim.scenarios()['traction_low_speed']
+    for share in (0.4, 1.0, 0.0):
+        run = sim.simulate(scn, car=sim.CarTruth(drive_front_share=share))
+        tr = run.truth
+        on = (tr[:, 0] > 1.2) & (tr[:, 0] < 1.5)           # torque ramping, below any cut
+        assert np.all(np.abs(tr[on][:, C['kappa']]) < 0.08)
+        tq = tr[on][:, C['torque']]
+        total = tq.sum(1)
+        assert np.all(total > 100.0)
+        np.testing.assert_allclose(tq[:, 0] + tq[:, 1], share * total, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(tq[:, 0], tq[:, 1], rtol=1e-9, atol=1e-9)
+    told = sim.simulate(scn, car=sim.CarTruth(drive_front=False)).truth
+    np.testing.assert_array_equal(told, sim.simulate(scn, car=sim.CarTruth(
+        drive_front=True, drive_front_share=0.0)).truth)
+
+
+def test_with_all_wheels_driven_the_slowest_wheel_bounds_vx_from_above():
+    """An all-wheel-drive car (40 % of the torque to the front axle) launching on snow,
+    driven_wheels all: no axle rolls free, and the slowest wheel's bound keeps vx from
+    drifting above the ground under the wheels that slip least. Measured: the worst
+    wheel 7.1 % of Fz with the bound against 11.2 % without (the model-free split 2.4 %:
+    the AWD's drive follows the loads, and the per-wheel split stays a limitation)."""
+    car = sim.CarTruth(drive_front_share=0.4)
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=car)
+    s = {b: score(run, run_estimator(run, tuning=FilterTuning(
+        driven_wheels='all', propulsion_bound_slip=b))[1]) for b in (0.002, 0.0)}
+    assert np.max(s[0.002]['fx_err']) < 0.8 * np.max(s[0.0]['fx_err']), s
+    assert s[0.002]['mu_cover'] >= 0.9 and s[0.002]['mu_err_hard'] <= 0.05
