@@ -2615,18 +2615,24 @@ class LugreEstimator:
         beyond gate_nis is a glitch of the wheel's sensor, not a drift, and is left.
         Counted with the least-slip pulls (counters.slip_constraint)."""
         tol = self.tu.braking_bound_slip
-        x = self.kf.x
-        vx = float(x[VX])
+        vx = float(self.kf.x[VX])
         if tol <= 0.0 or vx < 2.0 or self._acc_f[0] > -self.tu.braking_bound_accel * V.G:
             return
-        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, 1)
-        # (the pre-filter's sigma at the message: in ABS cycles the held speed's is wide,
-        # and the bound is for exactly then)
+        self._pull_to_wheel_bound(1, tol, vx)
+
+    def _pull_to_wheel_bound(self, sign: int, tol: float, vx: float) -> None:
+        """The braking bound's (sign 1: no wheel turns faster than the ground under it by
+        more than tol) or the propulsion bound's (-1: none slower): the wheel that goes
+        furthest past it (_pick_wheel), its tolerance widened by two sigma of its
+        pre-filtered speed (at the message: in ABS cycles the held speed's is wide, and
+        the bound is for exactly then), and a one-sided pull (_pull_vx, braking_bound_std
+        of vx) of vx to the speed at which that wheel is at the bound."""
+        s, wr, vwx, iw = _pick_wheel(self.kf.x, self._u, self.VP, sign)
         tol += 2.0 * math.sqrt(self._wP[iw, 0, 0]) * self.vp.wheel_radius / vx
-        if s <= tol:
+        if s * sign <= tol:
             return
         # The change of vx that puts it at the bound.
-        self._pull_vx(wr / (1.0 + tol) - vwx, self.tu.braking_bound_std * vx,
+        self._pull_vx(wr / (1.0 + sign * tol) - vwx, self.tu.braking_bound_std * vx,
                       self.tu.gate_nis, one_sided=True)
 
     def _propulsion_bound(self) -> None:
@@ -2651,18 +2657,12 @@ class LugreEstimator:
         -> 3.1-4.8 %): vx, now right at the spin's onset, gives the driven wheels the
         generic curve's force past its peak, and k_x fell (1.0 -> 0.78) to explain it."""
         tol = self.tu.propulsion_bound_slip
-        x = self.kf.x
-        vx = float(x[VX])
+        vx = float(self.kf.x[VX])
         if tol <= 0.0 or self.tu.driven_wheels not in ('unknown', 'all') or vx < 2.0 or \
                 self._acc_f[0] < self.tu.braking_bound_accel * V.G or \
                 abs(self._acc_f[1]) > 0.1 * V.G or self._free_roll_measured():
             return
-        s, wr, vwx, iw = _pick_wheel(x, self._u, self.VP, -1)
-        tol += 2.0 * math.sqrt(self._wP[iw, 0, 0]) * self.vp.wheel_radius / vx
-        if s >= -tol:
-            return
-        self._pull_vx(wr / (1.0 - tol) - vwx, self.tu.braking_bound_std * vx,
-                      self.tu.gate_nis, one_sided=True)
+        self._pull_to_wheel_bound(-1, tol, vx)
 
     def _theta_weight(self) -> float:
         """Share of the Kalman gain theta takes: 0 in the tyres' linear range, where the
