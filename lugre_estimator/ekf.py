@@ -2660,7 +2660,7 @@ class LugreEstimator:
         vx = float(self.kf.x[VX])
         if tol <= 0.0 or self.tu.driven_wheels not in ('unknown', 'all') or vx < 2.0 or \
                 self._acc_f[0] < self.tu.braking_bound_accel * V.G or \
-                abs(self._acc_f[1]) > 0.1 * V.G or self._free_roll_measured():
+                abs(self._acc_f[1]) > 0.1 * V.G:
             return
         self._pull_to_wheel_bound(-1, tol, vx)
 

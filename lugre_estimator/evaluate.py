@@ -239,11 +239,12 @@ def main(argv=None):
     ap.add_argument('--radius-scale', type=float, default=1.0,
                     help='the simulated car\'s effective rolling radius over '
                          'vehicle.wheel_radius, all four wheels (default 1)')
-    ap.add_argument('--rear-drive', action='store_true',
-                    help='the simulated car drives its rear wheels (default: its fronts)')
-    ap.add_argument('--awd', type=float, default=None, metavar='SHARE',
-                    help='instead: the simulated car drives all four wheels, SHARE (0..1) of '
-                         'the torque to the front axle (a fixed split)')
+    drive = ap.add_mutually_exclusive_group()
+    drive.add_argument('--rear-drive', action='store_true',
+                       help='the simulated car drives its rear wheels (default: its fronts)')
+    drive.add_argument('--awd', type=float, default=None, metavar='SHARE',
+                       help='instead: the simulated car drives all four wheels, SHARE (0..1) '
+                            'of the torque to the front axle (a fixed split)')
     ap.add_argument('--vehicle', help='parameters file whose vehicle block the simulated car '
                     'and the estimator both use (default INTERFACE.md\'s), e.g. '
                     'config/large_car.yaml')

@@ -635,8 +635,7 @@ def test_the_propulsion_bound_acts_only_while_propelled_with_no_axle_known(monke
 
     def spy(self, dy, std, gate=math.inf, one_sided=False):
         if one_sided and dy < 0.0:
-            calls.append((float(self._acc_f[0]), float(self._acc_f[1]),
-                          self._free_roll_measured()))
+            calls.append((float(self._acc_f[0]), float(self._acc_f[1])))
         return real(self, dy, std, gate, one_sided)
     monkeypatch.setattr(ekf.LugreEstimator, '_pull_vx', spy)
     for name in ('brake_dry', 'brake_in_turn', 'step_steer'):
@@ -650,7 +649,7 @@ def test_the_propulsion_bound_acts_only_while_propelled_with_no_axle_known(monke
         assert not calls, (dw, calls[:3])
     run_estimator(run, tuning=FilterTuning(driven_wheels='unknown'))
     assert len(calls) > 10
-    assert all(ax > 0.1 * G and abs(ay) <= 0.1 * G and not free for ax, ay, free in calls)
+    assert all(ax > 0.1 * G and abs(ay) <= 0.1 * G for ax, ay in calls)
 
 
 def test_an_all_wheel_drive_car_splits_its_drive_torque_as_told():
