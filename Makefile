@@ -27,8 +27,11 @@ bags: $(STAMP)
 evaluate: $(STAMP)
 	$(BIN)/python -m lugre_estimator.evaluate
 
+# The suite on every core, one test file per worker (a file's cached simulations are
+# computed once; the DDS tests of test_node.py stay on one worker): 8 min on two cores,
+# 15 serially.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q test
+	$(BIN)/python -m pytest -q -n auto --dist loadfile test
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_tyre.py

@@ -22,9 +22,18 @@ KIND = {'/vehicle/wheel_speeds': 'wheel_speeds', '/vehicle/steering': 'steering'
         '/imu/data': 'imu'}
 
 
+def domain_id(base: int) -> int:
+    """A ROS_DOMAIN_ID of its own for this test process, from ``base`` up to base + 49:
+    by the pid, and under pytest-xdist (``make test``) by the worker too, so that two
+    workers never share one (gw0 takes the even ids, gw1 the odd)."""
+    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+    index = int(worker[2:]) if worker[2:].isdigit() else 0
+    return base + (2 * (os.getpid() % 25) + index) % 50
+
+
 @pytest.fixture
 def ros(monkeypatch):
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id(150)))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     rclpy.init()
     yield
@@ -111,8 +120,9 @@ def test_live_over_dds_equals_replay(tmp_path):
     half the bag's rate: on a slow, loaded host (session 32's, with one other busy
     process on its two cores) the node fell behind at the bag's rate and the live
     outputs missed wrenches the replay has (299 of 1199 in one CI run); at half the
-    rate it passed there. Both clocks are the bag's, so the outputs are the same."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(100 + os.getpid() % 50),
+    rate it passed there (under ``make test`` the other pytest-xdist worker is such a
+    process). Both clocks are the bag's, so the outputs are the same."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id(100)),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
     rec = str(tmp_path / 'live.mcap')
     with node_process(env, '-p', 'use_sim_time:=true', '-p', 'input_reliability:=reliable',
