@@ -30,26 +30,34 @@ def _inputs(t, fast):
 
 
 @njit(cache=True)
-def _rk4_reference(t_end, h, hold, fast, P):
-    """Classic RK4 at step h on (46), (60). With ``hold`` > 0 the inputs are held over
-    intervals of ``hold`` seconds at their value at the interval's end (a sampled input,
-    newest value held); with hold = 0 they vary continuously within each RK stage."""
-    n = int(round(t_end / h))
+def _rk4_reference(t_ends, h, hold, fast, P):
+    """Classic RK4 at step h on (46), (60): the states at each of the increasing times
+    ``t_ends``, s, from one integration (each the same, bit for bit, as an integration
+    stopped there). With ``hold`` > 0 the inputs are held over intervals of ``hold``
+    seconds at their value at the interval's end (a sampled input, newest value held);
+    with hold = 0 they vary continuously within each RK stage."""
+    out = np.empty((len(t_ends), 3))
     z = np.zeros(3)
     k = np.empty((4, 3))
-    for i in range(n):
-        t = i * h
-        for j in range(4):
-            dt = 0.0 if j == 0 else (1.0 if j == 3 else 0.5)
-            if hold > 0:
-                ts = (np.floor((t + 0.5 * h) / hold) + 1.0) * hold
-            else:
-                ts = t + dt * h
-            vrx, vry, wr = _inputs(ts, fast)
-            zz = z if j == 0 else z + dt * h * k[j - 1]
-            k[j, 0], k[j, 1], k[j, 2] = K.derivative(zz[0], zz[1], zz[2], vrx, vry, wr, 1.0, P)
-        z = z + h / 6 * (k[0] + 2 * k[1] + 2 * k[2] + k[3])
-    return z
+    i = 0
+    for m in range(len(t_ends)):
+        n = int(round(t_ends[m] / h))
+        while i < n:
+            t = i * h
+            for j in range(4):
+                dt = 0.0 if j == 0 else (1.0 if j == 3 else 0.5)
+                if hold > 0:
+                    ts = (np.floor((t + 0.5 * h) / hold) + 1.0) * hold
+                else:
+                    ts = t + dt * h
+                vrx, vry, wr = _inputs(ts, fast)
+                zz = z if j == 0 else z + dt * h * k[j - 1]
+                k[j, 0], k[j, 1], k[j, 2] = K.derivative(zz[0], zz[1], zz[2], vrx, vry, wr,
+                                                         1.0, P)
+            z = z + h / 6 * (k[0] + 2 * k[1] + 2 * k[2] + k[3])
+            i += 1
+        out[m] = z
+    return out
 
 
 def _exact_held(t_end, h, fast, tp, linear):
@@ -66,19 +74,26 @@ def _exact_held(t_end, h, fast, tp, linear):
     return z
 
 
-def _force_error(t_end, hold, fast, tp, fz=3000.0, linear=False):
-    ref = _rk4_reference(t_end, 1e-6, hold, fast, tyre.packed(tp))
-    got = _exact_held(t_end, 0.01, fast, tp, linear)
-    vrx, vry, wr = _inputs(t_end, fast)
-    f_ref = np.array(tyre.forces(ref, vrx, vry, wr, fz, tp))
-    f_got = np.array(tyre.forces(got, vrx, vry, wr, fz, tp))
-    return f_got - f_ref, f_ref
+def _force_errors(t_ends, hold, fast, tp, fz=3000.0, linear=False):
+    """(error, reference) of the forces at each of the increasing times ``t_ends``: the
+    step under test sampling every 10 ms against the 1 us RK4 reference, integrated once
+    for all of them."""
+    t_ends = np.asarray(t_ends, dtype=float)
+    refs = _rk4_reference(t_ends, 1e-6, hold, fast, tyre.packed(tp))
+    res = []
+    for t_end, ref in zip(t_ends, refs):
+        got = _exact_held(t_end, 0.01, fast, tp, linear)
+        vrx, vry, wr = _inputs(t_end, fast)
+        f_ref = np.array(tyre.forces(ref, vrx, vry, wr, fz, tp))
+        f_got = np.array(tyre.forces(got, vrx, vry, wr, fz, tp))
+        res.append((f_got - f_ref, f_ref))
+    return res
 
 
 def test_10ms_exact_step_matches_1us_reference(table2):
     """Sampled inputs held over 10 ms: the exact step equals the 1 us RK4 integration."""
-    for t_end in (0.1, 0.2, 0.3, 0.35):
-        err, ref = _force_error(t_end, 0.01, True, table2)
+    t_ends = (0.1, 0.2, 0.3, 0.35)
+    for t_end, (err, ref) in zip(t_ends, _force_errors(t_ends, 0.01, True, table2)):
         assert np.all(np.abs(err) <= 0.01 * np.abs(ref) + 1e-6 * 3000.0), (t_end, err, ref)
 
 
@@ -87,12 +102,11 @@ def test_10ms_step_tracks_continuous_inputs_within_1_percent_of_load(table2):
     every 10 ms: the linear-hold step stays within 1 % of the load in Fx and Fy of the
     1 us integration of the continuous inputs. Holding the newest sample instead lags
     the truth by about the tyre's time constant: measurably worse, but still bounded."""
-    worst_linear = worst_held = 0.0
-    for t_end in np.arange(0.05, 0.81, 0.05):
-        err, ref = _force_error(t_end, 0.0, False, table2, linear=True)
-        worst_linear = max(worst_linear, np.max(np.abs(err[:2])) / 3000.0)
-        err, ref = _force_error(t_end, 0.0, False, table2, linear=False)
-        worst_held = max(worst_held, np.max(np.abs(err[:2])) / 3000.0)
+    t_ends = np.arange(0.05, 0.81, 0.05)
+    worst_linear = max(np.max(np.abs(err[:2])) / 3000.0
+                       for err, _ in _force_errors(t_ends, 0.0, False, table2, linear=True))
+    worst_held = max(np.max(np.abs(err[:2])) / 3000.0
+                     for err, _ in _force_errors(t_ends, 0.0, False, table2, linear=False))
     assert worst_linear <= 0.01
     assert worst_linear < 0.5 * worst_held < 0.025
 
