@@ -42,9 +42,19 @@ def test_the_simulated_loads_are_the_body_s_spring_and_damper_forces(damper):
     t, ax = run.truth[:, 0], run.truth[:, C['ax']]
     w, zeta = 2 * math.pi * car.pitch_freq, car.pitch_damping
 
+    def accel(s):
+        """np.interp(s, t, ax) for one s, by bisection: the same arithmetic, bit for bit,
+        without numpy's pass over the whole truth on every call (23 s -> 2 s)."""
+        j = int(np.searchsorted(t, s, side='right')) - 1
+        if j < 0:
+            return ax[0]
+        if j >= len(t) - 1 or t[j] == s:
+            return ax[min(j, len(t) - 1)]
+        return (ax[j + 1] - ax[j]) / (t[j + 1] - t[j]) * (s - t[j]) + ax[j]
+
     def rhs(s, q):
         a_f, y, yd = q
-        a = np.interp(s, t, ax)
+        a = accel(s)
         return [40.0 * (a - a_f), yd, w * w * (m * h * a_f / L - y) - 2 * zeta * w * yd]
 
     sol = solve_ivp(rhs, (t[0], t[-1]), [0.0, 0.0, 0.0], t_eval=t, rtol=1e-8, atol=1e-6,
