@@ -42,6 +42,7 @@ gate on the normalised innovation squared (NIS).
 """
 from __future__ import annotations
 
+import collections
 import math
 import dataclasses
 import statistics
@@ -111,6 +112,17 @@ DRIVE_SLIP_TIME = 1.0
 #: slip 0.3 s into a launch, while vx drifts with the wrong split)
 DRIVE_SPIN_FAST = 0.08
 DRIVE_SPIN_FAST_TIME = 0.06
+#: driven_wheels auto, once an axle is found: while the car is propelled (as for the
+#: detection), the found axle's speed over the free one's (log ratio, beyond the
+#: kinematics) over the least slip that would make all of m a_x on it (its load times the
+#: fitted slip stiffness at k_x), averaged over DRIVE_CHECK_TIME, s; below
+#: DRIVE_CHECK_RATIO the other axle drives too (_check_drive). Measured (session 38, 72
+#: launches of three cars, both tyre blocks): a found single axle's 0.1 s mean is at
+#: least +0.58 (the sport car's front-drive snow launch on Table 2), a 40/60 all-wheel
+#: drive taken for a rear drive on snow -0.73 to -1.16: its traction control cuts the
+#: spinning rears to below the fronts' slip while the fronts go on driving.
+DRIVE_CHECK_TIME = 0.1
+DRIVE_CHECK_RATIO = -0.25
 #: ... from this speed, m/s; below 1 m/s the slip over a floor of DRIVE_SPEED_FLOOR, m/s
 #: (a car pulling away from standstill: found by 1.6 s instead of 1.8-2.0 s)
 DRIVE_MIN_SPEED = 0.3
@@ -1691,6 +1703,7 @@ class Counters:
     torque_updates: int = 0
     torque_rejected_gate: int = 0
     wheel_frozen: int = 0
+    drive_withdrawn: int = 0
     nis_sum: float = 0.0
     nis_count: int = 0
 
@@ -1800,6 +1813,8 @@ class LugreEstimator:
         self._kx_anchor = None                   # k_x when the unknown split began
         self._drive_spin = [0.0] * 6             # seconds of front, rear spin; slip;
         #                                          fast spin (_detect_drive)
+        self._drive_check = collections.deque()  # the found axle's check: (dt, ratio)
+        self._drive_check_sum = [0.0, 0.0]       # ... its span, s, and sum of dt ratio
         self._rec_t = None                       # reconciliation: last stamp, residual,
         self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
         self._rec_ax = None
@@ -2073,7 +2088,8 @@ class LugreEstimator:
         their slips stay within a few tenths of a percent of each other and it is left
         unknown; one with an open centre differential, whose lower-grip axle spins first
         while the other still drives, would be taken for a single driven axle (set
-        driven_wheels all there)."""
+        driven_wheels all there; _check_drive withdraws it once its traction control
+        cuts the found axle below the other's slip while the car accelerates)."""
         if self.tu.driven_wheels != 'auto' or self._drive_detected != 'unknown' or \
                 not dt > 0.0:
             return
@@ -2116,6 +2132,68 @@ class LugreEstimator:
             if sp[fast] >= need and sp[slow] <= DRIVE_SPIN_OTHER * sp[fast]:
                 self._drive_detected = axle
                 return
+
+    def _check_drive(self, dt: float) -> None:
+        """driven_wheels auto, once an axle is found: one driven axle must carry all of
+        the propelling force, m a_x, and a tyre makes its force from no less slip than
+        force over slip stiffness (its curve is concave). While the car is propelled in a
+        straight line (as for _detect_drive) the found axle's speed over the free one's,
+        beyond the kinematics, is set against that least slip; if its mean over
+        DRIVE_CHECK_TIME is below DRIVE_CHECK_RATIO (the found axle turning slower than
+        the free one while the car accelerates) the other axle drives too, and
+        driven_wheels is all from then on (counted as drive_withdrawn). An all-wheel
+        drive on snow shows it: the axle that spins first is found, its traction control
+        then cuts it below the other's slip while the other goes on driving. Taken for a
+        rear drive, the driven fronts had measured vx 1.5 % high, every wheel was 30 % of
+        its load off and mu +0.22 to +0.31 (docs/estimator.md, "The driven axle")."""
+        ck = self._drive_check
+        if self.tu.driven_wheels != 'auto' or self._drive_detected not in _FREE_AXLE or \
+                not dt > 0.0:
+            return
+        x = self.kf.x
+        vx = float(x[VX])
+        acc_x = float(self._acc_f[0])
+        if acc_x < 0.1 * V.G or abs(float(self._acc_f[1])) > 0.1 * V.G or \
+                abs(float(self._u[4])) > 0.05 or vx < 1.0 or self._steering_age() > 0.1:
+            ck.clear()
+            self._drive_check_sum[:] = (0.0, 0.0)
+            return
+        v0, v1, v2, v3 = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
+        w0, w1, w2, w3 = self._w[:, 0].tolist()
+        if min(w0, w1, w2, w3, v0, v1, v2, v3) <= 0.0:
+            return
+        d = math.log((w0 + w1) / (w2 + w3)) - math.log((v0 + v1) / (v2 + v3))
+        fz = self._fz.tolist()
+        fz = fz[0] + fz[1]
+        if self._drive_detected == 'rear':
+            d, fz = -d, sum(self._fz.tolist()) - fz
+        need = self.vp.mass * acc_x / max(
+            fz * self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
+        # The mean over the last DRIVE_CHECK_TIME (a boxcar, as measured: the traction
+        # control's cycles spike the ratio to +17 between its dips, which an exponential
+        # mean carries over them), its span and weighted sum kept as they go.
+        r = d / need
+        ck.append((dt, r))
+        sums = self._drive_check_sum
+        sums[0] += dt
+        sums[1] += dt * r
+        while sums[0] - ck[0][0] >= DRIVE_CHECK_TIME:
+            dt0, r0 = ck.popleft()
+            sums[0] -= dt0
+            sums[1] -= dt0 * r0
+        if sums[0] >= DRIVE_CHECK_TIME - 1e-9 and sums[1] < DRIVE_CHECK_RATIO * sums[0]:
+            self._drive_detected = 'all'
+            self.counters.drive_withdrawn += 1
+            ck.clear()
+            sums[:] = (0.0, 0.0)
+            # What theta and k_x learned under the refuted split goes: their priors again.
+            kf = self.kf
+            for i, x0, sd in ((TH, self.tu.theta_init, self.tu.theta_init_std),
+                              (KX, 1.0, self.tu.stiffness_init_std)):
+                kf.x[i] = x0
+                kf.P[i, :] = 0.0
+                kf.P[:, i] = 0.0
+                kf.P[i, i] = sd ** 2
 
     def _steering_age(self) -> float:
         """Seconds since the last steering message (0 before the first)."""
@@ -2390,6 +2468,7 @@ class LugreEstimator:
         self._hold_util(dt_imu)
         self._calibrate_radii(dt_imu)      # with the forces estimate() has just computed
         self._detect_drive(dt_imu)
+        self._check_drive(dt_imu)
         return e
 
     def _recover(self, t_ns: int, yaw_rate: float, why: str) -> None:
@@ -2658,7 +2737,8 @@ class LugreEstimator:
         generic curve's force past its peak, and k_x fell (1.0 -> 0.78) to explain it."""
         tol = self.tu.propulsion_bound_slip
         vx = float(self.kf.x[VX])
-        if tol <= 0.0 or self.tu.driven_wheels not in ('unknown', 'all') or vx < 2.0 or \
+        if tol <= 0.0 or not (self.driven_wheels == 'all' or self.tu.driven_wheels == 'unknown') \
+                or vx < 2.0 or \
                 self._acc_f[0] < self.tu.braking_bound_accel * V.G or \
                 abs(self._acc_f[1]) > 0.1 * V.G:
             return

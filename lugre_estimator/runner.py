@@ -246,7 +246,7 @@ class EstimatorRunner:
                   'divergence_resets': c.divergence_resets, 'clock_jumps': self.clock_jumps,
                   'torque_updates': c.torque_updates,
                   'torque_rejected_gate': c.torque_rejected_gate,
-                  'wheel_frozen': c.wheel_frozen}
+                  'wheel_frozen': c.wheel_frozen, 'drive_withdrawn': c.drive_withdrawn}
         # The sensor noise in use: the parameter, or the measured when that is larger.
         values.update({f'noise_{k}': f'{v:.4g}' for k, v in self.est.noise_std.items()})
         # The body's attitude over the road the accelerations were corrected for.

@@ -686,3 +686,38 @@ def test_with_all_wheels_driven_the_slowest_wheel_bounds_vx_from_above():
         driven_wheels='all', propulsion_bound_slip=b))[1]) for b in (0.002, 0.0)}
     assert np.max(s[0.002]['fx_err']) < 0.8 * np.max(s[0.0]['fx_err']), s
     assert s[0.002]['mu_cover'] >= 0.9 and s[0.002]['mu_err_hard'] <= 0.05
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_single_driven_axle_found_on_snow_is_kept(front):
+    """driven_wheels auto's check of a found axle (_check_drive) never withdraws a true
+    single driven axle: the sport car on Table 2, whose front-drive snow launch comes
+    closest (its found axle's 0.1 s mean at +0.58 of the least slip that makes m a_x on
+    it, against the threshold -0.25)."""
+    car = dataclasses.replace(sim.CarTruth(), drive_front=front, tyre=sim.SPORT_TYRE)
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=car)
+    est = run_estimator(run)[0]
+    assert est.driven_wheels == ('front' if front else 'rear')
+    assert est.counters.drive_withdrawn == 0
+
+
+def test_an_all_wheel_drive_taken_for_one_driven_axle_is_withdrawn(monkeypatch):
+    """A 40/60 all-wheel drive launching on snow with driven_wheels auto: its rears spin
+    first and are found as the driven axle; then its traction control cuts them below the
+    fronts' slip while the car goes on accelerating at 0.28 g, which one driven axle
+    cannot do (its tyres make m a_x from no less slip than force over slip stiffness).
+    The axle is withdrawn (driven_wheels all) and theta and k_x go back to their priors:
+    mu errs low and the truth is within 2 sigma 90 % of the time. Without the check
+    (the control) the driven fronts were taken to roll free and measure vx, and mu erred
+    high by more than 0.2."""
+    car = sim.CarTruth(drive_front_share=0.4)
+    run = sim.simulate(sim.extra_scenarios()['launch_snow'], car=car)
+    est, ests, _ = run_estimator(run)
+    s = score(run, ests)
+    assert est.driven_wheels == 'all' and est.counters.drive_withdrawn == 1
+    assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, s
+    monkeypatch.setattr(ekf.LugreEstimator, '_check_drive', lambda self, dt: None)
+    est0, ests0, _ = run_estimator(run)
+    s0 = score(run, ests0)
+    assert est0.driven_wheels == 'rear' and s0['mu_err_hard'] > 0.2, s0
+    assert np.max(s['fx_err']) < 0.6 * np.max(s0['fx_err'])
