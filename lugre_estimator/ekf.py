@@ -1514,6 +1514,12 @@ RIDGE_MIN_USE = 0.1
 RIDGE_MIN_SPEED = 1.0
 
 
+def _axle_excess(w, v):
+    """The front wheels' spin over the rears' (w, rad/s, sums of each axle) beyond their
+    centres' speeds (v, m/s): the log ratio a driven front axle's slip makes positive."""
+    return math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+
+
 @kernel
 def _fx_share(fz, free):
     """How the longitudinal sum splits where the slips cannot tell (below split_speed):
@@ -2094,16 +2100,14 @@ class LugreEstimator:
                 not dt > 0.0:
             return
         x = self.kf.x
-        if self._acc_f[0] < 0.1 * V.G or abs(self._acc_f[1]) > 0.1 * V.G or \
-                abs(self._u[4]) > 0.05 or x[VX] < DRIVE_MIN_SPEED or \
-                self._steering_age() > 0.1:
+        if not self._propelled_straight(DRIVE_MIN_SPEED):
             return
         v = radius_mod.centre_speeds(x, self._u, self.VP)
         w = self._w[:, 0]
         if min(w.min(), v.min()) <= 0.0:
             return
         if x[VX] >= 1.0:
-            d = math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
+            d = _axle_excess(w, v)
         else:
             # Pulling away: the axles' speed difference over a floor of DRIVE_SPEED_FLOOR,
             # where their ratio would be the wheel-speed noise's.
@@ -2133,6 +2137,15 @@ class LugreEstimator:
                 self._drive_detected = axle
                 return
 
+    def _propelled_straight(self, min_speed: float) -> bool:
+        """A straight forward acceleration, where _detect_drive and _check_drive read the
+        axles' speeds: above 0.1 g (bias-corrected, filtered), |a_y| under 0.1 g, the road
+        wheels within 0.05 rad of straight on a fresh steering angle (0.1 s), and vx at
+        least ``min_speed``, m/s."""
+        return not (self._acc_f[0] < 0.1 * V.G or abs(self._acc_f[1]) > 0.1 * V.G or
+                    abs(self._u[4]) > 0.05 or self.kf.x[VX] < min_speed or
+                    self._steering_age() > 0.1)
+
     def _check_drive(self, dt: float) -> None:
         """driven_wheels auto, once an axle is found: one driven axle must carry all of
         the propelling force, m a_x, and a tyre makes its force from no less slip than
@@ -2151,23 +2164,20 @@ class LugreEstimator:
                 not dt > 0.0:
             return
         x = self.kf.x
-        vx = float(x[VX])
-        acc_x = float(self._acc_f[0])
-        if acc_x < 0.1 * V.G or abs(float(self._acc_f[1])) > 0.1 * V.G or \
-                abs(float(self._u[4])) > 0.05 or vx < 1.0 or self._steering_age() > 0.1:
+        if not self._propelled_straight(1.0):
             ck.clear()
             self._drive_check_sum[:] = (0.0, 0.0)
             return
-        v0, v1, v2, v3 = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
-        w0, w1, w2, w3 = self._w[:, 0].tolist()
-        if min(w0, w1, w2, w3, v0, v1, v2, v3) <= 0.0:
+        v = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
+        w = self._w[:, 0].tolist()
+        if min(min(w), min(v)) <= 0.0:
             return
-        d = math.log((w0 + w1) / (w2 + w3)) - math.log((v0 + v1) / (v2 + v3))
+        d = _axle_excess(w, v)
         fz = self._fz.tolist()
         fz = fz[0] + fz[1]
         if self._drive_detected == 'rear':
             d, fz = -d, sum(self._fz.tolist()) - fz
-        need = self.vp.mass * acc_x / max(
+        need = self.vp.mass * float(self._acc_f[0]) / max(
             fz * self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
         # The mean over the last DRIVE_CHECK_TIME (a boxcar, as measured: the traction
         # control's cycles spike the ratio to +17 between its dips, which an exponential
