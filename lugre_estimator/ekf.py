@@ -2174,11 +2174,11 @@ class LugreEstimator:
             return
         d = _axle_excess(w, v)
         fz = self._fz.tolist()
-        fz = fz[0] + fz[1]
+        load = fz[0] + fz[1]                     # the found axle's
         if self._drive_detected == 'rear':
-            d, fz = -d, sum(self._fz.tolist()) - fz
+            d, load = -d, fz[2] + fz[3]
         need = self.vp.mass * float(self._acc_f[0]) / max(
-            fz * self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
+            load * self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
         # The mean over the last DRIVE_CHECK_TIME (a boxcar, as measured: the traction
         # control's cycles spike the ratio to +17 between its dips, which an exponential
         # mean carries over them), its span and weighted sum kept as they go.
