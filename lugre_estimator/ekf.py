@@ -127,6 +127,15 @@ DRIVE_CHECK_RATIO = -0.25
 #: (a car pulling away from standstill: found by 1.6 s instead of 1.8-2.0 s)
 DRIVE_MIN_SPEED = 0.3
 DRIVE_SPEED_FLOOR = 0.5
+#: ... and pulling away (a straight propelled run begun below PULL_START_SPEED, m/s, until
+#: PULL_END_SPEED): the axles' rim travel apart, integrated over the raw wheel speeds, is
+#: the driven axle's once it exceeds PULL_SIGMAS of its noise plus PULL_RADIUS_BAND of the
+#: distance travelled (the radii's front/rear bound) and PULL_MIN_DIST, m (_pull_away)
+PULL_START_SPEED = 0.5
+PULL_END_SPEED = 3.0
+PULL_SIGMAS = 3.0
+PULL_RADIUS_BAND = 0.01
+PULL_MIN_DIST = 5e-4
 #: the accelerometer biases fade with the utilisation's peak over this long, s
 #: (_bias_weights)
 BIAS_UTIL_HOLD = 1.0
@@ -161,6 +170,10 @@ RECONCILE_TIME = 0.05
 #: driven_wheels front or rear: above this forward specific force, g (bias-corrected,
 #: filtered), the other axle's wheels are taken to roll free.
 FREE_ROLL_ACCEL = 0.05
+#: ... once the car rolls forward faster than this, m/s (vx is known to a few mm/s there):
+#: held for 0.5 m/s, a launch from standstill with the axle told had the load's split
+#: until then, its worst wheel 4.0-4.2 % of Fz against 1.7 %
+FREE_ROLL_SPEED = 0.1
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
@@ -1821,6 +1834,10 @@ class LugreEstimator:
         #                                          fast spin (_detect_drive)
         self._drive_check = collections.deque()  # the found axle's check: (dt, ratio)
         self._drive_check_sum = [0.0, 0.0]       # ... its span, s, and sum of dt ratio
+        self._pull_on = False                    # pulling away (_pull_away): the axles'
+        self._pull_kin = 0.0                     # (their kinematic speed apart, m/s)
+        self._pull = [0.0, 0.0, 0.0]             # rim travel apart, m, its variance, m^2,
+        #                                          and the distance travelled, m
         self._rec_t = None                       # reconciliation: last stamp, residual,
         self._rec_f = 0.0                        # and the newest a_x (clipped at the gate)
         self._rec_ax = None
@@ -1923,9 +1940,24 @@ class LugreEstimator:
             _wheel_filter(self._w, self._wP, omega, dt, sw2,
                           self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
                           self._w_eps, self.TU, T_SWI)
+            if self._pull_on and dt > 0.0:
+                self._pull_travel(omega, dt, sw2)
         self._u[0:4] = self._w[:, 0]
         if not self._initialised:
             self._u_prev[0:4] = self._u[0:4]
+
+    def _pull_travel(self, omega, dt: float, sw2: float) -> None:
+        """Pulling away (_pull_away): the front axle's rim travel over the rear's beyond
+        the kinematics, from this raw wheel message held over ``dt``, s, with the variance
+        of its sensor noise (``sw2``, (rad/s)^2, independent from message to message),
+        and the distance travelled."""
+        r = self.vp.wheel_radius
+        o = omega.tolist()
+        k = self._pull_kin
+        pa = self._pull
+        pa[0] += dt * (0.5 * r * (o[0] + o[1] - o[2] - o[3]) - k)
+        pa[1] += dt * dt * r * r * sw2
+        pa[2] += dt * abs(float(self.kf.x[VX]))
 
     def _frozen_wheels(self, omega) -> int:
         """How many wheels' signals are frozen (which, in ``_frozen``): the same value,
@@ -2070,7 +2102,7 @@ class LugreEstimator:
         (above FREE_ROLL_ACCEL, moving forwards: a reversing car that brakes accelerates
         forward too; always with propelled False)."""
         if propelled and not (self._acc_f.item(0) > FREE_ROLL_ACCEL * V.G and
-                              self.kf.x.item(VX) > 0.5):
+                              self.kf.x.item(VX) > FREE_ROLL_SPEED):
             return -1
         return _FREE_AXLE.get(self.driven_wheels, -1)
 
@@ -2095,12 +2127,15 @@ class LugreEstimator:
         unknown; one with an open centre differential, whose lower-grip axle spins first
         while the other still drives, would be taken for a single driven axle (set
         driven_wheels all there; _check_drive withdraws it once its traction control
-        cuts the found axle below the other's slip while the car accelerates)."""
+        cuts the found axle below the other's slip while the car accelerates). Pulling
+        away from standstill, the axles' rim travel apart may find it first (_pull_away)."""
         if self.tu.driven_wheels != 'auto' or self._drive_detected != 'unknown' or \
                 not dt > 0.0:
+            self._pull_on = False
             return
         x = self.kf.x
-        if not self._propelled_straight(DRIVE_MIN_SPEED):
+        self._pull_away()
+        if self._drive_detected != 'unknown' or not self._propelled_straight(DRIVE_MIN_SPEED):
             return
         v = radius_mod.centre_speeds(x, self._u, self.VP)
         w = self._w[:, 0]
@@ -2136,6 +2171,41 @@ class LugreEstimator:
             if sp[fast] >= need and sp[slow] <= DRIVE_SPIN_OTHER * sp[fast]:
                 self._drive_detected = axle
                 return
+
+    def _pull_away(self) -> None:
+        """driven_wheels auto, pulling away from (near) standstill: below 1 m/s a slip
+        ratio is the wheel-speed noise's, but the driven wheels' slip velocity is not
+        small (a front drive at 0.1-0.4 m/s: 5-11 mm/s over the free rears, its fronts
+        at 0.2-0.4 of their load in force). Over a straight propelled run begun below
+        PULL_START_SPEED the axles' rim travel apart (_pull_travel, from the raw wheel
+        speeds) grows with the driven axle's slip while the sensor noise grows only as the
+        square root of the messages, and a radius error only with the distance travelled
+        (PULL_RADIUS_BAND). Found once the travel apart exceeds PULL_SIGMAS of its noise
+        plus that band: a full-throttle launch from standstill on a wet road is found at
+        0.6-0.8 m/s instead of 0.9 m/s, its worst wheel 4.7-5.5 % of Fz instead of
+        6.3-6.4 % (the split till then is the load's; docs/estimator.md, "The driven
+        axle"). Pure white noise crosses the threshold in 1-2 % of launches
+        (test_the_pull_away_threshold_s_false_alarm_rate_under_white_noise). The run ends
+        when the car stops being propelled straight or passes PULL_END_SPEED. A gentle
+        pull-away whose driven axle slips no more than the radii may differ (1 %, about
+        0.2 g on a dry road) is not told apart: a radius error looks the same."""
+        x = self.kf.x
+        vx = float(x[VX])
+        pa = self._pull
+        if not self._propelled_straight(0.0) or vx > PULL_END_SPEED or \
+                (not self._pull_on and vx > PULL_START_SPEED):
+            self._pull_on = False
+            pa[0] = pa[1] = pa[2] = 0.0
+            return
+        if not self._pull_on:
+            self._pull_on = True
+        # the kinematics' share of the axles' speed apart (steering within 0.05 rad)
+        v = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
+        self._pull_kin = 0.5 * (v[0] + v[1] - v[2] - v[3])
+        d = abs(pa[0])
+        if d > PULL_MIN_DIST and d > PULL_SIGMAS * math.sqrt(pa[1]) + PULL_RADIUS_BAND * pa[2]:
+            self._drive_detected = 'front' if pa[0] > 0.0 else 'rear'
+            self._pull_on = False
 
     def _propelled_straight(self, min_speed: float) -> bool:
         """A straight forward acceleration, where _detect_drive and _check_drive read the

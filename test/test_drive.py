@@ -387,23 +387,34 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
         assert cover_ctl < 0.9
 
 
+def _standstill_launch(front, share=None, seed=0):
+    """Full throttle from standstill on the wet road (the simulator's Magic Formula car;
+    drive_front_share for an all-wheel drive)."""
+    truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
+    if share is not None:
+        truth = dataclasses.replace(truth, drive_front_share=share)
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
+    return sim.simulate(scn, car=truth, seed=seed)
+
+
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
 def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monkeypatch):
     """Full throttle from standstill on the wet road. Until the driven axle is found, the
     published split is the load's (23-33 % of Fz off on every wheel): without torques
-    nothing else tells which axle drives. Below 1 m/s the axles' slip is their speed
-    difference over a 0.5 m/s floor (their ratio would be the wheel-speed noise's), so
-    the axle is found before the car reaches 1.5 m/s, and the worst wheel is at least
-    1 % of its load better than with the detection waiting for 1 m/s (measured 6.8
-    against 9.2 % front drive, 6.5 against 8.0 % rear drive)."""
-    truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
-    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
-    run = sim.simulate(scn, car=truth)
-
+    nothing else tells which axle drives. Below 1 m/s a slip ratio is the wheel-speed
+    noise's, but the driven axle's rim runs ahead of the free one's by its slip velocity
+    (5-11 mm/s at 0.1-0.4 m/s), while the integrated sensor noise grows only as the
+    square root of the messages and a radius error with the distance travelled
+    (_pull_away). So the axle is found before the car reaches 1 m/s (measured 0.76 and
+    0.59 m/s); with the ratio rule alone (the axles' speed difference over a 0.5 m/s
+    floor below 1 m/s) at 0.94 and 0.91 m/s, and the worst wheel at least 0.5 % of its
+    load worse (measured 5.5 against 6.4 % front drive, 4.7 against 6.3 % rear drive);
+    with that rule waiting for 1 m/s later still and 1 % worse again (7.9 %)."""
+    run = _standstill_launch(front)
     detect = ekf.LugreEstimator._detect_drive
 
     def launch():
-        """(estimator, time the axle was found, s, score)"""
+        """(estimator, speed at which the axle was found, m/s, score)"""
         found = []
 
         def spy(self, dt):
@@ -413,16 +424,79 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
 
         monkeypatch.setattr(ekf.LugreEstimator, '_detect_drive', spy)
         est, ests, _ = run_estimator(run)
-        return est, found[0], score(run, ests)
+        v = run.truth[np.searchsorted(run.truth[:, 0], found[0]), sim.COLS['vx']]
+        return est, v, score(run, ests)['fx_err'].max()
 
-    est, found, s = launch()
+    est, v_found, worst = launch()
     assert est.driven_wheels == ('front' if front else 'rear')
-    v_found = run.truth[np.searchsorted(run.truth[:, 0], found), sim.COLS['vx']]
-    assert v_found < 1.5, v_found
-    monkeypatch.setattr(ekf, 'DRIVE_MIN_SPEED', 1.0)
-    _, found_ctl, s_ctl = launch()
-    assert found_ctl > found
-    assert s['fx_err'].max() <= s_ctl['fx_err'].max() - 0.01, (s['fx_err'], s_ctl['fx_err'])
+    assert v_found < 1.0, v_found
+    monkeypatch.setattr(ekf, 'PULL_SIGMAS', math.inf)        # the ratio rule alone
+    est_ratio, v_ratio, worst_ratio = launch()
+    assert est_ratio.driven_wheels == est.driven_wheels
+    assert v_ratio > v_found
+    assert worst <= worst_ratio - 0.005, (worst, worst_ratio)
+    monkeypatch.setattr(ekf, 'DRIVE_MIN_SPEED', 1.0)         # ... waiting for 1 m/s
+    _, v_late, worst_late = launch()
+    assert v_late > v_ratio
+    assert worst_ratio <= worst_late - 0.01, (worst_ratio, worst_late)
+
+
+@pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
+def test_a_told_driven_axle_carries_the_force_from_the_first_roll(front, monkeypatch):
+    """driven_wheels told: from standstill the free axle rolls without force from the
+    first turn of the wheels, and the split is the driven axle's from 0.1 m/s
+    (FREE_ROLL_SPEED; vx is known to a few mm/s there). Held for 0.5 m/s, the split
+    until then was the load's: measured 4.0 and 4.2 % of Fz on the worst wheel against
+    1.7 % (a physical bound: the rears carry rolling resistance only, well under 1 %)."""
+    run = _standstill_launch(front)
+    tuning = FilterTuning(driven_wheels='front' if front else 'rear')
+
+    def worst():
+        _, ests, _ = run_estimator(run, tuning=tuning)
+        return score(run, ests)['fx_err'].max()
+
+    now = worst()
+    monkeypatch.setattr(ekf, 'FREE_ROLL_SPEED', 0.5)
+    before = worst()
+    assert now <= 0.025, now
+    assert before >= 0.035, before
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_an_even_all_wheel_drive_pulling_away_is_not_taken_for_one_axle(seed):
+    """The pull-away rule's false alarm: a 50/50 all-wheel drive from standstill slips
+    alike on both axles, so their rims' travel apart is the sensors' noise and the radii's
+    (the threshold, PULL_SIGMAS = 3 of the noise in use, is crossed by pure white noise
+    in 1-2 % of launches, computed for 1-3 m/s^2 over 100 Hz wheel speeds); it stays
+    unknown, its split the load's, every wheel within 2 % of its load."""
+    run = _standstill_launch(True, share=0.5, seed=seed)
+    est, ests, _ = run_estimator(run)
+    assert est.driven_wheels == 'unknown'
+    assert score(run, ests)['fx_err'].max() <= 0.02
+
+
+def test_the_pull_away_threshold_s_false_alarm_rate_under_white_noise():
+    """An independent computation of _pull_away's rule (not the estimator's code): four
+    wheels rolling alike with white sensor noise of the default wheel_speed_std
+    (0.06 rad/s) at 100 Hz, a 0.3 m radius, a launch at 1 or 3 m/s^2 from standstill to
+    PULL_END_SPEED. The rims' travel apart crosses PULL_SIGMAS of its noise plus
+    PULL_RADIUS_BAND of the distance (and PULL_MIN_DIST) in at most 2 % of launches; at
+    2 sigmas it would in more than 10 %."""
+    rng = np.random.default_rng(7)
+    r, sw, dt, n = 0.3, 0.06, 0.01, 4000
+    for a in (1.0, 3.0):
+        t = np.arange(1, int(ekf.PULL_END_SPEED / a / dt)) * dt
+        s = np.cumsum(a * t * dt)
+        sigma = np.sqrt(np.arange(1, len(t) + 1)) * dt * r * sw
+        # the axles' rim speeds apart, 0.5 r (w_fl + w_fr - w_rl - w_rr): sigma r sw
+        travel = np.cumsum(rng.normal(0.0, r * sw, (n, len(t))) * dt, axis=1)
+
+        def rate(k):
+            limit = np.maximum(k * sigma + ekf.PULL_RADIUS_BAND * s, ekf.PULL_MIN_DIST)
+            return float(np.mean(np.any(np.abs(travel) > limit, axis=1)))
+
+        assert rate(ekf.PULL_SIGMAS) <= 0.02, (a, rate(ekf.PULL_SIGMAS))
+        assert rate(2.0) > 0.10, (a, rate(2.0))
 
 
 def test_past_its_peak_table2_holds_the_force_a_magic_formula_tyre_loses():
