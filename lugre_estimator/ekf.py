@@ -2190,15 +2190,16 @@ class LugreEstimator:
         pull-away whose driven axle slips no more than the radii may differ (1 %, about
         0.2 g on a dry road) is not told apart: a radius error looks the same."""
         x = self.kf.x
-        vx = float(x[VX])
+        vx = x.item(VX)
         pa = self._pull
-        if not self._propelled_straight(0.0) or vx > PULL_END_SPEED or \
-                (not self._pull_on and vx > PULL_START_SPEED):
+        if not self._pull_on:                    # (its sums are then zero)
+            if vx > PULL_START_SPEED or not self._propelled_straight(0.0):
+                return
+            self._pull_on = True
+        elif vx > PULL_END_SPEED or not self._propelled_straight(0.0):
             self._pull_on = False
             pa[0] = pa[1] = pa[2] = 0.0
             return
-        if not self._pull_on:
-            self._pull_on = True
         # the kinematics' share of the axles' speed apart (steering within 0.05 rad)
         v = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
         self._pull_kin = 0.5 * (v[0] + v[1] - v[2] - v[3])
@@ -2206,6 +2207,7 @@ class LugreEstimator:
         if d > PULL_MIN_DIST and d > PULL_SIGMAS * math.sqrt(pa[1]) + PULL_RADIUS_BAND * pa[2]:
             self._drive_detected = 'front' if pa[0] > 0.0 else 'rear'
             self._pull_on = False
+            pa[0] = pa[1] = pa[2] = 0.0
 
     def _propelled_straight(self, min_speed: float) -> bool:
         """A straight forward acceleration, where _detect_drive and _check_drive read the
