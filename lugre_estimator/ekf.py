@@ -130,8 +130,11 @@ DRIVE_SPEED_FLOOR = 0.5
 #: ... and pulling away (a straight propelled run begun below PULL_START_SPEED, m/s, until
 #: PULL_END_SPEED): the axles' rim travel apart, integrated over the raw wheel speeds, is
 #: the driven axle's once it exceeds PULL_SIGMAS of its noise plus PULL_RADIUS_BAND of the
-#: distance travelled (the radii's front/rear bound) and PULL_MIN_DIST, m (_pull_away)
-PULL_START_SPEED = 0.5
+#: distance travelled (the radii's front/rear bound) and PULL_MIN_DIST, m (_pull_away).
+#: Begun at 2 m/s it found the axle sooner than the ratio rule too, but the dry launches
+#: below the limit, fragile in their coverage, moved (the Table 1 car's own tyre 1.00 ->
+#: 0.12): the launches from 2 m/s keep the ratio rule.
+PULL_START_SPEED = 1.5
 PULL_END_SPEED = 3.0
 PULL_SIGMAS = 3.0
 PULL_RADIUS_BAND = 0.01

@@ -387,18 +387,19 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
         assert cover_ctl < 0.9
 
 
-def _standstill_launch(front, share=None, seed=0):
-    """Full throttle from standstill on the wet road (the simulator's Magic Formula car;
-    drive_front_share for an all-wheel drive)."""
+def _standstill_launch(front, share=None, seed=0, v0=0.0):
+    """Full throttle from standstill (or from ``v0``, m/s) on the wet road (the
+    simulator's Magic Formula car; drive_front_share for an all-wheel drive)."""
     truth = dataclasses.replace(sim.CarTruth(), drive_front=front)
     if share is not None:
         truth = dataclasses.replace(truth, drive_front_share=share)
-    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=0.0)
+    scn = dataclasses.replace(sim.scenarios()['traction_low_speed'], v0=v0)
     return sim.simulate(scn, car=truth, seed=seed)
 
 
+@pytest.mark.parametrize('v0', [0.0, 1.0], ids=['standstill', 'walking_pace'])
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
-def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monkeypatch):
+def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, v0, monkeypatch):
     """Full throttle from standstill on the wet road. Until the driven axle is found, the
     published split is the load's (23-33 % of Fz off on every wheel): without torques
     nothing else tells which axle drives. Below 1 m/s a slip ratio is the wheel-speed
@@ -409,8 +410,10 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
     0.59 m/s); with the ratio rule alone (the axles' speed difference over a 0.5 m/s
     floor below 1 m/s) at 0.94 and 0.91 m/s, and the worst wheel at least 0.5 % of its
     load worse (measured 5.5 against 6.4 % front drive, 4.7 against 6.3 % rear drive);
-    with that rule waiting for 1 m/s later still and 1 % worse again (7.9 %)."""
-    run = _standstill_launch(front)
+    with that rule waiting for 1 m/s later still and 1 % worse again (7.9 %). From 1 m/s
+    (a run begun below PULL_START_SPEED, 1.5 m/s) at 1.59 and 1.40 m/s against 1.90 and
+    1.77 m/s, 4.5 and 3.6 % against 5.7 and 5.5 %."""
+    run = _standstill_launch(front, v0=v0)
     detect = ekf.LugreEstimator._detect_drive
 
     def launch():
@@ -429,12 +432,14 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, monke
 
     est, v_found, worst = launch()
     assert est.driven_wheels == ('front' if front else 'rear')
-    assert v_found < 1.0, v_found
+    assert v_found < v0 + 1.0, v_found
     monkeypatch.setattr(ekf, 'PULL_SIGMAS', math.inf)        # the ratio rule alone
     est_ratio, v_ratio, worst_ratio = launch()
     assert est_ratio.driven_wheels == est.driven_wheels
     assert v_ratio > v_found
     assert worst <= worst_ratio - 0.005, (worst, worst_ratio)
+    if v0 >= ekf.DRIVE_MIN_SPEED:
+        return
     monkeypatch.setattr(ekf, 'DRIVE_MIN_SPEED', 1.0)         # ... waiting for 1 m/s
     _, v_late, worst_late = launch()
     assert v_late > v_ratio
