@@ -2134,7 +2134,6 @@ class LugreEstimator:
         away from standstill, the axles' rim travel apart may find it first (_pull_away)."""
         if self.tu.driven_wheels != 'auto' or self._drive_detected != 'unknown' or \
                 not dt > 0.0:
-            self._pull_on = False
             return
         x = self.kf.x
         self._pull_away()

@@ -446,6 +446,32 @@ def test_a_launch_from_standstill_finds_its_axle_while_pulling_away(front, v0, m
     assert worst_ratio <= worst_late - 0.01, (worst_ratio, worst_late)
 
 
+def test_a_repeated_imu_stamp_does_not_break_the_pull_away(monkeypatch):
+    """An IMU message sent twice (the same stamp: a zero step) leaves the rims' travel
+    apart running: the axle is found when it is without the repeats (until mended, each
+    repeat had stopped the run and the axle waited for the ratio rule, 1.58 s against
+    1.52 s)."""
+    run = _standstill_launch(True)
+    detect = ekf.LugreEstimator._detect_drive
+
+    def found_at(r):
+        found = []
+
+        def spy(self, dt):
+            detect(self, dt)
+            if not found and self.driven_wheels != 'unknown':
+                found.append(self._t_ns)
+
+        monkeypatch.setattr(ekf.LugreEstimator, '_detect_drive', spy)
+        run_estimator(r)
+        return found[0]
+
+    clean = found_at(run)
+    twice = found_at(dataclasses.replace(run, imu_msgs=[m for m in run.imu_msgs
+                                                         for _ in range(2)]))
+    assert twice == clean
+
+
 @pytest.mark.parametrize('front', [True, False], ids=['front_drive', 'rear_drive'])
 def test_a_told_driven_axle_carries_the_force_from_the_first_roll(front, monkeypatch):
     """driven_wheels told: from standstill the free axle rolls without force from the
