@@ -467,8 +467,8 @@ def test_a_repeated_imu_stamp_does_not_break_the_pull_away(monkeypatch):
         return found[0]
 
     clean = found_at(run)
-    twice = found_at(dataclasses.replace(run, imu_msgs=[m for m in run.imu_msgs
-                                                         for _ in range(2)]))
+    repeated = [m for m in run.imu_msgs for _ in range(2)]
+    twice = found_at(dataclasses.replace(run, imu_msgs=repeated))
     assert twice == clean
 
 
