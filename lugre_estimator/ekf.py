@@ -180,6 +180,12 @@ FREE_ROLL_SPEED = 0.1
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
+#: An IMU innovation may not move vx further from the least-slipping wheel's speed once
+#: that wheel slips more than this at the estimate (_vx_away_from_wheels): past the
+#: model's peak more slip means less force, and vx taken there away from the wheels
+#: explains a force below the model's by a slip the wheels do not show (at 0.05 the end
+#: of the sport car's snow stop still collapsed theta; 0.02 and 0.03 both held it).
+VX_AWAY_SLIP = 0.03
 #: States a wheel's own Fx measurement (torque or free roll) leaves alone: see
 #: _torque_update; and the lateral ones a speed along the car leaves alone.
 _TORQUE_FIXED = np.array((VX, VY, R, TH, BAX, BAY, KY, BR, GR) + ZY)
@@ -3053,6 +3059,8 @@ class LugreEstimator:
         vx_w = -1.0
         if H.shape[0] == 3:
             vx_w = self._vx_weight() * min(1.0, VX_NIS / max(self.last_nis, 1e-9))
+            if vx_w > 0.0 and self._vx_away_from_wheels(Kg, y):
+                vx_w = 0.0
         bx, by = self._bias_weights()
         # Steering stale, or back for less than a second: the slip angles are guesses or
         # still settling; learn nothing slow from them (k_y, the gyro and lateral
@@ -3066,6 +3074,30 @@ class LugreEstimator:
                       self._zy_gain if H.shape[0] == 3 else 1.0)
         kf.y, kf.S, kf.K = y, S, Kg
         self._hold_split_stiffness()
+
+    def _vx_away_from_wheels(self, Kg, y) -> bool:
+        """Whether this IMU update would move vx further from the least-slipping wheel's
+        speed while that wheel already slips more than VX_AWAY_SLIP at the estimate; vx
+        then takes none of it (_update).
+
+        Past the model's peak more slip makes less force, so a force innovation below
+        the model's reads, linearised there, as vx further from the wheels: the one
+        explanation the wheels do not bear out (at least one of them rolls near the
+        ground's speed in an anti-lock stop, and all of them once the brakes let go).
+        At the end of the sport car's own-tyre snow stop after a longer cruise, vx was
+        0.15 m/s high at 3.5 m/s when the brakes let go; the updates took it 0.2 m/s
+        further up while the wheels spun back to the car's speed, and theta read the
+        force that was not there as ice: mu 0.05 +- 0.014 on a 0.345 road, from 0.32
+        (the truth within 2 sigma 0.88 of the time). Held, mu ends at 0.25-0.29 and vx
+        within 2 mm/s (test_the_end_of_an_anti_lock_stop_does_not_read_as_ice). Moving vx
+        towards the wheels, or while the least-slipping wheel rolls, is left alone."""
+        x = self.kf.x
+        if abs(x.item(VX)) < 1.0:
+            return False
+        s, wr, vwx, _ = _pick_wheel(x, self._u, self.VP, 0)
+        if abs(s) <= VX_AWAY_SLIP:
+            return False
+        return float(Kg[VX] @ y) * (vwx - wr) > 0.0
 
     def _hold_split_stiffness(self) -> None:
         """While the car is propelled (above FREE_ROLL_ACCEL) and its driven axle is not

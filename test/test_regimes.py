@@ -177,3 +177,43 @@ def test_wheel_speeds_at_50_hz_keep_vx_in_a_hard_braking():
     vx = np.array([e.vx for e in ests])[keep]
     assert np.sqrt(np.mean((vx - tr[keep][:, C['vx']]) ** 2)) < 0.1
     assert np.all(_per_wheel(ests, tr, keep) < 0.05)
+
+
+def _stop_end(run, ests, window=0.5):
+    """Over the last ``window`` s, after the stop: mean mu, its last sigma, the true peak
+    and the worst |vx error|."""
+    st = np.array([e.stamp_ns for e in ests]) - run.t0_ns
+    tr = run.truth_at(st)
+    end = st * 1e-9 >= st[-1] * 1e-9 - window
+    i = np.clip(np.searchsorted(run.truth[:, 0], st[-1] * 1e-9, side='right') - 1, 0,
+                len(run.truth) - 1)
+    mu = np.mean([e.mu for e in ests[-int(end.sum()):]])
+    dvx = np.max(np.abs(np.array([e.vx for e in ests])[end] - tr[end][:, C['vx']]))
+    return mu, ests[-1].mu_sigma, run.mu_peak[i], dvx
+
+
+def test_the_end_of_an_anti_lock_stop_does_not_read_as_ice(monkeypatch):
+    """The sport car's snow stop (Magic Formula truth, the estimator on its lugre-fit
+    tyre) after a 6 s cruise instead of 1.5 s: the anti-lock stop leaves vx 0.15 m/s high
+    at 3.5 m/s. When the brakes let go the wheels spin back to the car's speed, and the
+    force the model expects at the slips it reads there is not in the IMU. Past the
+    model's peak, an update linearised there moves vx further from the wheels (more
+    slip, less force); then theta took the rest and read ice. IMU updates may no longer
+    move vx away from the least-slipping wheel once it slips more than VX_AWAY_SLIP:
+    mu stays within 2 sigma of the road (0.345), vx on the wheels. The control, without
+    the rule: mu 0.05 +- 0.014, vx 0.2 m/s high."""
+    from lugre_estimator.evaluate import fitted_tyre
+    import dataclasses
+    car = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE)
+    run = sim.simulate(sim.after_hill(sim.scenarios()['brake_snow'], 0.0, delay=6.0),
+                       car=car)
+    tyre = fitted_tyre(sim.SPORT_TYRE)
+    est, ests, _ = run_estimator(run, tyre=tyre)
+    _healthy(est, ests)
+    mu, sig, truth, dvx = _stop_end(run, ests)
+    assert abs(mu - truth) <= 2.0 * sig and mu > 0.2
+    assert dvx < 0.02
+    monkeypatch.setattr(ekf.LugreEstimator, '_vx_away_from_wheels', lambda self, k, y: False)
+    _, ests, _ = run_estimator(run, tyre=tyre)
+    mu, sig, truth, dvx = _stop_end(run, ests)
+    assert mu < 0.1 and dvx > 0.1
