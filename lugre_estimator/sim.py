@@ -813,6 +813,15 @@ def extra_scenarios() -> dict[str, Scenario]:
                                         'than the road gives: ABS holds every car at its '
                                         'limit (brake_dry asks 9.5 m/s^2, 0.84-0.9 of the '
                                         'grip)'),
+        dataclasses.replace(scenarios()['brake_dry'], name='brake_dry_moderate',
+                            brake_demand=lambda t: _pulse(t, 1.5, 1.9, 5.2, 7.0),
+                            description='straight braking on a dry road at 7 m/s^2, below '
+                                        'the ABS: the fronts at 0.6-0.7 of their grip '
+                                        '(docs/estimator.md, "Known limitations")'),
+        dataclasses.replace(scenarios()['brake_dry'], name='brake_dry_gentle',
+                            brake_demand=lambda t: _pulse(t, 1.5, 1.9, 5.2, 5.0),
+                            description='straight braking on a dry road at 5 m/s^2: the '
+                                        'tyres at about half their grip'),
         dataclasses.replace(scenarios()['step_steer'], name='step_steer_fast', v0=27.8,
                             speed_target=lambda t: 27.8,
                             description='the same step steer at 27.8 m/s (100 km/h, ISO '
