@@ -187,7 +187,7 @@ def _stop_end(run, ests, window=0.5):
     end = st * 1e-9 >= st[-1] * 1e-9 - window
     i = np.clip(np.searchsorted(run.truth[:, 0], st[-1] * 1e-9, side='right') - 1, 0,
                 len(run.truth) - 1)
-    mu = np.mean([e.mu for e in ests[-int(end.sum()):]])
+    mu = np.array([e.mu for e in ests])[end].mean()
     dvx = np.max(np.abs(np.array([e.vx for e in ests])[end] - tr[end][:, C['vx']]))
     return mu, ests[-1].mu_sigma, run.mu_peak[i], dvx
 
