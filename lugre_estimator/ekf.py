@@ -177,6 +177,11 @@ FREE_ROLL_ACCEL = 0.05
 #: held for 0.5 m/s, a launch from standstill with the axle told had the load's split
 #: until then, its worst wheel 4.0-4.2 % of Fz against 1.7 %
 FREE_ROLL_SPEED = 0.1
+#: Table 2's generic tyre: in a straight braking (a_x below -0.1 g) in which no wheel's
+#: pre-filter is in a manoeuvre (its fading NIS at most this: no anti-lock cycle, no
+#: onset still settling), vx takes no share of the IMU's force innovations
+#: (_smooth_generic_braking)
+VX_SMOOTH_BRAKING_EPS = 2.0
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
@@ -2978,6 +2983,8 @@ class LugreEstimator:
         brake pressure's force."""
         if not self.tu.vx_from_imu or (not self.generic_tyre and self._free_roll_measured()):
             return 1.0
+        if self._smooth_generic_braking():
+            return 0.0
         lo, hi = self.tu.vx_trust_util_on, self.tu.vx_trust_util_off
         # With a fitted tyre the utilisation's recent peak (vx_trust_util_hold): after an
         # anti-lock release the spin-up's transient reads far from the limit, and its
@@ -2994,6 +3001,34 @@ class LugreEstimator:
         # model's utilisation is that of a theta the wheels have just left: the tyres are
         # at their limit, and vx follows the accelerometer as there.
         return w * self._pp_w
+
+    def _smooth_generic_braking(self) -> bool:
+        """Table 2's generic tyre in a smooth straight braking: the car decelerates by
+        more than 0.1 g (the filtered, bias-corrected a_x), turns by less than half of
+        vx_trust_turn_accel (where the braking turn's fade of _vx_weight begins), and no
+        wheel's pre-filter is in a manoeuvre (its fading NIS at most
+        VX_SMOOTH_BRAKING_EPS). vx then follows the accelerometer alone (_vx_weight), as
+        it does near the limit and in a braking turn.
+
+        Every wheel then slips a steady 1-2 %, and the force the generic curve reads
+        there is its own stiffness's, not the car's: 0.33 of the load per % of slip,
+        against 0.17-0.42 for the five simulated cars. The IMU's force innovation is that
+        stiffness's error, and vx, free to move by the accelerometer's process noise,
+        took it through the slips: the sport car braking at 5 m/s^2 had vx 0.28 m/s high
+        within 1.7 s; the slips it then read put the curve at its limit, and theta read
+        a road of 0.05 on a 1.15 one, with sigma 0.04. Following the accelerometer, vx
+        is off by what the onset and the bias and grade learned before it leave (0.19
+        m/s at the end there), and the stiffness scale takes the curve's error. In
+        anti-lock cycles (a pre-filter in a manoeuvre) the utilisation's fade stays
+        (vx_trust_util_on, _off): the spin-ups' force innovations tie vx to the wheels,
+        and without them the snow brakings' worst wheels rose (the PAC2002 car's 1.6 ->
+        3.7 % of Fz). With the car's own fitted tyre the curve is the car's: the fade
+        stays."""
+        a_x, a_y = self._acc_f.tolist()
+        if not self.generic_tyre or a_x > -0.1 * V.G or \
+                abs(a_y) > 0.5 * self.tu.vx_trust_turn_accel * V.G:
+            return False
+        return float(self._w_eps.max()) <= VX_SMOOTH_BRAKING_EPS
 
     def _free_roll_measured(self) -> bool:
         """Whether the free-rolling axle's wheel speeds measure vx this cycle

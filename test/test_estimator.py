@@ -321,6 +321,37 @@ def test_a_braking_turn_keeps_vx_on_the_accelerometer(turn):
         assert np.max(s['fx_err']) > 0.034, s['fx_err']
 
 
+def test_a_smooth_braking_on_table_2_keeps_vx_on_the_accelerometer(monkeypatch):
+    """The Table 1 car braking at 5 m/s^2 on a dry road (about half its grip, no wheel
+    cycling), the estimator on Table 2's generic tyre: every wheel slips a steady 1-2 %,
+    and the force the generic curve reads there is its own stiffness's. vx follows the
+    accelerometer (_smooth_generic_braking), the stiffness scale takes the curve's error:
+    the truth within 2 sigma of mu throughout, vx within 0.06 m/s RMS (0.042), mu above
+    0.7 through the braking (0.76-0.79, truth 1.10) and every wheel within issue 3's 3 %
+    of its load (2.1 %). The control, vx taking the force innovations as before session
+    41: vx 0.3 m/s high by the end of the braking, theta reading the slips that left as
+    a road of 0.46 +- 0.09 (the truth within 2 sigma 41 % of the time), the rears at
+    5.9 % of their load."""
+    run = sim.simulate(sim.extra_scenarios()['brake_dry_gentle'])
+
+    def braking(ests):                  # mu while the brakes are on (1.6-5.2 s)
+        t = (np.array([e.stamp_ns for e in ests]) - run.t0_ns) * 1e-9
+        return np.array([e.mu for e in ests])[(t > 1.6) & (t < 5.2)]
+
+    _, ests, _ = run_estimator(run)
+    s = score(run, ests)
+    assert s['mu_cover'] >= 0.9, s['mu_cover']
+    assert s['vx_err'] < 0.06, s['vx_err']
+    assert np.min(braking(ests)) > 0.7
+    assert np.max(s['fx_err']) < 0.03, s['fx_err']
+    monkeypatch.setattr(ekf.LugreEstimator, '_smooth_generic_braking', lambda self: False)
+    _, ests, _ = run_estimator(run)
+    s = score(run, ests)
+    assert s['mu_cover'] < 0.6 and s['vx_err'] > 0.12, (s['mu_cover'], s['vx_err'])
+    assert np.min(braking(ests)) < 0.55
+    assert np.max(s['fx_err']) > 0.045, s['fx_err']
+
+
 @functools.lru_cache(maxsize=None)
 def _sport_wet_own(hold):
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
