@@ -1170,18 +1170,18 @@ def _propagate(F, P, Q, theta_cap, out):
 @kernel
 def _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P, theta_cap,
                   zh, theta_min, theta_max, bias_max):
-    """_predict, the new state (a copy of x_out) clamped (_clamp_state), the covariance
-    propagated (_propagate) and the aligning states stepped (_aligning_step) in one call:
-    (x, P, elasticity, its longitudinal part). The interval's inputs then become the held
-    ones (u0 takes u1)."""
+    """_predict, the new state clamped (_clamp_state), the covariance propagated
+    (_propagate) and the aligning states stepped (_aligning_step) in one call, x and P in
+    place (arrays returned to Python cost a boxing each, a microsecond): returns the
+    elasticity and its longitudinal part. The interval's inputs then become the held ones
+    (u0 takes u1)."""
     e, e_x = _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG)
-    x1 = x_out.copy()
-    _clamp_state(x1, theta_min, theta_max, bias_max)
-    Pn = np.empty_like(P)
-    _propagate(F, P, Q, theta_cap, Pn)
-    _aligning_step(x1, u1, zh, dt, VP, TP, TU)
+    _clamp_state(x_out, theta_min, theta_max, bias_max)
+    _propagate(F, P, Q, theta_cap, P)
+    x[:] = x_out
+    _aligning_step(x, u1, zh, dt, VP, TP, TU)
     u0[:] = u1
-    return x1, Pn, e, e_x
+    return e, e_x
 
 
 @kernel
@@ -1562,17 +1562,18 @@ def _fx_share(fz, free):
 def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, rec_f,
              noise_accel, free, split_on, k_slip, w, s2, prior, p2, thetas, speeds, kxs, table,
              v_theta, drive, peak_kx, u_theta, need, past, ridge, eq_on, eq_dt, eps, eq_hold,
-             mu_prev, eq, PC):
+             mu_prev, eq, PC, out):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
     forces of the IMU model (into hx, H, fzb, fwb), reconciled with the IMU's longitudinal
     residual (rec_*, _reconcile), the split weighed against the sensors' noise
     (_split_by_noise), the load split below split_speed, the axles' equal-torque weights
     (into eq: _axle_gates with the wheels' manoeuvre levels eps, the held gates eq_hold
     and the last mean mu, or 0 unless eq_on), the aligning moments, the peak and its
-    sigma. PC: the constants of the car and the tuning (_pack_publish). Returns
-    (fx, fy, fz, mz, the residual's low-passed value, the filter's own utilisation, mu,
-    mu_sigma, the published utilisation, theta's sigma, the mean mu, vx, vy, r, theta and
-    the covariance of (vx, vy, r), a copy of P's)."""
+    sigma. PC: the constants of the car and the tuning (_pack_publish). Into ``out``
+    (25,): fx, fy, fz, mz and the covariance of (vx, vy, r), row by row (one array from
+    Python: each array a kernel returns costs a boxing, a microsecond). Returns (the
+    residual's low-passed value, the filter's own utilisation, mu, mu_sigma, the
+    published utilisation, theta's sigma, the mean mu)."""
     (mass, rec_rel, r_w, inertia, split_rel, split_abs, split_speed, generic, generic_slope,
      shape_limit, shape_rel, mu_z, sigma_cap, theta_upper, lf_pub, slip_stiffness,
      eq_weight) = (PC[0], PC[1], PC[2], PC[3], PC[4], PC[5], PC[6], PC[7] > 0.5, PC[8],
@@ -1643,8 +1644,13 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
     mu_mean = mu
     mu = max(mu + mu_z * mu_sigma, need, 0.0)
-    return (fx, fy, fz, mz, rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0),
-            theta_sigma, mu_mean, x[0], x[1], x[2], x[11], P[0:3, 0:3].copy())
+    for i in range(4):
+        out[i], out[4 + i], out[8 + i], out[12 + i] = fx[i], fy[i], fz[i], mz[i]
+    for i in range(3):
+        for j in range(3):
+            out[16 + 3 * i + j] = P[i, j]
+    return (rec_f, util_filter, mu, mu_sigma, min(used / max(mu, 1e-3), 1.0), theta_sigma,
+            mu_mean)
 
 
 @lru_cache(maxsize=16)
@@ -2418,12 +2424,13 @@ class LugreEstimator:
         self.TU[T_QVX] = (tu.ground_speed_vx_process_std if gs else tu.accel_process_std) ** 2
         self.TU[T_QK] = (tu.ground_speed_stiffness_walk_std if gs else
                          tu.stiffness_walk_std) ** 2
-        x1, P, self.elasticity, self.elasticity_x = _predict_step(
+        if not kf.P.flags.c_contiguous:
+            kf.P = np.ascontiguousarray(kf.P)
+        self.elasticity, self.elasticity_x = _predict_step(
             kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
-            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG,
-            np.ascontiguousarray(kf.P), self.tu.theta_init_std ** 2, self._zh,
-            self.tu.theta_min, self.tu.theta_max, self.tu.accel_bias_max)
-        kf.x, kf.P = x1, P
+            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG, kf.P,
+            self.tu.theta_init_std ** 2, self._zh, self.tu.theta_min, self.tu.theta_max,
+            self.tu.accel_bias_max)
         self._t_ns = t_ns
 
     def _camber_spins(self) -> None:
@@ -3497,13 +3504,14 @@ class LugreEstimator:
         eq_on, eq_dt = self._equal_axle_inputs()
         split_on, k_slip = self._split_inputs(free)
         s2, prior, p2 = self._split_work
-        (fx, fy, fz, mz, self._rec_f, self._util, mu, mu_sigma, util, theta_sigma,
-         self._mu_mean, vx, vy, r, theta, cov) = _publish(
+        out = np.empty(25)
+        (self._rec_f, self._util, mu, mu_sigma, util, theta_sigma, self._mu_mean) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
             self._zh, np.ascontiguousarray(kf.P), rec_on, rec_dt, rec_ax, self._rec_f,
             self.noise_std['accel'], free, split_on, k_slip, self._w, s2, prior, p2,
             *self._peak_tab, self._v_theta, self._d_theta, self._peak_kx(), self._u_theta,
             self._mu_need(), PAST_PEAK_SIGMA * self._p_theta, self._r_theta, eq_on, eq_dt,
-            self._w_eps, self._eq_hold, self._mu_mean, self._eq, self._PC)
-        return Estimate(t_ns, fx, fy, fz, mz, vx, vy, r, cov, mu, mu_sigma, util, theta,
-                        theta_sigma, self.last_nis)
+            self._w_eps, self._eq_hold, self._mu_mean, self._eq, self._PC, out)
+        return Estimate(t_ns, out[0:4], out[4:8], out[8:12], out[12:16], float(x[VX]),
+                        float(x[VY]), float(x[R]), out[16:25].reshape(3, 3), mu, mu_sigma,
+                        util, float(x[TH]), theta_sigma, self.last_nis)
