@@ -1154,7 +1154,9 @@ def _second_order_lag(state, target, h, w, zeta):
 @kernel
 def _propagate(F, P, Q, theta_cap, out):
     """out = F P F^T + Q with theta's variance scaled down to ``theta_cap`` (row and
-    column, so the matrix stays positive semi-definite), symmetrised."""
+    column, so the matrix stays positive semi-definite), symmetrised; out may be P
+    (BLAS's dense products: loops that skip F's zeros, a third of the flops, took as
+    long)."""
     n = P.shape[0]
     Pn = F @ P @ F.T + Q
     if Pn[TH, TH] > theta_cap:
@@ -2015,7 +2017,7 @@ class LugreEstimator:
         """Hold the front road-wheel angle, rad."""
         self._u[4] = road_wheel_angle
         self._steer_t = t_ns
-        self._nf['steering'].add(t_ns * 1e-9, (road_wheel_angle,))
+        self._nf['steering'].add(t_ns * 1e-9, (float(road_wheel_angle),))
         self._noise_update('steering', self.tu.steering_std)
 
     def _noise_update(self, sensor: str, floor: float) -> None:
@@ -2464,8 +2466,8 @@ class LugreEstimator:
             ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
                                            (roll_rate, pitch_rate, yaw_rate))
             self._grade_pitch += self.attitude.road_pitch_step
-        self._nf['accel'].add(t_ns * 1e-9, (ax, ay))
-        self._nf['yaw_rate'].add(t_ns * 1e-9, (yaw_rate,))
+        self._nf['accel'].add(t_ns * 1e-9, (float(ax), float(ay)))
+        self._nf['yaw_rate'].add(t_ns * 1e-9, (float(yaw_rate),))
         self._noise_update('accel', self.tu.imu_accel_std)
         self._noise_update('yaw_rate', self.tu.imu_yaw_rate_std)
         sa2 = self.noise_std['accel'] ** 2

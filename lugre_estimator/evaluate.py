@@ -88,22 +88,25 @@ def by_wheel(names, values) -> np.ndarray:
 
 
 def run_estimator(run, tyre=None, tuning=None, vehicle=None):
-    """Feed a simulated run's messages through the estimator in stamp order."""
+    """Feed a simulated run's messages through the estimator in stamp order. Returns the
+    estimator, its estimates and the wall time of feeding them (the messages decoded
+    beforehand, as a replay's are: the estimator's own cost)."""
     est = LugreEstimator(vehicle or run.vehicle, tyre or TyreParams(), tuning or FilterTuning())
-    events = ([(t, 0, m) for t, *m in run.wheel_msgs] + [(t, 1, m) for t, *m in run.steer_msgs]
+    events = ([(t, 0, by_wheel(*m)) for t, *m in run.wheel_msgs]
+              + [(t, 1, m) for t, *m in run.steer_msgs]
               + [(t, 2, m) for t, *m in run.imu_msgs]
-              + [(t, 3, m) for t, *m in getattr(run, 'torque_msgs', [])]
+              + [(t, 3, by_wheel(*m)) for t, *m in getattr(run, 'torque_msgs', [])]
               + [(t, 4, m) for t, *m in getattr(run, 'velocity_msgs', [])])
     events.sort(key=lambda e: (e[0], e[1]))
     out = []
     t0 = time.perf_counter()
     for t, kind, m in events:
         if kind == 0:
-            est.wheel_speeds(t, by_wheel(*m))
+            est.wheel_speeds(t, m)
         elif kind == 1:
             est.steering(t, m[0])
         elif kind == 3:
-            est.wheel_torques(t, by_wheel(*m))
+            est.wheel_torques(t, m)
         elif kind == 4:
             est.velocity(t, m[0], m[1])
         else:

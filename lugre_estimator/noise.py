@@ -32,10 +32,11 @@ _HN, _K, _N, _SIGMA = 0, 1, 2, 3
 
 @kernel
 def _add(buf, hist, state, y, refresh):
-    """Append one sample: hist holds the last three (oldest first), state the counters."""
-    ch = y.size
+    """Append one sample (y: an array or a tuple of floats, one per channel): hist holds
+    the last three (oldest first), state the counters."""
+    ch = len(y)
     for j in range(ch):
-        if not np.isfinite(y[j]):
+        if not math.isfinite(y[j]):
             return
     hn = int(state[_HN])
     if hn == 3:
@@ -74,13 +75,19 @@ class NoiseFloor:
         self._t = None
 
     def add(self, t_s: float, values) -> None:
-        """One sample of every channel at time ``t_s`` (s); non-finite samples skipped."""
+        """One sample of every channel at time ``t_s`` (s): an array, or a tuple of Python
+        floats; non-finite samples skipped."""
         if self._t is None or not (0.0 < t_s - self._t <= self.gap):
             self._state[_HN] = 0.0    # (re)start the differences
         self._t = t_s
-        y = self._y
-        y[:] = values
-        _add(self.buf, self._hist, self._state, y, self.refresh)
+        if type(values) is tuple:
+            # a tuple of floats as it is, with no copy into an array (its callers pass
+            # Python floats: another element type would compile the kernel anew)
+            _add(self.buf, self._hist, self._state, values, self.refresh)
+        else:
+            y = self._y
+            y[:] = values
+            _add(self.buf, self._hist, self._state, y, self.refresh)
 
     @property
     def n(self) -> int:

@@ -1335,6 +1335,32 @@ def test_update_kernels_match_the_dense_formulas():
     assert nis == np.inf and not K.any()
 
 
+def test_the_covariance_propagation_is_f_p_ft_plus_q_in_place():
+    """_propagate against numpy's F P F^T + Q: for a dense F, for the prediction's own
+    sparsity (identity rows for the slow states) and for F = I, written over P itself as
+    the prediction does; theta's variance capped by scaling its row and column."""
+    rng = np.random.default_rng(6)
+    n = ekf.N_STATE
+    A = rng.normal(size=(n, n)) * np.logspace(-4, 0, n)
+    P = A @ A.T + 1e-12 * np.eye(n)
+    Q = np.diag(rng.uniform(0.0, 1e-3, n))
+    sparse = np.eye(n)
+    sparse[:11] = rng.normal(size=(11, n)) * (rng.random((11, n)) < 0.35)
+    for F in (rng.normal(size=(n, n)), sparse, np.eye(n)):
+        ref = F @ P @ F.T + Q
+        out = P.copy()
+        ekf._propagate(F, out, Q, np.inf, out)
+        np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-15 * np.abs(ref).max())
+        assert np.array_equal(out, out.T)
+        cap = 0.25 * ref[ekf.TH, ekf.TH]
+        capped = np.empty_like(P)
+        ekf._propagate(F, P, Q, cap, capped)
+        s = np.ones(n)
+        s[ekf.TH] = 0.5
+        np.testing.assert_allclose(capped, ref * np.outer(s, s), rtol=1e-12,
+                                   atol=1e-15 * np.abs(ref).max())
+
+
 #: a tyre block that holds at a load other than the car's static one per wheel (as
 #: lugre-fit --tir writes it: the file's FNOMIN), with a strong load sensitivity of
 #: friction so that the two references are far apart
