@@ -1866,7 +1866,8 @@ class LugreEstimator:
         self._zh = np.zeros(4)
         self._acc_f = np.zeros(2)
         self._set_accel_weights()
-        self._split_work = np.empty((3, 4))      # the noise-weighted split's scratch
+        # the noise-weighted split's scratch, as its three rows (views made once)
+        self._split_work = tuple(np.empty((3, 4)))
         self._lt = None                          # load-transfer lag state (value, rate) x 2
         self._torque = None                      # newest wheel torques (N m) and stamp
         self._torque_t = None
