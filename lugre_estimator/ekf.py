@@ -1549,6 +1549,31 @@ def _axle_excess(w, v):
     return math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
 
 
+_axle_excess_k = kernel(_axle_excess)
+
+
+@kernel
+def _drive_check_ratio(x, u, VP, w, fz, rear, accel, slip_stiffness):
+    """LugreEstimator._check_drive's ratio in one call: the found axle's spin over the
+    free one's beyond the kinematics (_axle_excess, the wheels' pre-filtered spins w
+    against their centres' speeds), over the least slip that m a_x (``accel``) makes on
+    that axle's load fz at the slip stiffness times k_x. nan where a wheel or its centre
+    does not move forwards."""
+    v = np.empty(4)
+    lo = math.inf
+    for i in range(4):
+        v[i] = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
+        lo = min(lo, v[i], w[i, 0])
+    if lo <= 0.0:
+        return math.nan
+    d = _axle_excess_k(w[:, 0], v)
+    load = fz[0] + fz[1]
+    if rear:
+        d, load = -d, fz[2] + fz[3]
+    need = VP[V.M] * accel / max(load * slip_stiffness * max(x[KX], 0.1), 1e-6)
+    return d / need
+
+
 @kernel
 def _fx_share(fz, free):
     """How the longitudinal sum splits where the slips cannot tell (below split_speed):
@@ -2262,21 +2287,14 @@ class LugreEstimator:
             ck.clear()
             self._drive_check_sum[:] = (0.0, 0.0)
             return
-        v = radius_mod.centre_speeds(x, self._u, self.VP).tolist()
-        w = self._w[:, 0].tolist()
-        if min(min(w), min(v)) <= 0.0:
+        r = _drive_check_ratio(x, self._u, self.VP, self._w, self._fz,
+                               self._drive_detected == 'rear', float(self._acc_f[0]),
+                               self._slip_stiffness)
+        if math.isnan(r):
             return
-        d = _axle_excess(w, v)
-        fz = self._fz.tolist()
-        load = fz[0] + fz[1]                     # the found axle's
-        if self._drive_detected == 'rear':
-            d, load = -d, fz[2] + fz[3]
-        need = self.vp.mass * float(self._acc_f[0]) / max(
-            load * self._slip_stiffness * max(float(x[KX]), 0.1), 1e-6)
         # The mean over the last DRIVE_CHECK_TIME (a boxcar, as measured: the traction
         # control's cycles spike the ratio to +17 between its dips, which an exponential
         # mean carries over them), its span and weighted sum kept as they go.
-        r = d / need
         ck.append((dt, r))
         sums = self._drive_check_sum
         sums[0] += dt
