@@ -1543,13 +1543,11 @@ RIDGE_MIN_USE = 0.1
 RIDGE_MIN_SPEED = 1.0
 
 
+@kernel
 def _axle_excess(w, v):
     """The front wheels' spin over the rears' (w, rad/s, sums of each axle) beyond their
     centres' speeds (v, m/s): the log ratio a driven front axle's slip makes positive."""
     return math.log((w[0] + w[1]) / (w[2] + w[3])) - math.log((v[0] + v[1]) / (v[2] + v[3]))
-
-
-_axle_excess_k = kernel(_axle_excess)
 
 
 @kernel
@@ -1559,14 +1557,10 @@ def _drive_check_ratio(x, u, VP, w, fz, rear, accel, slip_stiffness):
     against their centres' speeds), over the least slip that m a_x (``accel``) makes on
     that axle's load fz at the slip stiffness times k_x. nan where a wheel or its centre
     does not move forwards."""
-    v = np.empty(4)
-    lo = math.inf
-    for i in range(4):
-        v[i] = V.k_wheel_velocity(x[0], x[1], x[2], u[4] if i < 2 else 0.0, i, VP)[0]
-        lo = min(lo, v[i], w[i, 0])
-    if lo <= 0.0:
+    v = radius_mod.centre_speeds(x, u, VP)
+    if min(w[:, 0].min(), v.min()) <= 0.0:
         return math.nan
-    d = _axle_excess_k(w[:, 0], v)
+    d = _axle_excess(w[:, 0], v)
     load = fz[0] + fz[1]
     if rear:
         d, load = -d, fz[2] + fz[3]
