@@ -28,7 +28,7 @@ evaluate: $(STAMP)
 	$(BIN)/python -m lugre_estimator.evaluate
 
 # The suite on every core, one test file per worker (a file's cached simulations are
-# computed once; the DDS tests of test_node.py stay on one worker): 8-11 min on two cores,
+# computed once; the DDS tests of test_node.py stay on one worker): 4-11 min on two cores,
 # 15 serially.
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n auto --dist loadfile test
