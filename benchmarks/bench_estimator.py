@@ -58,14 +58,18 @@ def bench(name, model):
     print(f'core filter: {wall / n_imu * 1e6:.0f} us per IMU cycle (all messages included; '
           f'fastest of {RUNS} runs, median {median / n_imu * 1e6:.0f}), real-time factor '
           f'{run.scenario.duration / wall:.0f}x (median {run.scenario.duration / median:.0f}x)')
-    # One cycle in isolation, on the warmed-up filter's state.
+    # One cycle in isolation, on the warmed-up filter's state (IMU messages alone, the
+    # last wheel speeds held): the fastest of 20 batches of 100, as above.
     t, *m = run.imu_msgs[-1]
-    reps = 2000
-    t0 = time.perf_counter()
-    for k in range(reps):
-        est.imu(t + (k + 1) * 5_000_000, m[0], m[1], m[5])
-    per = (time.perf_counter() - t0) / reps
-    print(f'one predict+update+estimate cycle: {per * 1e6:.0f} us')
+    per, k = np.inf, 0
+    for _ in range(20):
+        t0 = time.perf_counter()
+        for _ in range(100):
+            k += 1
+            est.imu(t + k * 5_000_000, m[0], m[1], m[5])
+        per = min(per, (time.perf_counter() - t0) / 100)
+    print(f'one predict+update+estimate cycle: {per * 1e6:.0f} us (fastest of 20 batches '
+          f'of 100)')
     if model != 'velenis2005':
         return np.nan                        # lugre-replay reads its model from --params
     with tempfile.TemporaryDirectory() as tmp:
