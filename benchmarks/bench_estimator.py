@@ -3,13 +3,14 @@
 
     python benchmarks/bench_estimator.py [SCENARIO ...] [--model velenis2005|romano2023]
 
-Prints, on one run (by default for braking in a turn and for a launch, the costliest):
-the cost of one IMU cycle (predict to the stamp, update, build the estimate) in us; the
-real-time factor of the core filter over a whole simulated scenario (bag time / wall
-time, messages already decoded; the fastest of RUNS runs spread over a few seconds, and
-their median); and that of lugre-replay on the same scenario's bag (decoding, validation,
-estimation and writing every output), in the process and as a command from process start
-to exit (imports, numba's cache and the peak table included).
+Prints a yardstick of the host's speed (a plain Python loop), then, on one run (by default
+for braking in a turn and for a launch, the costliest): the cost of one IMU cycle
+(predict to the stamp, update, build the estimate) in us; the real-time factor of the
+core filter over a whole simulated scenario (bag time / wall time, messages already
+decoded; the fastest of RUNS runs spread over a few seconds, and their median); and that
+of lugre-replay on the same scenario's bag (decoding, validation, estimation and writing
+every output), in the process and as a command from process start to exit (imports,
+numba's cache and the peak table included).
 """
 import os
 import subprocess
@@ -32,10 +33,26 @@ def main():
     model = 'romano2023' if '--model' in sys.argv and 'romano2023' in sys.argv else \
         'velenis2005'
     names = [a for a in args if a != model]
+    print(f'host: 100,000 Python additions in {host_reference() * 1e3:.1f} ms (fastest of 20; '
+          f'7-11 ms in session 39, 17-29 ms in session 41, 6.9-8.9 ms in session 42: this '
+          f'shared host varies between days, and the figures below with it)')
     # Braking in a turn is the typical cycle; a launch with a free axle is the costliest
     # (each cycle adds the free wheels' force and speed updates).
     for name in names or ['brake_in_turn', 'traction_low_speed']:
         bench(name, model)
+
+
+def host_reference() -> float:
+    """Seconds for a plain Python loop of 100,000 additions, the fastest of 20: a yardstick
+    of the interpreter's speed on this host, to compare the figures across days."""
+    best = np.inf
+    for _ in range(20):
+        t0 = time.perf_counter()
+        s = 0
+        for i in range(100_000):
+            s += i
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def bench(name, model):
