@@ -34,8 +34,7 @@ def main():
         'velenis2005'
     names = [a for a in args if a != model]
     print(f'host: 100,000 Python additions in {host_reference() * 1e3:.1f} ms (fastest of 20; '
-          f'7-11 ms in session 39, 17-29 ms in session 41, 6.9-8.9 ms in session 42: this '
-          f'shared host varies between days, and the figures below with it)')
+          f'the figures below vary with it: docs/estimator.md, "Measurements")')
     # Braking in a turn is the typical cycle; a launch with a free axle is the costliest
     # (each cycle adds the free wheels' force and speed updates).
     for name in names or ['brake_in_turn', 'traction_low_speed']:
