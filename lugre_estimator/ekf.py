@@ -182,6 +182,16 @@ FREE_ROLL_SPEED = 0.1
 #: onset still settling), vx takes no share of the IMU's force innovations
 #: (_smooth_generic_braking)
 VX_SMOOTH_BRAKING_EPS = 2.0
+#: the wheels count as steady, one operating point on the tyre's curve, once this long
+#: (s) has passed since a pre-filter was last in a manoeuvre (its fading NIS above
+#: VX_SMOOTH_BRAKING_EPS: an anti-lock or traction-control cycle, an onset): only then
+#: does theta's spread along vx (_speed_ridge) widen mu's sigma
+SPEED_RIDGE_STEADY_TIME = 0.3
+#: with a fitted tyre theta's gain is weighed for that spread (_speed_ridge_weight) from
+#: the model's utilisation SPEED_RIDGE_UTIL_ON, fully from SPEED_RIDGE_UTIL_OFF (the
+#: band of vx_trust_util_on / _off's defaults)
+SPEED_RIDGE_UTIL_ON = 0.5
+SPEED_RIDGE_UTIL_OFF = 0.8
 #: vx takes an IMU innovation fully up to this NIS, beyond it in proportion VX_NIS / NIS:
 #: a large innovation is the model's (a changed road), vx moves smoothly.
 VX_NIS = 9.0
@@ -881,8 +891,9 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at):
     ``q_manoeuvre`` (anti-lock cycles, wheel spin) with each wheel's fading average
     ``eps`` (4,) of its normalised innovation squared, a manoeuvre detector: a wheel whose
     speed leaves the steady prediction by more than about 2 sigma for a few samples gets
-    the fast filter within 20-30 ms.
+    the fast filter within 20-30 ms. Returns the largest of the four eps.
     """
+    top = 0.0
     for i in range(4):
         q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
         # Predict.
@@ -902,6 +913,8 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at):
         P[i, 0, 1] = P[i, 1, 0] = (1 - k0) * p01
         P[i, 1, 1] = p11 - k1 * p01
         sig[at + i] = math.sqrt(P[i, 0, 0])
+        top = max(top, eps[i])
+    return top
 
 
 @kernel
@@ -1494,6 +1507,26 @@ def _ridge_theta(x, u, VP, TP, TU, fz, fw, i, kx, thetas):
 
 
 @kernel
+def _speed_ridge(x, u, VP, TP, TU, fz, fw, i, thetas, dv, at_x):
+    """How far theta, told by wheel i's force, depends on the speed assumed: the mean
+    distance from at_x (_ridge_theta at the filter's vx) of the _ridge_theta at vx - dv
+    and at vx + dv, with the filter's k_x (thetas[-1] where the shifted slip no longer
+    has the force's sign)."""
+    xs = x.copy()
+    d = u[4] if i < 2 else 0.0
+    dev = 0.0
+    for sgn in (-1.0, 1.0):
+        xs[0] = x[0] + sgn * dv
+        vrx = V.k_relative_velocity(xs[0], x[1], x[2], d, u[i], i, VP)[0]
+        if vrx * fw[i, 0] <= 0.0:
+            th = thetas[-1]
+        else:
+            th = _ridge_theta(xs, u, VP, TP, TU, fz, fw, i, x[14], thetas)
+        dev += 0.5 * abs(th - at_x)
+    return dev
+
+
+@kernel
 def _fx_elasticity(vrx, vry, wr, fz, th, TPi):
     """The steady-state longitudinal force's logarithmic derivative in the friction
     scale th (the wheel's, load factor included), by a 1 % difference; 0 where the force
@@ -1928,6 +1961,8 @@ class LugreEstimator:
         self._d_theta = 0.0           # the share of theta's information from driving
         self._u_theta = 1.0
         self._r_theta = 0.0           # theta's spread along the k_x ridge (_ridge)
+        self._speed_spread = 0.0      # ... and along vx, at the last _ridge (_speed_ridge)
+        self._w_manoeuvre_t = None    # a wheel pre-filter's last manoeuvre, ns
         self._ridge_now, self._ridge_t, self._ridge_p = 0.0, None, math.inf
         self._p_theta = 0.0           # the share of theta's information from past the peak
         self._mu_mean = self.tu.theta_init    # mu's posterior mean (before its quantile)
@@ -1979,9 +2014,10 @@ class LugreEstimator:
         else:
             dt = max((t_ns - self._w_t) * 1e-9, 0.0)
             self._w_t = t_ns
-            _wheel_filter(self._w, self._wP, omega, dt, sw2,
-                          self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
-                          self._w_eps, self.TU, T_SWI)
+            if _wheel_filter(self._w, self._wP, omega, dt, sw2,
+                             self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
+                             self._w_eps, self.TU, T_SWI) > VX_SMOOTH_BRAKING_EPS:
+                self._w_manoeuvre_t = t_ns
             if self._pull_on and dt > 0.0:
                 self._pull_travel(omega, dt, sw2)
         self._u[0:4] = self._w[:, 0]
@@ -2689,8 +2725,26 @@ class LugreEstimator:
         time without this term, 100 % with it. Near the limit the force is theta's
         whatever the stiffness, and both solutions meet. The wheel's force (this
         update's IMU model's) and load are the filter's, its relative velocity the
-        updated state's; the steady state is the filter's model (_ridge_theta)."""
+        updated state's; the steady state is the filter's model (_ridge_theta).
+
+        And how far it depends on the speed assumed (_speed_ridge): theta at vx one sigma
+        of vx lower and higher. Below the peak a wheel's force hardly depends on theta,
+        and the slip that tells it is a difference of two speeds: at 5-10 m/s one sigma
+        of vx (0.1-0.16 m/s while vx follows the accelerometer) is 1-3 % of slip. The
+        filter, linearised where its model sits, reads little of that once its model
+        works near its limit, where the force hardly depends on the slip, and grows sure
+        of a theta that a vx within its sigma would read far higher. The Table 1 car
+        braking at 7 m/s^2 on a dry road, the estimator on its own tyre: mu slid 0.97 ->
+        0.65 +- 0.07 on a road of 1.10 as the car slowed from 22 to 4 m/s, the model's
+        utilisation 0.75 -> 1.0 against the truth's 0.66, the truth within 2 sigma 34 %
+        of the time. The spread (kept in _speed_spread for theta's gain,
+        _speed_ridge_weight) widens mu's sigma while the wheels are steady
+        (_wheels_steady): in anti-lock cycles they sweep the slip across the peak, whose
+        force tells theta whatever vx's error, and the spread at one point of the curve
+        overstates it (every snow braking's mu ended at 0 +- 1 when it counted there).
+        """
         x = self.kf.x
+        self._speed_spread = 0.0
         fx, fz = self._fw[:, 0], self._fz
         i = int(np.argmax(np.abs(fx) / np.maximum(fz, 1.0)))
         if not abs(fx[i]) > RIDGE_MIN_USE * fz[i] or abs(x[VX]) < RIDGE_MIN_SPEED:
@@ -2703,7 +2757,46 @@ class LugreEstimator:
                                    k, _RIDGE_THETAS) for k in (float(x[KX]), 1.0))
         told = min(math.sqrt(max(float(self.kf.P[KX, KX]), 0.0)) /
                    self.tu.stiffness_init_std, 1.0)
-        return abs(at_1 - at_k) * told
+        ridge = abs(at_1 - at_k) * told
+        self._speed_spread = _speed_ridge(
+            x, self._u, self.VP, self.TP, self.TU, fz, self._fw, i, _RIDGE_THETAS,
+            math.sqrt(max(float(self.kf.P[VX, VX]), 0.0)), at_k)
+        if self._wheels_steady():
+            ridge = math.hypot(ridge, self._speed_spread)
+        return ridge
+
+    def _wheels_steady(self) -> bool:
+        """No wheel's pre-filter in a manoeuvre for SPEED_RIDGE_STEADY_TIME."""
+        return self._w_manoeuvre_t is None or self._t_ns is None or \
+            (self._t_ns - self._w_manoeuvre_t) * 1e-9 > SPEED_RIDGE_STEADY_TIME
+
+    def _speed_ridge_weight(self) -> float:
+        """theta's share of an IMU update's gain for its spread along vx (_ridge's
+        _speed_spread, s), with the car's own fitted tyre: 1 - f s^2 / (P_theta + s^2),
+        f rising from 0 to 1 with the model's utilisation from SPEED_RIDGE_UTIL_ON to
+        _OFF; 1 with Table 2's generic tyre. Data whose theta depends on vx's error by
+        more than theta's sigma teach theta little, as a consider filter would weigh
+        them: the spread is an error common to every update at that operating point, not
+        noise that averages out. In the tyres' sloped range the filter's own vx-theta
+        correlation carries it; the weight comes in where the model reads its tyres near
+        the limit, where its linearisation no longer does. Own-tyre brakings at 7 m/s^2
+        on seeds 0-4 (five cars): the truth within 2 sigma less than 90 % of the time in
+        10 of 25 runs with neither, 1 with both, and their worst wheels 62.7 -> 54.6 % of
+        Fz summed (the Table 1 car's rears 3.3 -> 2.3 %); without the
+        utilisation's fade the own-tyre dry brakings at 9.5 m/s^2 erred up to +0.051
+        while working hard (+0.036 before; +0.044 with it). Table 2's generic curve is
+        not the car's: there theta's learning at low speed makes up for the curve's
+        Stribeck rise (the wet and snow brakings' rears 0.2-0.3 % of Fz worse with the
+        weight), and it keeps the wider sigma alone."""
+        s = self._speed_spread
+        if self.generic_tyre or not s > 0.0:
+            return 1.0
+        p = float(self.kf.P[TH, TH])
+        if not p > 0.0:
+            return 1.0
+        f = min(max((self._util - SPEED_RIDGE_UTIL_ON) /
+                    (SPEED_RIDGE_UTIL_OFF - SPEED_RIDGE_UTIL_ON), 0.0), 1.0)
+        return 1.0 - f * s * s / (p + s * s)
 
     def _past_peak(self) -> float:
         """How far past the peak the wheels that work hard slip (0 to 1, the worst
@@ -2963,7 +3056,7 @@ class LugreEstimator:
     def _gain_weights(self):
         """(theta's weight, the stiffness scales' weights) for an update."""
         tw = self._theta_base_weight()
-        return tw * self._pp_w, self._stiffness_weights(tw)
+        return tw * self._pp_w * self._speed_ridge_weight(), self._stiffness_weights(tw)
 
     def _stiffness_weights(self, theta_weight: float | None = None):
         """Shares of the gain the stiffness scales take, from the force the IMU shows in

@@ -261,14 +261,19 @@ def test_with_a_free_axle_vx_takes_the_force_innovations_at_the_limit(monkeypatc
     and 4.5 %; the fitted curve is 10-20 % stiffer than the car's at 0.5-1 % slip, which
     k_x learns in the low-slip spells). With the held wheel speeds' sigma (the default)
     the cycles' slip error goes to the tyre states instead: NIS 0.61, k_x 0.78, the
-    worst wheel 3.2 %."""
+    worst wheel 3.2 %. The filter before session 17 is also the one before session 43's
+    spread of theta along vx (before_speed_spread), whose weight on theta's gain now
+    keeps k_x nearer 1 in the control too (0.54 against 0.50)."""
+    from before_speed_spread import without_speed_spread
     est, s = _own_launch()
-    est1, s1 = _own_launch(**BEFORE_HELD_SIGMA)
+    with without_speed_spread():
+        est1, s1 = _own_launch(**BEFORE_HELD_SIGMA)
     # The control: vx keeps the near-limit fade of the IMU's share while the free axle's
     # speeds measure it (the behaviour before it took that share in full).
     from lugre_estimator import ekf
     monkeypatch.setattr(ekf.LugreEstimator, '_free_roll_measured', lambda self: False)
-    est0, s0 = _own_launch(**BEFORE_HELD_SIGMA)
+    with without_speed_spread():
+        est0, s0 = _own_launch(**BEFORE_HELD_SIGMA)
     assert est.driven_wheels == est1.driven_wheels == est0.driven_wheels == 'front'
     assert s1['nis'] <= 3.0 < s0['nis']
     assert abs(est1.kf.x[14] - 1.0) < abs(est0.kf.x[14] - 1.0) - 0.05

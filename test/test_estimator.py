@@ -1,5 +1,6 @@
 """The estimator core: Jacobians, covariance health, the IMU anchoring of the force sums,
 accuracy and honesty on simulated scenarios whose tyres are Magic Formula, not LuGre."""
+import contextlib
 import dataclasses
 import functools
 import math
@@ -16,6 +17,8 @@ from lugre_estimator.evaluate import (baseline, by_wheel, fitted_tir, fitted_tyr
                                       run_estimator, score)
 from lugre_estimator.params import (FilterTuning, TyreParams, VehicleParams,
                                     load_vehicle)
+
+from before_speed_spread import without_speed_spread
 
 C = sim.COLS
 
@@ -353,10 +356,11 @@ def test_a_smooth_braking_on_table_2_keeps_vx_on_the_accelerometer(monkeypatch):
 
 
 @functools.lru_cache(maxsize=None)
-def _sport_wet_own(hold):
+def _sport_wet_own(hold, spread=True):
     run = sim.simulate(sim.scenarios()['brake_wet'], car=sim.CarTruth(tyre=sim.SPORT_TYRE))
-    _, ests, _ = run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
-                               tuning=FilterTuning(vx_trust_util_hold=hold))
+    with contextlib.nullcontext() if spread else without_speed_spread():
+        _, ests, _ = run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
+                                   tuning=FilterTuning(vx_trust_util_hold=hold))
     return score(run, ests)
 
 
@@ -368,12 +372,18 @@ def test_with_a_fitted_tyre_vx_does_not_take_an_anti_lock_release_s_transient():
     m/s, the rears' slip 15-30 % short). With the share read from the utilisation's
     peak over the last vx_trust_util_hold (30 ms) vx stays on the accelerometer: vx RMS
     0.032 m/s and the worst wheel 3.82 -> 3.44 % of Fz (seed 0). Not on Table 2's
-    generic tyre, whose curve's error vx's had been making up for (session 27)."""
-    held, present = _sport_wet_own(FilterTuning().vx_trust_util_hold), _sport_wet_own(0.0)
-    assert FilterTuning().vx_trust_util_hold > 0.0
+    generic tyre, whose curve's error vx's had been making up for (session 27). Measured
+    on the filter before session 43 (before_speed_spread): theta's gain weighed for its
+    spread along vx now keeps part of that transient out of the forces without the hold
+    too (vx RMS 0.018 held against 0.025 without)."""
+    hold = FilterTuning().vx_trust_util_hold
+    held, present = _sport_wet_own(hold, False), _sport_wet_own(0.0, False)
+    assert hold > 0.0
     assert held['vx_err'] < present['vx_err'] - 0.008, (held['vx_err'], present['vx_err'])
     assert np.max(held['fx_err']) < np.max(present['fx_err']) - 0.003
-    assert held['mu_cover'] >= 0.9 and held['mu_err_hard'] <= 0.05
+    now = _sport_wet_own(hold)
+    assert now['mu_cover'] >= 0.9 and now['mu_err_hard'] <= 0.05
+    assert now['vx_err'] < _sport_wet_own(0.0)['vx_err']
 
 
 def test_a_fitted_curve_kept_above_its_speed_reads_a_dry_braking_right():
@@ -1439,6 +1449,93 @@ def test_the_ridge_solves_the_model_cores_steady_state(slip, theta):
     fw[0, 0] = float(tyre.steady_state_slip(slip, 0.0, 20.0, fz[0], est.tp, theta * lf).fx)
     got = ekf._ridge_theta(x, u, est.VP, est.TP, est.TU, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
     assert got == pytest.approx(theta, abs=0.01)
+
+
+def _theta_for_force(force, wr, v, fz, tp):
+    """The theta at which the model core's steady state (tyre.steady_state_slip) makes
+    |force| at wheel speed wr (m/s of rim) and vehicle speed v, by bracketing on a fine
+    grid and Brent's method; 2.5 where no theta up to 2.5 makes it."""
+    from scipy.optimize import brentq
+    slip = wr / v - 1.0 if wr <= v else 1.0 - v / wr
+
+    def gap(t):
+        return abs(float(tyre.steady_state_slip(slip, 0.0, v, fz, tp, t).fx)) - abs(force)
+
+    ts = np.linspace(0.05, 2.5, 400)
+    g = [gap(t) for t in ts]
+    for a, b, ga, gb in zip(ts[:-1], ts[1:], g[:-1], g[1:]):
+        if ga < 0.0 <= gb:
+            return brentq(gap, a, b)
+    return 2.5
+
+
+@pytest.mark.parametrize('slip, below_peak', [(-0.03, True), (0.03, True), (-0.08, False),
+                                              (-0.15, False)])
+def test_theta_s_spread_along_vx_is_the_steady_state_s(slip, below_peak):
+    """_speed_ridge: how far the theta that a wheel's force tells depends on the speed
+    assumed. A wheel at 20 m/s and the given slip, its force the model core's steady
+    state at theta 1; with vx 0.1 m/s lower and higher (the wheel speed held) the theta
+    that makes the same force, solved here by Brent's method on tyre.steady_state_slip,
+    and the kernel's mean distance of the two from 1 agree within the grid's
+    interpolation. Below the peak (3 % slip, braking or driving) the force hardly
+    depends on theta, and a 0.5 % change of slip moves it by more than 0.2; at and past
+    the peak (8 and 15 %) by less than 0.01, the force being theta's whatever the
+    slip."""
+    est = ekf.LugreEstimator()
+    vp = est.vp
+    v, dv = 20.0, 0.1
+    fz_s = vp.mass * V.G / 4.0                 # the static load: load factor 1
+    x = np.zeros(ekf.N_STATE)
+    x[ekf.VX], x[ekf.KX], x[ekf.KY] = v, 1.0, 1.0
+    u = est._u.copy()
+    wr = float(tyre.wheel_speed_for_slip(slip, v))
+    u[0:4] = wr / vp.wheel_radius
+    u[4] = 0.0
+    fz = np.full(4, fz_s)
+    fw = np.zeros((4, 2))
+    fw[0, 0] = float(tyre.steady_state_slip(slip, 0.0, v, fz_s, est.tp, 1.0).fx)
+    at = ekf._ridge_theta(x, u, est.VP, est.TP, est.TU, fz, fw, 0, 1.0, ekf._RIDGE_THETAS)
+    assert at == pytest.approx(1.0, abs=0.01)
+    got = ekf._speed_ridge(x, u, est.VP, est.TP, est.TU, fz, fw, 0, ekf._RIDGE_THETAS, dv, at)
+    want = 0.5 * sum(abs(_theta_for_force(fw[0, 0], wr, v + s * dv, fz_s, est.tp) - 1.0)
+                     for s in (-1.0, 1.0))
+    assert got == pytest.approx(want, abs=0.01)
+    assert (got > 0.2) if below_peak else (got < 0.01)
+
+
+@functools.lru_cache(maxsize=None)
+def _moderate_braking(car_name, own, spread):
+    car = sim.CarTruth(tyre=sim.SPORT_TYRE) if car_name == 'sport' else sim.CarTruth()
+    run = sim.simulate(sim.extra_scenarios()['brake_dry_moderate'], car=car)
+    with contextlib.nullcontext() if spread else without_speed_spread():
+        _, ests, _ = run_estimator(run, tyre=fitted_tyre(car.tyre) if own else None)
+    return score(run, ests)
+
+
+@pytest.mark.parametrize('car_name, own', [('table1', True), ('sport', True),
+                                           ('sport', False)],
+                         ids=['table1-own', 'sport-own', 'sport-table2'])
+def test_a_steady_braking_below_the_limit_carries_theta_s_spread_along_vx(car_name, own):
+    """A straight braking at 7 m/s^2 on a dry road (the fronts at 0.6-0.7 of their
+    grip, no wheel cycling). Below the peak theta depends steeply on the slip, and at
+    5-10 m/s one sigma of vx (0.1-0.16 m/s while vx follows the accelerometer) is 1-3 %
+    of it. Without theta's spread along vx (_speed_ridge: no wider sigma, no weight on
+    theta's gain) the filter, linearised where its model sits, slides mu down as the
+    car slows (0.97 -> 0.65 +- 0.07 on a road of 1.10, Table 1 car on its own tyre),
+    the truth within 2 sigma 31-60 % of the time (0.34, 0.31 and 0.60 for these three
+    runs). With it 100 %, erring low, not high. With the car's own tyre the weight on
+    theta's gain also keeps the split: the rears 3.3 -> 2.3 % of Fz on the Table 1 car
+    (within issue 3's 3 %) and 4.4 -> 3.8 % on the sport car; Table 2's generic curve
+    keeps its gain and its sport car's 3.0 %."""
+    s = _moderate_braking(car_name, own, True)
+    c = _moderate_braking(car_name, own, False)
+    assert s['mu_cover'] >= 0.9, s['mu_cover']
+    assert c['mu_cover'] < 0.65, c['mu_cover']
+    assert s['mu_err_hard'] < 0.0
+    if own:
+        assert np.max(c['fx_err']) > np.max(s['fx_err']) + 0.004, (c['fx_err'], s['fx_err'])
+    if own and car_name == 'table1':
+        assert np.max(s['fx_err']) < 0.03 < np.max(c['fx_err']), (s['fx_err'], c['fx_err'])
 
 
 _PAC = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')

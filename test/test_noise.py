@@ -7,6 +7,8 @@ from lugre_estimator.evaluate import run_estimator, score
 from lugre_estimator.noise import NoiseFloor
 from lugre_estimator.params import FilterTuning
 
+from before_speed_spread import without_speed_spread
+
 
 @pytest.mark.parametrize('sigma', [0.0008, 0.06, 0.2])
 def test_white_noise_on_a_manoeuvre_is_measured(sigma):
@@ -54,7 +56,9 @@ def test_a_noisier_imu_than_configured_keeps_mu_honest():
     given and theta's gate read at the estimated slip angles alone, theta is pulled
     confidently low (truth within 2 sigma 34 % of the time). Each of the two keeps it
     honest by itself: the noise measured, or the gate also read at slip angles one
-    sigma(vy) smaller (theta_slip_angle_margin)."""
+    sigma(vy) smaller (theta_slip_angle_margin). The control with neither is the filter
+    before session 43 (before_speed_spread): theta's spread along vx now keeps it at 0.61
+    within 2 sigma."""
     noise = dict(wheel=0.04, steer=0.0008, acc=0.2, gyro=0.0015, jitter=0.8e-3)
     run = sim.simulate(sim.scenarios()['step_steer'], noise=noise)
 
@@ -63,7 +67,8 @@ def test_a_noisier_imu_than_configured_keeps_mu_honest():
         return est, score(run, ests)['mu_cover']
 
     est, default = cover()
-    blind, neither = cover(measure_sensor_noise=0.0, theta_slip_angle_margin=0.0)
+    with without_speed_spread():
+        blind, neither = cover(measure_sensor_noise=0.0, theta_slip_angle_margin=0.0)
     assert est.noise_std['accel'] == pytest.approx(0.2, rel=0.1)
     assert blind.noise_std['accel'] == 0.12
     assert default >= 0.9

@@ -7,6 +7,8 @@ import pytest
 from lugre_estimator import ekf, sim
 from lugre_estimator.evaluate import run_estimator
 
+from before_speed_spread import without_speed_spread
+
 C = sim.COLS
 S = sim.Scenario
 
@@ -201,7 +203,9 @@ def test_the_end_of_an_anti_lock_stop_does_not_read_as_ice(monkeypatch):
     slip, less force); then theta took the rest and read ice. IMU updates may no longer
     move vx away from the least-slipping wheel once it slips more than VX_AWAY_SLIP:
     mu stays within 2 sigma of the road (0.345), vx on the wheels. The control, without
-    the rule: mu 0.05 +- 0.014, vx 0.2 m/s high."""
+    the rule: mu 0.05 +- 0.014, vx 0.2 m/s high, on the filter before session 43
+    (before_speed_spread). Theta's gain weighed for its spread along vx mends it without
+    the rule too: mu 0.31, vx 0.009 m/s off the wheels at the end."""
     from lugre_estimator.evaluate import fitted_tyre
     import dataclasses
     car = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE)
@@ -215,5 +219,9 @@ def test_the_end_of_an_anti_lock_stop_does_not_read_as_ice(monkeypatch):
     assert dvx < 0.02
     monkeypatch.setattr(ekf.LugreEstimator, '_vx_away_from_wheels', lambda self, k, y: False)
     _, ests, _ = run_estimator(run, tyre=tyre)
+    mu, sig, truth, dvx = _stop_end(run, ests)
+    assert abs(mu - truth) <= 2.0 * sig and dvx < 0.02, (mu, sig, truth, dvx)
+    with without_speed_spread():
+        _, ests, _ = run_estimator(run, tyre=tyre)
     mu, sig, truth, dvx = _stop_end(run, ests)
     assert mu < 0.1 and dvx > 0.1

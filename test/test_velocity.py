@@ -9,6 +9,7 @@ the calibration (and with vy updated too) the Table 1 car's dry braking publishe
 
 The truth is the simulator's (``CarTruth.rolling_radius_scale``; its ground speed is
 the body velocity at the CG with 0.05 m/s of noise at 10 Hz)."""
+import contextlib
 import dataclasses
 import functools
 import math
@@ -20,6 +21,8 @@ from lugre_estimator import sim
 from lugre_estimator.evaluate import run_estimator, score
 from lugre_estimator.params import FilterTuning
 from lugre_estimator.radius import COMMON_FLOOR_STD, COMMON_PRIOR_STD, RadiusCalibration
+
+from before_speed_spread import without_speed_spread
 
 
 def test_common_radius_converges_within_its_sigma():
@@ -284,11 +287,12 @@ def _sport_snow_run():
 
 
 @functools.lru_cache(maxsize=None)
-def _sport_snow(road_shape, **tuning):
+def _sport_snow(road_shape, spread=True, **tuning):
     from lugre_estimator.evaluate import fitted_tyre
     run = _sport_snow_run()
     tu = FilterTuning(shape_uncertainty_road=road_shape, **tuning)
-    return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE), tuning=tu)[1])
+    with contextlib.nullcontext() if spread else without_speed_spread():
+        return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE), tuning=tu)[1])
 
 
 def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
@@ -302,10 +306,12 @@ def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
     mu is a lower quantile), with sigma still far below 0.3 mu (0.11 mu; 0.08 without).
     With session 35's ground-speed tuning k_x follows the slips to 0.40, and the term is
     no longer what holds the truth within 2 sigma (1.00 with it, 0.99 without; error
-    +0.036)."""
+    +0.036). Nor, since session 43, in the slow run: theta's gain weighed for its spread
+    along vx keeps the truth within 2 sigma 0.945 of the time without the term; the
+    control is the filter before that (before_speed_spread)."""
     slow = dict(ground_speed_hold=0.0)
     s = _sport_snow(FilterTuning().shape_uncertainty_road, **slow)
-    s0 = _sport_snow(0.0, **slow)
+    s0 = _sport_snow(0.0, False, **slow)
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
     assert s['sig_hard'] <= 0.15
     assert s0['mu_cover'] < 0.9, s0['mu_cover']
@@ -315,12 +321,13 @@ def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
 
 
 @functools.lru_cache(maxsize=None)
-def _sport_turn(seed, **tuning):
+def _sport_turn(seed, spread=True, **tuning):
     from lugre_estimator.evaluate import fitted_tyre
     run = sim.simulate(sim.scenarios()['brake_in_turn'], car=sim.CarTruth(tyre=sim.SPORT_TYRE),
                        velocity=True, seed=seed)
-    return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
-                                    tuning=FilterTuning(**tuning))[1])
+    with contextlib.nullcontext() if spread else without_speed_spread():
+        return score(run, run_estimator(run, tyre=fitted_tyre(sim.SPORT_TYRE),
+                                        tuning=FilterTuning(**tuning))[1])
 
 
 @pytest.mark.parametrize('seed', [0, 1])
@@ -338,7 +345,10 @@ def test_with_a_ground_speed_a_braking_in_a_turn_errs_low(seed):
     ground speed, left it high (+0.198, +0.079: theta learning from the combined slip's
     forces, which the pure-slip fit does not describe). With the gate read at theta +
     sigma(theta) (the default) the tuning without a ground speed reads it -0.242 and
-    -0.244, the truth within 2 sigma throughout."""
+    -0.244, the truth within 2 sigma throughout. Those controls are the filter before
+    session 43 (before_speed_spread): with theta's gain weighed for its spread along vx
+    the tuning without a ground speed no longer loses the truth on seed 1 (-0.109,
+    within 2 sigma throughout)."""
     s = _sport_turn(seed)
     assert s['mu_err_hard'] <= 0.05 and s['mu_cover'] >= 0.9, (s['mu_err_hard'], s['mu_cover'])
     assert s['sig_hard'] <= 0.3
@@ -347,7 +357,7 @@ def test_with_a_ground_speed_a_braking_in_a_turn_errs_low(seed):
     s_at = _sport_turn(seed, **at)
     assert s_at['mu_err_hard'] <= 0.05 and s_at['mu_cover'] >= 0.9, \
         (s_at['mu_err_hard'], s_at['mu_cover'])
-    old = _sport_turn(seed, ground_speed_hold=0.0, **at)
+    old = _sport_turn(seed, False, ground_speed_hold=0.0, **at)
     assert old['mu_err_hard'] > 0.05 or old['mu_cover'] < 0.9, \
         (old['mu_err_hard'], old['mu_cover'])
     nofade = _sport_turn(seed, ground_speed_combined_fade=1.0, **at)
