@@ -281,6 +281,38 @@ def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.
 
 
 @kernel
+def _bounded_reach(mean: float, sigma: float, bound: float, upper: float = math.inf) -> float:
+    """Half the distance from the mean to the 97.72 % quantile (mean + 2 sigma untruncated)
+    of N(mean, sigma^2) truncated to [bound, upper] as in _bounded_sigma, by bisection on
+    the normal's tail. A lower bound narrows the distribution but moves its upper tail
+    up, not down: mu's sigma is at least this (_publish), so that mu + 2 sigma still
+    reaches as high as the data allow. The PAC2002 car braking at 7 m/s^2 on a dry road
+    of 1.26, the estimator on Table 2: theta never leaves its prior (the generic gate
+    stays shut at 0.56 of the grip), and the prior's 0.33 truncated by the car's use
+    and theta_max read 0.79 +- 0.23, its top 1.25: the truth within 2 sigma 55 % of the
+    time; with the reach 0.26 and 100 %."""
+    if sigma <= 0.0:
+        return sigma
+    a = (bound - mean) / sigma if bound > 0.0 else -math.inf
+    a = min(a, 3.0)
+    b = (upper - mean) / sigma if upper < math.inf else math.inf
+    b = max(b, a + 0.5)
+    if a < -4.0 and b > 4.0:
+        return sigma
+    ta = 0.5 * math.erfc(a / math.sqrt(2.0)) if a > -math.inf else 1.0     # P(X > a)
+    tb = 0.5 * math.erfc(b / math.sqrt(2.0)) if b < math.inf else 0.0     # P(X > b)
+    want = tb + 0.02275 * (ta - tb)       # the untruncated tail above the quantile
+    lo, hi = max(a, -8.0), min(b, 8.0)
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if 0.5 * math.erfc(mid / math.sqrt(2.0)) > want:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * sigma * 0.5 * (lo + hi)
+
+
+@kernel
 def _lateral_load_weight(fw, fz, fz_static, q_on, q_off):
     """theta's share of the gain left by the lateral forces' loads: 1 - s d, with s the
     lateral share of the wheels' force, sum |Fy| / sum |F|, and d rising from 0 to 1 as
@@ -1695,6 +1727,8 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
     upper = mu + dmu * (theta_upper - x[11]) if theta_upper < math.inf else math.inf
     shape = math.hypot(shape, dmu * ridge)
     s_theta = _bounded_sigma(mu, dmu * theta_sigma, need, upper)
+    # and no less than half its reach to the upper tail (_bounded_reach)
+    s_theta = max(s_theta, _bounded_reach(mu, dmu * theta_sigma, need, upper))
     mu_sigma = min(math.hypot(s_theta, shape), sigma_cap)
     mu_mean = mu
     mu = max(mu + mu_z * mu_sigma, need, 0.0)

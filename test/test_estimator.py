@@ -1119,6 +1119,42 @@ def test_bounded_sigma_on_both_sides_is_the_two_sided_truncated_normal_sigma():
     assert ekf._bounded_sigma(0.9, 0.4, 0.0, 1.6) < 0.95 * 0.4
 
 
+def test_bounded_reach_keeps_the_truncated_normal_s_upper_tail():
+    """Half the distance from the mean to the 97.72 % quantile of the truncated normal
+    (scipy's truncnorm.ppf, an independent computation), one- and two-sided: told that
+    mu is at least what the car uses, its distribution narrows (_bounded_sigma) but its
+    upper tail moves up, so the reach exceeds the truncated sigma. An upper bound alone
+    (theta_max's peak) cuts the tail, and the truncated sigma is the larger. Without a
+    bound that binds it is sigma itself."""
+    from scipy.stats import truncnorm
+    for mean, sigma, lo, hi in ((0.887, 0.33, 0.65, 1.45), (1.0, 0.4, 0.6, np.inf),
+                                (0.8, 0.36, 0.0, 1.45), (0.5, 0.1, 0.45, 0.6)):
+        a = (lo - mean) / sigma if lo > 0 else -np.inf
+        b = (hi - mean) / sigma
+        q = truncnorm.ppf(1.0 - 0.02275, a, b, loc=mean, scale=sigma)
+        got = ekf._bounded_reach(mean, sigma, lo, hi)
+        assert got == pytest.approx(0.5 * (q - mean), rel=1e-6)
+        assert (got > ekf._bounded_sigma(mean, sigma, lo, hi)) == (lo > 0)
+    assert ekf._bounded_reach(0.887, 0.33, 0.65, 1.45) > 0.33 * 0.77
+    assert ekf._bounded_reach(1.0, 0.4, -0.1) == 0.4
+    assert ekf._bounded_reach(1.0, 0.0, 0.6) == 0.0
+
+
+def test_a_prior_held_by_the_car_s_use_still_reaches_a_grippier_road():
+    """The PAC2002 file's car braking at 7 m/s^2 on a dry road of 1.26, the estimator on
+    Table 2: the generic gate stays shut at 0.56 of the grip and theta never leaves its
+    prior, so mu is the prior's, told only that it is at least what the car uses. Its
+    sigma keeps the truncated prior's upper tail (_bounded_reach): the truth within 2
+    sigma throughout (55 % of the time with the truncated sigma alone, 0.79 +- 0.23
+    whose top, 1.25, missed the road by 0.01)."""
+    run = sim.simulate(sim.extra_scenarios()['brake_dry_moderate'], car=sim.tir_car(_PAC))
+    est, ests, _ = run_estimator(run)
+    s = score(run, ests)
+    assert abs(float(est.kf.x[ekf.TH]) - FilterTuning().theta_init) < 0.01
+    assert s['mu_cover'] >= 0.9, s['mu_cover']
+    assert s['mu_err_hard'] < 0.0 and s['sig_hard'] <= 0.3
+
+
 @pytest.mark.parametrize('d_mu', [-0.06, 0.0])
 def test_an_anti_lock_dive_does_not_drag_vx(d_mu, monkeypatch):
     """After the friction drop every wheel dives to 20-50 % slip for about 0.15 s. That
