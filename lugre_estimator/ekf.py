@@ -249,6 +249,17 @@ def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
 
 
 @kernel
+def _truncation(mean: float, sigma: float, bound: float, upper: float):
+    """The standardised bounds (a, b) of N(mean, sigma^2) told that the value lies in
+    [bound, upper] (no lower bound unless bound > 0): a at most 3, b at least a + 0.5 (a
+    car using more than theta_max's peak: half a sigma left)."""
+    a = (bound - mean) / sigma if bound > 0.0 else -math.inf
+    a = min(a, 3.0)
+    b = (upper - mean) / sigma if upper < math.inf else math.inf
+    return a, max(b, a + 0.5)
+
+
+@kernel
 def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.inf) -> float:
     """Sigma of N(mean, sigma^2) once told that the value is at least ``bound`` (the
     standard deviation of the normal truncated below at the bound). The car's use of the
@@ -261,10 +272,7 @@ def _bounded_sigma(mean: float, sigma: float, bound: float, upper: float = math.
     the theta prior's: 0.28-0.30 -> 0.24-0.27 of mu on the grid's cars)."""
     if sigma <= 0.0:
         return sigma
-    a = (bound - mean) / sigma if bound > 0.0 else -math.inf
-    a = min(a, 3.0)
-    b = (upper - mean) / sigma if upper < math.inf else math.inf
-    b = max(b, a + 0.5)       # a car using more than theta_max's peak: half a sigma left
+    a, b = _truncation(mean, sigma, bound, upper)
     if a < -4.0 and b > 4.0:
         return sigma
     ca = 0.5 * math.erfc(a / math.sqrt(2.0)) if a > -math.inf else 1.0
@@ -293,10 +301,7 @@ def _bounded_reach(mean: float, sigma: float, bound: float, upper: float = math.
     time; with the reach 0.26 and 100 %."""
     if sigma <= 0.0:
         return sigma
-    a = (bound - mean) / sigma if bound > 0.0 else -math.inf
-    a = min(a, 3.0)
-    b = (upper - mean) / sigma if upper < math.inf else math.inf
-    b = max(b, a + 0.5)
+    a, b = _truncation(mean, sigma, bound, upper)
     if a < -4.0 and b > 4.0:
         return sigma
     ta = 0.5 * math.erfc(a / math.sqrt(2.0)) if a > -math.inf else 1.0     # P(X > a)
