@@ -2797,10 +2797,13 @@ class LugreEstimator:
         told = min(math.sqrt(max(float(self.kf.P[KX, KX]), 0.0)) /
                    self.tu.stiffness_init_std, 1.0)
         ridge = abs(at_1 - at_k) * told
-        self._speed_spread = _speed_ridge(
-            x, self._u, self.VP, self.TP, self.TU, fz, self._fw, i, _RIDGE_THETAS,
-            math.sqrt(max(float(self.kf.P[VX, VX]), 0.0)), at_k)
-        if self._wheels_steady():
+        # Used by sigma while the wheels are steady, by theta's gain with a fitted tyre.
+        steady = self._wheels_steady()
+        if steady or not self.generic_tyre:
+            self._speed_spread = _speed_ridge(
+                x, self._u, self.VP, self.TP, self.TU, fz, self._fw, i, _RIDGE_THETAS,
+                math.sqrt(max(float(self.kf.P[VX, VX]), 0.0)), at_k)
+        if steady:
             ridge = math.hypot(ridge, self._speed_spread)
         return ridge
 
