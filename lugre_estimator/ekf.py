@@ -918,7 +918,8 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
 
 
 @kernel
-def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at):
+def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at, onset=False,
+                  onset_omega=0.0):
     """Adaptive constant-acceleration Kalman filters of the four wheel speeds (in place;
     each posterior sigma of the spin rate into sig[at:at + 4]).
 
@@ -929,20 +930,35 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at):
     ``eps`` (4,) of its normalised innovation squared, a manoeuvre detector: a wheel whose
     speed leaves the steady prediction by more than about 2 sigma for a few samples gets
     the fast filter within 20-30 ms. Returns the largest of the four eps.
+
+    With ``onset`` (wheel_onset_catch) a sample that raises its wheel's level is itself
+    filtered with the jerk noise of the new level (the interval it closes is predicted
+    again with it) when the wheel spins faster than ``onset_omega``, rad/s
+    (wheel_onset_min_speed): the first sample of a brake onset is taken in, not averaged
+    away. Without it that sample lagged by 2-3 sensor sigmas (0.06 m/s on the Table 1
+    car's fronts at 7 m/s^2), the IMU's force innovations read the missing slip as vx
+    0.02-0.03 m/s high, and vx kept it through the braking.
     """
     top = 0.0
     for i in range(4):
         q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
         # Predict.
         w[i, 0] += dt * w[i, 1]
-        p00, p01, p11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
-        p00 = p00 + dt * (2 * p01 + dt * p11) + q * dt ** 3 / 3
-        p01 = p01 + dt * p11 + q * dt ** 2 / 2
-        p11 = p11 + q * dt
+        q00, q01, q11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
+        p00 = q00 + dt * (2 * q01 + dt * q11) + q * dt ** 3 / 3
+        p01 = q01 + dt * q11 + q * dt ** 2 / 2
+        p11 = q11 + q * dt
         # Update with the measured speed.
         s = p00 + r
         e = z[i] - w[i, 0]
         eps[i] += 0.3 * (min(e * e / s, 50.0) - eps[i])
+        if onset and abs(w[i, 0]) > onset_omega:
+            qn = _jerk_psd(eps[i], q_steady, q_manoeuvre)
+            if qn > q:
+                p00 = q00 + dt * (2 * q01 + dt * q11) + qn * dt ** 3 / 3
+                p01 = q01 + dt * q11 + qn * dt ** 2 / 2
+                p11 = q11 + qn * dt
+                s = p00 + r
         k0, k1 = p00 / s, p01 / s
         w[i, 0] += k0 * e
         w[i, 1] += k1 * e
@@ -2055,7 +2071,9 @@ class LugreEstimator:
             self._w_t = t_ns
             if _wheel_filter(self._w, self._wP, omega, dt, sw2,
                              self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
-                             self._w_eps, self.TU, T_SWI) > VX_SMOOTH_BRAKING_EPS:
+                             self._w_eps, self.TU, T_SWI, self.tu.wheel_onset_catch > 0.5,
+                             self.tu.wheel_onset_min_speed / self.vp.wheel_radius
+                             ) > VX_SMOOTH_BRAKING_EPS:
                 self._w_manoeuvre_t = t_ns
             if self._pull_on and dt > 0.0:
                 self._pull_travel(omega, dt, sw2)

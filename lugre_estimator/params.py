@@ -281,6 +281,18 @@ class FilterTuning:
                                       'speed is a large slip. A manoeuvre detector on each '
                                       'filter\'s innovations switches to wheel_jerk_std.',
                                       0.0, lo_open=True)
+    wheel_onset_catch: float = _f(1.0, '[ADVANCED] 1: a wheel-speed sample that raises its '
+                                  'pre-filter\'s manoeuvre level is filtered with the faster '
+                                  'jerk noise itself (the interval it closes takes it), not '
+                                  'only the samples after it: at a brake onset the '
+                                  'pre-filtered speed had lagged the wheel by 2-3 sensor '
+                                  'sigmas for one message, and vx took that lag from the '
+                                  'IMU\'s force innovations for the whole braking. 0: the '
+                                  'filter before session 44.', 0.0, 1.0)
+    wheel_onset_min_speed: float = _f(5.0, '[ADVANCED] wheel_onset_catch only for a wheel '
+                                      'rolling faster than this, m/s: slower, a sample two '
+                                      'sigmas of sensor noise off is a large slip (0.7 % at '
+                                      '5 m/s), and launches from low speed got worse.', 0.0)
     held_speed_sigma: float = _f(1.0, '[ADVANCED] 1: a wheel speed held between its '
                                  'messages is as uncertain as its pre-filter\'s prediction '
                                  'to the stamp it is used at (large in anti-lock and '

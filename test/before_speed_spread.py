@@ -1,10 +1,16 @@
-"""The filter before session 43, for the controls that show what an earlier part of it
-is for: theta's spread along vx (ekf._speed_ridge) off, so that neither mu's sigma nor
-theta's gain carries it. Since then part of what those parts were added for is covered
-twice, and each test that uses this says how much."""
+"""The filter before sessions 43 and 44, for the controls that show what an earlier part
+of it is for: theta's spread along vx (ekf._speed_ridge) off, so that neither mu's sigma
+nor theta's gain carries it, and the wheel pre-filters' onset catch off. Since then part
+of what those parts were added for is covered twice, and each test that uses this says
+how much."""
 import contextlib
 
 from lugre_estimator import ekf
+
+#: The filter before session 44: the wheel pre-filters average a brake onset's first
+#: slowed sample away (wheel_onset_catch off). The onset catch also mends part of what
+#: some older controls show, and those run without it.
+BEFORE_ONSET_CATCH = dict(wheel_onset_catch=0.0)
 
 
 @contextlib.contextmanager

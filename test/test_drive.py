@@ -385,8 +385,12 @@ def test_a_snow_launch_keeps_the_accelerometer_bias(car, own, monkeypatch):
         bias, cover = bias_and_cover(**tuning)
         assert abs(bias - true_bias) <= 0.05
         assert cover >= 0.9
+    # The control runs without session 44's onset catch too: taking the traction
+    # control's first spun-up samples in, the pre-filters hand the limit's error to the
+    # driven wheels' tyre states, and the Table 1 car's own-tyre control keeps its bias
+    # (0.09 off) with the present utilisation as well.
     monkeypatch.setattr(ekf, 'BIAS_UTIL_HOLD', 1e-9)    # the present utilisation
-    bias_ctl, cover_ctl = bias_and_cover(**BEFORE_HELD_SIGMA)
+    bias_ctl, cover_ctl = bias_and_cover(**BEFORE_HELD_SIGMA, wheel_onset_catch=0.0)
     assert abs(bias_ctl - true_bias) > 0.25
     if own:          # Table 2's wider sigma still covers the Table 1 car's truth then
         assert cover_ctl < 0.9

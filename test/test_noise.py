@@ -102,7 +102,9 @@ def test_a_steady_turn_s_wandering_vy_does_not_open_theta_s_gate():
     run = sim.simulate(sim.scenarios()['step_steer'], None, sim.tir_car(tir), seed=1,
                        noise=noise)
     _, ests, _ = run_estimator(run)
-    _, bests, _ = run_estimator(run, tuning=FilterTuning(theta_slip_angle_margin=0.0))
+    # the control on the filter before session 44 (0.82 with its onset catch)
+    _, bests, _ = run_estimator(run, tuning=FilterTuning(theta_slip_angle_margin=0.0,
+                                                         wheel_onset_catch=0.0))
     assert score(run, ests)['mu_cover'] >= 0.9
     assert score(run, bests)['mu_cover'] < 0.8
     # The control's theta ran away; the default's stayed near its prior (0.9).

@@ -58,14 +58,17 @@ def test_held_wheel_speeds_as_uncertain_as_their_prediction_keep_a_dry_braking_l
     With estimator.held_speed_sigma the held speeds are as uncertain as their pre-filters'
     predictions to each stamp, and the median error while the tyres work hard meets
     issue 3's +0.05 (-0.120). Since theta's fitted gate is read at theta + sigma(theta)
-    (theta_gate_sigma_margin) the control errs +0.167 (+0.269 with the gate at theta)."""
+    (theta_gate_sigma_margin) the control errs +0.167 (+0.269 with the gate at theta),
+    on the filter before session 44: its onset catch takes the 50 Hz onset's first slowed
+    samples in, and the control errs +0.076 with it."""
     tir = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
     run = sim.simulate(sim.scenarios()['brake_dry'], car=sim.tir_car(tir),
                        rates=dict(wheel=50.0))
     tp = fitted_tir(tir)
     err = {}
     for on in (0.0, 1.0):
-        _, ests, _ = run_estimator(run, tyre=tp, tuning=FilterTuning(held_speed_sigma=on))
+        _, ests, _ = run_estimator(run, tyre=tp, tuning=FilterTuning(
+            held_speed_sigma=on, wheel_onset_catch=on))
         s = score(run, ests)
         err[on] = s['mu_err_hard']
         assert s['mu_cover'] >= 0.9

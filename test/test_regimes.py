@@ -6,8 +6,9 @@ import pytest
 
 from lugre_estimator import ekf, sim
 from lugre_estimator.evaluate import run_estimator
+from lugre_estimator.params import FilterTuning
 
-from before_speed_spread import without_speed_spread
+from before_speed_spread import BEFORE_ONSET_CATCH, without_speed_spread
 
 C = sim.COLS
 S = sim.Scenario
@@ -204,8 +205,10 @@ def test_the_end_of_an_anti_lock_stop_does_not_read_as_ice(monkeypatch):
     move vx away from the least-slipping wheel once it slips more than VX_AWAY_SLIP:
     mu stays within 2 sigma of the road (0.345), vx on the wheels. The control, without
     the rule: mu 0.05 +- 0.014, vx 0.2 m/s high, on the filter before session 43
-    (before_speed_spread). Theta's gain weighed for its spread along vx mends it without
-    the rule too: mu 0.31, vx 0.009 m/s off the wheels at the end."""
+    (before_speed_spread). Theta's gain weighed for its spread along vx mended it without
+    the rule too on session 43's filter: mu 0.31, vx 0.009 m/s off the wheels at the
+    end. Not since session 44's onset catch (mu 0.05 +- 0.014 without the rule, vx 0.18
+    m/s off): the rule is what holds it."""
     from lugre_estimator.evaluate import fitted_tyre
     import dataclasses
     car = dataclasses.replace(sim.CarTruth(), tyre=sim.SPORT_TYRE)
@@ -218,10 +221,13 @@ def test_the_end_of_an_anti_lock_stop_does_not_read_as_ice(monkeypatch):
     assert abs(mu - truth) <= 2.0 * sig and mu > 0.2
     assert dvx < 0.02
     monkeypatch.setattr(ekf.LugreEstimator, '_vx_away_from_wheels', lambda self, k, y: False)
-    _, ests, _ = run_estimator(run, tyre=tyre)
+    _, ests, _ = run_estimator(run, tyre=tyre, tuning=FilterTuning(**BEFORE_ONSET_CATCH))
     mu, sig, truth, dvx = _stop_end(run, ests)
     assert abs(mu - truth) <= 2.0 * sig and dvx < 0.02, (mu, sig, truth, dvx)
+    _, ests, _ = run_estimator(run, tyre=tyre)
+    mu, sig, truth, dvx = _stop_end(run, ests)
+    assert mu < 0.1 and dvx > 0.1, (mu, dvx)
     with without_speed_spread():
-        _, ests, _ = run_estimator(run, tyre=tyre)
+        _, ests, _ = run_estimator(run, tyre=tyre, tuning=FilterTuning(**BEFORE_ONSET_CATCH))
     mu, sig, truth, dvx = _stop_end(run, ests)
     assert mu < 0.1 and dvx > 0.1

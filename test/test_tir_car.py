@@ -167,12 +167,13 @@ def test_a_grippy_tyre_s_peak_read_on_table_2_stays_within_two_sigma():
     the estimated slip angles alone, as session 18 did: the margin of one sigma(vy)
     keeps theta a little less learned in the turn, which alone gives 0.93; and without
     the wheels' bias measurement, which Table 2 had only from session 32 and which alone
-    gives the control 0.97."""
+    gives the control 0.97; and without session 44's onset catch (1.00 with it)."""
     path = os.path.join(os.path.dirname(__file__), 'data', 'pac2002_225_45R17.tir')
     run = sim.simulate(sim.scenarios()['brake_in_turn'], car=sim.tir_car(path), seed=1)
     s = score(run, run_estimator(run)[1])
     ctl = score(run, run_estimator(run, tuning=FilterTuning(shape_uncertainty_generic=0.12,
                                                             theta_slip_angle_margin=0.0,
-                                                            accel_bias_from_wheels=0.0))[1])
+                                                            accel_bias_from_wheels=0.0,
+                                                            wheel_onset_catch=0.0))[1])
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] < -0.2, s['mu_cover']
     assert ctl['mu_cover'] < 0.9, ctl['mu_cover']

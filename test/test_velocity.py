@@ -308,10 +308,11 @@ def test_on_snow_the_own_tyre_s_sigma_carries_the_road_s_shape():
     no longer what holds the truth within 2 sigma (1.00 with it, 0.99 without; error
     +0.036). Nor, since session 43, in the slow run: theta's gain weighed for its spread
     along vx keeps the truth within 2 sigma 0.945 of the time without the term; the
-    control is the filter before that (before_speed_spread)."""
+    control is the filter before that (before_speed_spread), and before session 44's
+    onset catch (0.92 with it)."""
     slow = dict(ground_speed_hold=0.0)
     s = _sport_snow(FilterTuning().shape_uncertainty_road, **slow)
-    s0 = _sport_snow(0.0, False, **slow)
+    s0 = _sport_snow(0.0, False, **slow, wheel_onset_catch=0.0)
     assert s['mu_cover'] >= 0.9 and s['mu_err_hard'] <= 0.05, (s['mu_cover'], s['mu_err_hard'])
     assert s['sig_hard'] <= 0.15
     assert s0['mu_cover'] < 0.9, s0['mu_cover']
