@@ -944,20 +944,21 @@ def _wheel_filter(w, P, z, dt, r, q_steady, q_manoeuvre, eps, sig, at, onset=Fal
         q = _jerk_psd(eps[i], q_steady, q_manoeuvre)
         # Predict.
         w[i, 0] += dt * w[i, 1]
-        q00, q01, q11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
-        p00 = q00 + dt * (2 * q01 + dt * q11) + q * dt ** 3 / 3
-        p01 = q01 + dt * q11 + q * dt ** 2 / 2
-        p11 = q11 + q * dt
+        p00, p01, p11 = P[i, 0, 0], P[i, 0, 1], P[i, 1, 1]
+        p00 = p00 + dt * (2 * p01 + dt * p11) + q * dt ** 3 / 3
+        p01 = p01 + dt * p11 + q * dt ** 2 / 2
+        p11 = p11 + q * dt
         # Update with the measured speed.
         s = p00 + r
         e = z[i] - w[i, 0]
         eps[i] += 0.3 * (min(e * e / s, 50.0) - eps[i])
         if onset and abs(w[i, 0]) > onset_omega:
-            qn = _jerk_psd(eps[i], q_steady, q_manoeuvre)
-            if qn > q:
-                p00 = q00 + dt * (2 * q01 + dt * q11) + qn * dt ** 3 / 3
-                p01 = q01 + dt * q11 + qn * dt ** 2 / 2
-                p11 = q11 + qn * dt
+            # the interval's prediction again, with the level this sample has raised
+            dq = _jerk_psd(eps[i], q_steady, q_manoeuvre) - q
+            if dq > 0.0:
+                p00 += dq * dt ** 3 / 3
+                p01 += dq * dt ** 2 / 2
+                p11 += dq * dt
                 s = p00 + r
         k0, k1 = p00 / s, p01 / s
         w[i, 0] += k0 * e
