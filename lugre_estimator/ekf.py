@@ -1001,6 +1001,16 @@ def _hold_wheels(u, w, d, P, eps, age, q_steady, q_manoeuvre, TU, at, sigma):
 
 
 @kernel
+def _spin_scales(omega, scale, slope_r, fz, fz_static, factor, out):
+    """LugreEstimator.wheel_speeds' scaling, in place: factor = scale (1 + slope_r (fz -
+    fz_static)) (the spin scales and the radius's change with load, slope_r its slope over
+    the nominal radius) and out = omega factor."""
+    for i in range(4):
+        factor[i] = scale[i] * (1.0 + slope_r * (fz[i] - fz_static[i]))
+        out[i] = omega[i] * factor[i]
+
+
+@kernel
 def _count_frozen(omega, raw, same_count, limit, out):
     """LugreEstimator._frozen_wheels' count, in place: a wheel whose value repeats bit
     for bit while at least two others changed counts up, one that repeats while fewer
@@ -1957,6 +1967,7 @@ class LugreEstimator:
         self._gs_t = None                        # stamp of the last ground speed taken
         self._radius_w_t = None                  # wheel stamp of the last radius sample
         self._w_factor = np.ones(4)              # the last wheel message's spin scales
+        self._w_scaling = (np.ones(4), np.ones(4))   # _spin_scales' outputs (factor, spins)
         self._turn_since = None                  # stamp a steady turn began
         self._drive_detected = 'unknown'         # driven_wheels auto: the axle found
         self._kx_anchor = None                   # k_x when the unknown split began
@@ -2044,17 +2055,20 @@ class LugreEstimator:
         # hard (in anti-lock and traction-control cycles the wheels' spin changes faster
         # than any sensor noise).
         if abs(self._acc_f[0]) < 0.1 * V.G:
-            self._nf['wheel'].add(t_ns * 1e-9, omega)
-            self._noise_update('wheel', self.tu.wheel_speed_std)
+            self._noise_sample('wheel', t_ns * 1e-9, omega, self.tu.wheel_speed_std)
+        n_frozen = self._frozen_wheels(omega)
         # Each wheel's spin times its radius over the nominal one (see _calibrate_radii),
         # and the radius's change with the wheel's current load (tyre.radius_load_slope).
-        factor = self.radii.scale
         slope = self.radius_load_slope
         if slope != 0.0:
-            factor = factor * (1.0 + slope / self.vp.wheel_radius * (self._fz - self._fz_static))
+            factor, scaled = self._w_scaling
+            _spin_scales(omega, self.radii.scale, slope / self.vp.wheel_radius, self._fz,
+                         self._fz_static, factor, scaled)
+            omega = scaled
+        else:
+            factor = self.radii.scale
+            omega = omega * factor
         self._w_factor = factor
-        n_frozen = self._frozen_wheels(omega)
-        omega = omega * factor
         if n_frozen:
             omega = self._replace_frozen(omega, self._frozen)
         sw2 = self.noise_std['wheel'] ** 2
@@ -2131,13 +2145,16 @@ class LugreEstimator:
         """Hold the front road-wheel angle, rad."""
         self._u[4] = road_wheel_angle
         self._steer_t = t_ns
-        self._nf['steering'].add(t_ns * 1e-9, (float(road_wheel_angle),))
-        self._noise_update('steering', self.tu.steering_std)
+        self._noise_sample('steering', t_ns * 1e-9, (float(road_wheel_angle),),
+                           self.tu.steering_std)
 
-    def _noise_update(self, sensor: str, floor: float) -> None:
-        """The noise used for a sensor: the larger of its parameter and the measured."""
+    def _noise_sample(self, sensor: str, t_s: float, values, floor: float) -> None:
+        """One sample of a sensor (at ``t_s``, s) into its noise measure
+        (lugre_estimator.noise), and the noise used for it: the larger of its parameter
+        ``floor`` and the measured."""
+        sigma = self._nf[sensor].add(t_s, values)
         if self.tu.measure_sensor_noise:
-            self.noise_std[sensor] = max(floor, self._nf[sensor].sigma())
+            self.noise_std[sensor] = max(floor, sigma)
 
     def wheel_torques(self, t_ns: int, torques) -> None:
         """Hold the four net wheel torques (N m: drive minus brake, positive driving
@@ -2274,7 +2291,7 @@ class LugreEstimator:
             return
         v = radius_mod.centre_speeds(x, self._u, self.VP)
         w = self._w[:, 0]
-        if min(w.min(), v.min()) <= 0.0:
+        if min(w.tolist()) <= 0.0 or min(v.tolist()) <= 0.0:   # (numpy's min: 1 us each)
             return
         if x[VX] >= 1.0:
             d = _axle_excess(w, v)
@@ -2349,9 +2366,9 @@ class LugreEstimator:
         axles' speeds: above 0.1 g (bias-corrected, filtered), |a_y| under 0.1 g, the road
         wheels within 0.05 rad of straight on a fresh steering angle (0.1 s), and vx at
         least ``min_speed``, m/s."""
-        return not (self._acc_f[0] < 0.1 * V.G or abs(self._acc_f[1]) > 0.1 * V.G or
-                    abs(self._u[4]) > 0.05 or self.kf.x[VX] < min_speed or
-                    self._steering_age() > 0.1)
+        a_x, a_y = self._acc_f.tolist()
+        return not (a_x < 0.1 * V.G or abs(a_y) > 0.1 * V.G or abs(self._u.item(4)) > 0.05
+                    or self.kf.x.item(VX) < min_speed or self._steering_age() > 0.1)
 
     def _check_drive(self, dt: float) -> None:
         """driven_wheels auto, once an axle is found: one driven axle must carry all of
@@ -2466,18 +2483,22 @@ class LugreEstimator:
         dt = (t_ns - self._t_ns) * 1e-9
         if dt <= 0:
             return
-        kf = self.kf
+        # (Every cycle runs this: the filter's scalars are read once, as Python floats.)
+        kf, tu, TU = self.kf, self.tu, self.TU
+        x, P = kf.x, kf.P
         # A held steering angle grows uncertain with its age (a hand-wheel turns at up to
         # about 0.5 rad/s of road-wheel angle): the process noise says so.
         age = self._steering_age()
-        self.TU[T_SD] = math.hypot(self.noise_std['steering'], 0.5 * max(age - 0.1, 0.0))
-        self.TU[T_KINY] = 1.0 if age > 0.1 else 0.0
+        TU[T_SD] = math.hypot(self.noise_std['steering'], 0.5 * max(age - 0.1, 0.0))
         if age > 0.1:
+            TU[T_KINY] = 1.0
             self._steer_stale = True
             self._steer_recovered = None
-        elif self._steer_stale:
-            self._steer_stale = False
-            self._steer_recovered = t_ns
+        else:
+            TU[T_KINY] = 0.0
+            if self._steer_stale:
+                self._steer_stale = False
+                self._steer_recovered = t_ns
         if self._have_wheels:
             # In a braking the wheel speeds held since their message move with the body:
             # at 50 Hz in a hard braking the held speed is up to 0.16 m/s behind, and vx
@@ -2487,7 +2508,7 @@ class LugreEstimator:
             # Not in a launch: its driven wheels spin apart from the body, its free ones
             # are measured (a launch with the drivetrain unknown: mu +0.05 -> +0.09).
             age = min(max((t_ns - self._w_t) * 1e-9, 0.0), WHEEL_HOLD_MAX)
-            rate = min(self._acc_f[0], 0.0) / self.vp.wheel_radius
+            rate = min(self._acc_f.item(0), 0.0) / self.vp.wheel_radius
             # held_speed_sigma: the held speed is as uncertain as its pre-filter's
             # prediction to this stamp: in steady rolling hardly more than at the
             # message, in anti-lock or traction-control cycles, where the wheel's spin
@@ -2497,9 +2518,8 @@ class LugreEstimator:
             # speeds at 50 Hz every own-tyre dry braking errs high, +0.09 to +0.29 (with
             # it +0.04 at most); over noise seeds 0-4 at 100 Hz 5 runs of 450 err high
             # (with it none). docs/estimator.md, "Other message rates".
-            tu = self.tu
             _hold_wheels(self._u, self._w, rate * age, self._wP, self._w_eps, age,
-                         tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, self.TU,
+                         tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, TU,
                          T_SWI, tu.held_speed_sigma > 0.5)
         if self.spin_table is not None:
             self._camber_spins()
@@ -2508,7 +2528,7 @@ class LugreEstimator:
         # start), symmetrised, and the aligning-moment states' open-loop step with the
         # same exact tyre step: one compiled call.
         # theta's gate reads the lateral forces at slip angles this much smaller too.
-        self.TU[T_GVY] = self.tu.theta_slip_angle_margin * math.sqrt(max(kf.P[VY, VY], 0.0))
+        TU[T_GVY] = tu.theta_slip_angle_margin * math.sqrt(max(P.item(VY, VY), 0.0))
         # The road grade (state GR, g sin(grade)) moves only while the accelerometer bias
         # may be learned (calm driving, the tyres well inside their grip, _bias_weights):
         # in a braking the wheels do not tell vx, and the body's pitch fills the gyros (a
@@ -2521,25 +2541,22 @@ class LugreEstimator:
         # last step (Attitude.road_pitch_step; g cos(grade) times its change, with the
         # gyro's noise over the step), from 0.5 m/s on.
         wb = self._bias_weights()[0]
-        speed = abs(float(kf.x[VX]))
-        self.TU[T_QG] = self.tu.grade_walk_std ** 2 * wb * speed
-        gd = self._grade_pitch * wb if self.tu.grade_walk_std > 0.0 and speed > 0.5 else 0.0
-        sin_g = min(abs(float(kf.x[GR])) / V.G, 0.5)
-        self.TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
-        self.TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
+        speed = abs(x.item(VX))
+        TU[T_QG] = tu.grade_walk_std ** 2 * wb * speed
+        gd = self._grade_pitch * wb if tu.grade_walk_std > 0.0 and speed > 0.5 else 0.0
+        sin_g = min(abs(x.item(GR)) / V.G, 0.5)
+        TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
+        TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
         self._grade_pitch = 0.0
         gs = self._ground_speed_on(t_ns)
-        tu = self.tu
-        self.TU[T_QVX] = (tu.ground_speed_vx_process_std if gs else tu.accel_process_std) ** 2
-        self.TU[T_QK] = (tu.ground_speed_stiffness_walk_std if gs else
-                         tu.stiffness_walk_std) ** 2
-        if not kf.P.flags.c_contiguous:
-            kf.P = np.ascontiguousarray(kf.P)
+        TU[T_QVX] = (tu.ground_speed_vx_process_std if gs else tu.accel_process_std) ** 2
+        TU[T_QK] = (tu.ground_speed_stiffness_walk_std if gs else tu.stiffness_walk_std) ** 2
+        if not P.flags.c_contiguous:
+            kf.P = P = np.ascontiguousarray(P)
         self.elasticity, self.elasticity_x = _predict_step(
-            kf.x, self._u_prev, self._u, dt, self.VP, self.TP, self.TU, self._x1, self._F,
-            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG, kf.P,
-            self.tu.theta_init_std ** 2, self._zh, self.tu.theta_min, self.tu.theta_max,
-            self.tu.accel_bias_max)
+            x, self._u_prev, self._u, dt, self.VP, self.TP, TU, self._x1, self._F,
+            self._Q, self._fz, self._SA, self._TN, self._TD, self._PG, P,
+            tu.theta_init_std ** 2, self._zh, tu.theta_min, tu.theta_max, tu.accel_bias_max)
         self._t_ns = t_ns
 
     def _camber_spins(self) -> None:
@@ -2573,10 +2590,9 @@ class LugreEstimator:
             ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
                                            (roll_rate, pitch_rate, yaw_rate))
             self._grade_pitch += self.attitude.road_pitch_step
-        self._nf['accel'].add(t_ns * 1e-9, (float(ax), float(ay)))
-        self._nf['yaw_rate'].add(t_ns * 1e-9, (float(yaw_rate),))
-        self._noise_update('accel', self.tu.imu_accel_std)
-        self._noise_update('yaw_rate', self.tu.imu_yaw_rate_std)
+        t_s = t_ns * 1e-9
+        self._noise_sample('accel', t_s, (float(ax), float(ay)), self.tu.imu_accel_std)
+        self._noise_sample('yaw_rate', t_s, (float(yaw_rate),), self.tu.imu_yaw_rate_std)
         sa2 = self.noise_std['accel'] ** 2
         self._R_imu[0, 0] = self._R_imu[1, 1] = self.TU[T_QA] = sa2
         self._R_imu[2, 2] = self.noise_std['yaw_rate'] ** 2
@@ -3204,7 +3220,9 @@ class LugreEstimator:
         if not self.generic_tyre or a_x > -0.1 * V.G or \
                 abs(a_y) > 0.5 * self.tu.vx_trust_turn_accel * V.G:
             return False
-        return float(self._w_eps.max()) <= VX_SMOOTH_BRAKING_EPS
+        e0, e1, e2, e3 = self._w_eps.tolist()             # (numpy's max: 1 us)
+        eps = VX_SMOOTH_BRAKING_EPS
+        return e0 <= eps and e1 <= eps and e2 <= eps and e3 <= eps
 
     def _free_roll_measured(self) -> bool:
         """Whether the free-rolling axle's wheel speeds measure vx this cycle
@@ -3308,7 +3326,8 @@ class LugreEstimator:
         s, wr, vwx, _ = _pick_wheel(x, self._u, self.VP, 0)
         if abs(s) <= VX_AWAY_SLIP:
             return False
-        return float(Kg[VX] @ y) * (vwx - wr) > 0.0
+        k, v = Kg[VX].tolist(), y.tolist()          # (numpy's dot of three: 1 us)
+        return (k[0] * v[0] + k[1] * v[1] + k[2] * v[2]) * (vwx - wr) > 0.0
 
     def _hold_split_stiffness(self) -> None:
         """While the car is propelled (above FREE_ROLL_ACCEL) and its driven axle is not

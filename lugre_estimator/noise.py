@@ -33,11 +33,11 @@ _HN, _K, _N, _SIGMA = 0, 1, 2, 3
 @kernel
 def _add(buf, hist, state, y, refresh):
     """Append one sample (y: an array or a tuple of floats, one per channel): hist holds
-    the last three (oldest first), state the counters."""
+    the last three (oldest first), state the counters. Returns the measured sigma."""
     ch = len(y)
     for j in range(ch):
         if not math.isfinite(y[j]):
-            return
+            return state[_SIGMA]
     hn = int(state[_HN])
     if hn == 3:
         k = int(state[_K])
@@ -56,6 +56,7 @@ def _add(buf, hist, state, y, refresh):
         for j in range(ch):
             hist[hn, j] = y[j]
         state[_HN] = hn + 1
+    return state[_SIGMA]
 
 
 class NoiseFloor:
@@ -74,20 +75,19 @@ class NoiseFloor:
         self.refresh = refresh
         self._t = None
 
-    def add(self, t_s: float, values) -> None:
+    def add(self, t_s: float, values) -> float:
         """One sample of every channel at time ``t_s`` (s): an array, or a tuple of Python
-        floats; non-finite samples skipped."""
+        floats; non-finite samples skipped. Returns the measured sigma (:meth:`sigma`)."""
         if self._t is None or not (0.0 < t_s - self._t <= self.gap):
             self._state[_HN] = 0.0    # (re)start the differences
         self._t = t_s
         if type(values) is tuple:
             # a tuple of floats as it is, with no copy into an array (its callers pass
             # Python floats: another element type would compile the kernel anew)
-            _add(self.buf, self._hist, self._state, values, self.refresh)
-        else:
-            y = self._y
-            y[:] = values
-            _add(self.buf, self._hist, self._state, y, self.refresh)
+            return _add(self.buf, self._hist, self._state, values, self.refresh)
+        y = self._y
+        y[:] = values
+        return _add(self.buf, self._hist, self._state, y, self.refresh)
 
     @property
     def n(self) -> int:
