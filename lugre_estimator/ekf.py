@@ -90,6 +90,13 @@ T_GD, T_GDV = 24, 25
 # vx's process noise while it integrates the accelerometer, m^2/s^3 (accel_process_std's,
 # or ground_speed_vx_process_std's with a ground speed; set before each predict).
 T_QVX = 26
+# Constants of the prediction's prologue (_predict_cycle): theta_slip_angle_margin; 1 while
+# grade_walk_std > 0; the held speeds' jerk noises (wheel_jerk_steady_std^2,
+# wheel_jerk_std^2) and 1 with held_speed_sigma; vx's process noise and the stiffness
+# walk without and with a ground speed (squared).
+T_GVM, T_GWON, T_JQS, T_JQM, T_HSS = 27, 28, 29, 30, 31
+T_QVX0, T_QVX1, T_QK0, T_QK1 = 32, 33, 34, 35
+T_GW2 = 36          # grade_walk_std^2
 # The filter's tyre vector is the kernels' packed parameters (K.N_PACKED) and three slots
 # of its own: the slip stiffnesses' load sensitivity (x, y) and their reference load, N.
 E_LKX, E_LKY, E_FZR = K.N_PACKED, K.N_PACKED + 1, K.N_PACKED + 2
@@ -235,7 +242,13 @@ def _pack_tuning(t: FilterTuning):
                      1.0 if t.vx_from_imu else 0.0, t.imu_accel_std ** 2]
                     + [t.wheel_speed_std] * 4 + [0.0, 0.0, 1.0]
                     + [t.force_model_limit_gain, min(t.theta_elasticity_off, 0.99), 0.0,
-                       t.grade_walk_std ** 2, 0.0, 0.0, t.accel_process_std ** 2])
+                       t.grade_walk_std ** 2, 0.0, 0.0, t.accel_process_std ** 2]
+                    + [t.theta_slip_angle_margin, 1.0 if t.grade_walk_std > 0.0 else 0.0,
+                       t.wheel_jerk_steady_std ** 2, t.wheel_jerk_std ** 2,
+                       1.0 if t.held_speed_sigma > 0.5 else 0.0,
+                       t.accel_process_std ** 2, t.ground_speed_vx_process_std ** 2,
+                       t.stiffness_walk_std ** 2, t.ground_speed_stiffness_walk_std ** 2,
+                       t.grade_walk_std ** 2])
 
 
 def packed_tyre(tp: TyreParams, vp: VehicleParams) -> np.ndarray:
@@ -1053,14 +1066,15 @@ def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
 @kernel
 def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
                            yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg,
-                           fz_static, q_on, q_off):
+                           fz_static, q_on, q_off, gate):
     """The IMU update's load-transfer inputs and its innovation in one call: the
     bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
     through the body's second-order lag (lt_new, from lt), the held inputs with the
     loads' accelerations replaced (u_try), then _imu_innovation on them. Into the
-    buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS and theta's
+    buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS, theta's
     lateral load weight of the model's forces and loads (_lateral_load_weight with
-    fz_static, q_on, q_off). acc_f, lt and u are left as they are."""
+    fz_static, q_on, q_off) and the model's a_x plus the innovation clipped at the gate
+    (NIS ``gate``; nan if either is not finite). acc_f, lt and u are left as they are."""
     acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
     acc_new[1] = acc_f[1] + 0.5 * ((ay - x[13]) - acc_f[1])
     lt_new[:, :] = lt
@@ -1074,7 +1088,11 @@ def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax
     S[:, :] = S1
     y[:] = y1
     Kg[:, :] = K1
-    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0]
+    rec = math.nan
+    if math.isfinite(y[0]) and math.isfinite(hx[0]):
+        lim = math.sqrt(gate * S[0, 0])
+        rec = hx[0] + min(max(y[0], -lim), lim)
+    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0], rec
 
 
 @kernel
@@ -1261,6 +1279,35 @@ def _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P,
     _aligning_step(x, u1, zh, dt, VP, TP, TU)
     u0[:] = u1
     return e, e_x
+
+
+@kernel
+def _predict_cycle(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P, theta_cap,
+                   zh, theta_min, theta_max, bias_max, stale, held, w, wP, eps, w_age, a_x,
+                   wb, grade_pitch, yaw_std, ground_speed):
+    """LugreEstimator._predict_to's compiled part: the held wheel speeds and their sigmas
+    (_hold_wheels; ``held``: wheel speeds have come, ``w_age`` s since their message, the
+    body decelerating at min(a_x, 0)), the step's noise and grade inputs into TU (the
+    steering stale, its sigma set by the caller; wb the longitudinal bias's weight; the
+    road's pitch change since the last step; with a ground speed or not), then
+    _predict_step. Returns the elasticity and its longitudinal part."""
+    TU[T_KINY] = 1.0 if stale else 0.0
+    if held:
+        age = min(max(w_age, 0.0), WHEEL_HOLD_MAX)
+        rate = min(a_x, 0.0) / VP[V.RW]
+        _hold_wheels(u1, w, rate * age, wP, eps, age, TU[T_JQS], TU[T_JQM], TU, T_SWI,
+                     TU[T_HSS] > 0.5)
+    TU[T_GVY] = TU[T_GVM] * math.sqrt(max(P[VY, VY], 0.0))
+    speed = abs(x[VX])
+    TU[T_QG] = TU[T_GW2] * wb * speed
+    gd = grade_pitch * wb if TU[T_GWON] > 0.5 and speed > 0.5 else 0.0
+    sin_g = min(abs(x[GR]) / V.G, 0.5)
+    TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
+    TU[T_GDV] = (V.G * yaw_std * dt) ** 2 if gd != 0.0 else 0.0
+    TU[T_QVX] = TU[T_QVX1] if ground_speed else TU[T_QVX0]
+    TU[T_QK] = TU[T_QK1] if ground_speed else TU[T_QK0]
+    return _predict_step(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG, P,
+                         theta_cap, zh, theta_min, theta_max, bias_max)
 
 
 @kernel
@@ -1955,6 +2002,9 @@ class LugreEstimator:
         self._nis_f = 0.0
         self.last_divergence = ''
         self._have_wheels = False
+        # the wheels' pre-filters (spin rate and its rate; covariances; fading NIS), set
+        # by the first wheel message
+        self._w, self._wP, self._w_eps = np.zeros((4, 2)), np.zeros((4, 2, 2)), np.ones(4)
         self._eq_hold = np.ones(2)        # _axle_gates' gates, held
         self._eq = np.zeros(2)
         self._eq_t = 0
@@ -2036,7 +2086,7 @@ class LugreEstimator:
         self._mu_z = statistics.NormalDist().inv_cdf(self.tu.mu_quantile)
         self._PC = self._pack_publish()
         self._WC = self._pack_wheel_update()
-        self._innov_f = np.zeros(2)
+        self._innov_f = (0.0, 0.0)        # _watch_innovation's fading z-scores (a_x, a_y)
 
     # ---- inputs ----------------------------------------------------------------------
 
@@ -2483,52 +2533,42 @@ class LugreEstimator:
         dt = (t_ns - self._t_ns) * 1e-9
         if dt <= 0:
             return
-        # (Every cycle runs this: the filter's scalars are read once, as Python floats.)
         kf, tu, TU = self.kf, self.tu, self.TU
-        x, P = kf.x, kf.P
         # A held steering angle grows uncertain with its age (a hand-wheel turns at up to
         # about 0.5 rad/s of road-wheel angle): the process noise says so.
         age = self._steering_age()
         TU[T_SD] = math.hypot(self.noise_std['steering'], 0.5 * max(age - 0.1, 0.0))
-        if age > 0.1:
-            TU[T_KINY] = 1.0
+        stale = age > 0.1
+        if stale:
             self._steer_stale = True
             self._steer_recovered = None
-        else:
-            TU[T_KINY] = 0.0
-            if self._steer_stale:
-                self._steer_stale = False
-                self._steer_recovered = t_ns
-        if self._have_wheels:
-            # In a braking the wheel speeds held since their message move with the body:
-            # at 50 Hz in a hard braking the held speed is up to 0.16 m/s behind, and vx
-            # followed it (braking in a turn 6.3 -> 4.5 % of Fz, vx 0.21 -> 0.05 m/s).
-            # The body's deceleration, not each wheel's own rate: in anti-lock cycles the
-            # pre-filter's rate is too noisy to extrapolate with (the 100 Hz grid worse).
-            # Not in a launch: its driven wheels spin apart from the body, its free ones
-            # are measured (a launch with the drivetrain unknown: mu +0.05 -> +0.09).
-            age = min(max((t_ns - self._w_t) * 1e-9, 0.0), WHEEL_HOLD_MAX)
-            rate = min(self._acc_f.item(0), 0.0) / self.vp.wheel_radius
-            # held_speed_sigma: the held speed is as uncertain as its pre-filter's
-            # prediction to this stamp: in steady rolling hardly more than at the
-            # message, in anti-lock or traction-control cycles, where the wheel's spin
-            # departs from the body's by hundreds of rad/s^2, far more. Without it the
-            # hold's error at a braking onset (the wheels slowing faster than the body,
-            # 0.1-0.2 rad/s behind) is read as slip stiffness, then as theta: with wheel
-            # speeds at 50 Hz every own-tyre dry braking errs high, +0.09 to +0.29 (with
-            # it +0.04 at most); over noise seeds 0-4 at 100 Hz 5 runs of 450 err high
-            # (with it none). docs/estimator.md, "Other message rates".
-            _hold_wheels(self._u, self._w, rate * age, self._wP, self._w_eps, age,
-                         tu.wheel_jerk_steady_std ** 2, tu.wheel_jerk_std ** 2, TU,
-                         T_SWI, tu.held_speed_sigma > 0.5)
+        elif self._steer_stale:
+            self._steer_stale = False
+            self._steer_recovered = t_ns
+        # (_predict_cycle, compiled) In a braking the wheel speeds held since their
+        # message move with the body: at 50 Hz in a hard braking the held speed is up to
+        # 0.16 m/s behind, and vx followed it (braking in a turn 6.3 -> 4.5 % of Fz, vx
+        # 0.21 -> 0.05 m/s). The body's deceleration, not each wheel's own rate: in
+        # anti-lock cycles the pre-filter's rate is too noisy to extrapolate with (the
+        # 100 Hz grid worse). Not in a launch: its driven wheels spin apart from the
+        # body, its free ones are measured (a launch with the drivetrain unknown: mu
+        # +0.05 -> +0.09).
+        # held_speed_sigma: the held speed is as uncertain as its pre-filter's
+        # prediction to this stamp: in steady rolling hardly more than at the
+        # message, in anti-lock or traction-control cycles, where the wheel's spin
+        # departs from the body's by hundreds of rad/s^2, far more. Without it the
+        # hold's error at a braking onset (the wheels slowing faster than the body,
+        # 0.1-0.2 rad/s behind) is read as slip stiffness, then as theta: with wheel
+        # speeds at 50 Hz every own-tyre dry braking errs high, +0.09 to +0.29 (with
+        # it +0.04 at most); over noise seeds 0-4 at 100 Hz 5 runs of 450 err high
+        # (with it none). docs/estimator.md, "Other message rates".
         if self.spin_table is not None:
             self._camber_spins()
         # The state's step (clamped to its ranges), P = F P F^T + Q with theta's variance
         # capped at its prior (its random walk never makes it less known than at the
         # start), symmetrised, and the aligning-moment states' open-loop step with the
-        # same exact tyre step: one compiled call.
-        # theta's gate reads the lateral forces at slip angles this much smaller too.
-        TU[T_GVY] = tu.theta_slip_angle_margin * math.sqrt(max(P.item(VY, VY), 0.0))
+        # same exact tyre step: one compiled call. theta's gate reads the lateral forces
+        # at slip angles theta_slip_angle_margin sigma(vy) smaller too.
         # The road grade (state GR, g sin(grade)) moves only while the accelerometer bias
         # may be learned (calm driving, the tyres well inside their grip, _bias_weights):
         # in a braking the wheels do not tell vx, and the body's pitch fills the gyros (a
@@ -2541,22 +2581,17 @@ class LugreEstimator:
         # last step (Attitude.road_pitch_step; g cos(grade) times its change, with the
         # gyro's noise over the step), from 0.5 m/s on.
         wb = self._bias_weights()[0]
-        speed = abs(x.item(VX))
-        TU[T_QG] = tu.grade_walk_std ** 2 * wb * speed
-        gd = self._grade_pitch * wb if tu.grade_walk_std > 0.0 and speed > 0.5 else 0.0
-        sin_g = min(abs(x.item(GR)) / V.G, 0.5)
-        TU[T_GD] = V.G * math.sqrt(1.0 - sin_g * sin_g) * gd
-        TU[T_GDV] = (V.G * self.noise_std['yaw_rate'] * dt) ** 2 if gd != 0.0 else 0.0
-        self._grade_pitch = 0.0
-        gs = self._ground_speed_on(t_ns)
-        TU[T_QVX] = (tu.ground_speed_vx_process_std if gs else tu.accel_process_std) ** 2
-        TU[T_QK] = (tu.ground_speed_stiffness_walk_std if gs else tu.stiffness_walk_std) ** 2
+        P = kf.P
         if not P.flags.c_contiguous:
             kf.P = P = np.ascontiguousarray(P)
-        self.elasticity, self.elasticity_x = _predict_step(
-            x, self._u_prev, self._u, dt, self.VP, self.TP, TU, self._x1, self._F,
+        self.elasticity, self.elasticity_x = _predict_cycle(
+            kf.x, self._u_prev, self._u, dt, self.VP, self.TP, TU, self._x1, self._F,
             self._Q, self._fz, self._SA, self._TN, self._TD, self._PG, P,
-            tu.theta_init_std ** 2, self._zh, tu.theta_min, tu.theta_max, tu.accel_bias_max)
+            tu.theta_init_std ** 2, self._zh, tu.theta_min, tu.theta_max, tu.accel_bias_max,
+            stale, self._have_wheels, self._w, self._wP, self._w_eps,
+            (t_ns - self._w_t) * 1e-9 if self._have_wheels else 0.0, self._acc_f.item(0),
+            wb, self._grade_pitch, self.noise_std['yaw_rate'], self._ground_speed_on(t_ns))
+        self._grade_pitch = 0.0
         self._t_ns = t_ns
 
     def _camber_spins(self) -> None:
@@ -2632,20 +2667,19 @@ class LugreEstimator:
         # Its outputs go to buffers (a fresh gain each cycle: _update scales it in place).
         acc_new, lt_new, u_try, S, y, Kg = self._imu_buf
         # and theta's lateral load weight (_lateral_load_weight) of its forces and loads
-        nis, self._lat_load_w = _imu_inputs_innovation(
+        nis, self._lat_load_w, rec_ax = _imu_inputs_innovation(
             kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
             2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
-            self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off)
+            self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off, self.tu.gate_nis)
         self.last_nis = nis
         self._pp_w = self._past_peak_weight(y, ax)
         # The newest a_x residual for the reconciliation of the published forces (gated
         # updates too, clipped at the gate: a persistent run of them is the model's
         # error, a spike moves nothing much).
-        lim = math.sqrt(self.tu.gate_nis * S[0, 0])
-        if math.isfinite(y[0]) and math.isfinite(hx[0]):
-            self._rec_ax = float(hx[0]) + min(max(float(y[0]), -lim), lim)
+        if rec_ax == rec_ax:
+            self._rec_ax = rec_ax
         self.counters.nis_sum += nis
         self.counters.nis_count += 1
         # Gated innovations count too: a persistent run of them is a changed road, not a
@@ -3373,18 +3407,17 @@ class LugreEstimator:
             # innovations are the model's there, not a changed road's (reopened then,
             # theta fell to half the road's on the sport car's snow braking).
             return
-        f = self._innov_f
-        f0, f1 = f.tolist()
+        f0, f1 = self._innov_f
         f0 += 0.08 * (min(max(y.item(0) / math.sqrt(S.item(0, 0)), -10.0), 10.0) - f0)
         f1 += 0.08 * (min(max(y.item(1) / math.sqrt(S.item(1, 1)), -10.0), 10.0) - f1)
-        f[0], f[1] = f0, f1
+        self._innov_f = (f0, f1)
         if max(abs(f0), abs(f1)) > 1.5 and self._theta_weight() > 0.5:
             kf = self.kf
             add = self.tu.theta_reopen_std ** 2
             if kf.P[TH, TH] < add:
                 kf.P[TH, TH] += add
                 self.counters.theta_reopened += 1
-                self._innov_f[:] = 0.0
+                self._innov_f = (0.0, 0.0)
 
     def _mu_need(self) -> float:
         """What the car uses: the road's peak friction is at least |a| / g over the car
