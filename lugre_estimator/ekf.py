@@ -2625,9 +2625,12 @@ class LugreEstimator:
             ax, ay = self.attitude.correct(t_ns * 1e-9, (ax, ay, az),
                                            (roll_rate, pitch_rate, yaw_rate))
             self._grade_pitch += self.attitude.road_pitch_step
-        t_s = t_ns * 1e-9
-        self._noise_sample('accel', t_s, (float(ax), float(ay)), self.tu.imu_accel_std)
-        self._noise_sample('yaw_rate', t_s, (float(yaw_rate),), self.tu.imu_yaw_rate_std)
+        # the sensors' noise measured (lugre_estimator.noise; see _noise_sample)
+        s_acc, s_yaw = self._nf['accel'].add_with(self._nf['yaw_rate'], t_ns * 1e-9,
+                                                  (float(ax), float(ay)), (float(yaw_rate),))
+        if self.tu.measure_sensor_noise:
+            self.noise_std['accel'] = max(self.tu.imu_accel_std, s_acc)
+            self.noise_std['yaw_rate'] = max(self.tu.imu_yaw_rate_std, s_yaw)
         sa2 = self.noise_std['accel'] ** 2
         self._R_imu[0, 0] = self._R_imu[1, 1] = self.TU[T_QA] = sa2
         self._R_imu[2, 2] = self.noise_std['yaw_rate'] ** 2

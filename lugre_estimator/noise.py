@@ -59,6 +59,13 @@ def _add(buf, hist, state, y, refresh):
     return state[_SIGMA]
 
 
+@kernel
+def _add_two(buf_a, hist_a, state_a, y_a, refresh_a, buf_b, hist_b, state_b, y_b, refresh_b):
+    """_add for two sensors sampled together: both sigmas."""
+    return (_add(buf_a, hist_a, state_a, y_a, refresh_a),
+            _add(buf_b, hist_b, state_b, y_b, refresh_b))
+
+
 class NoiseFloor:
     """Running robust estimate of the white-noise sigma of one sensor's channels.
 
@@ -88,6 +95,18 @@ class NoiseFloor:
         y = self._y
         y[:] = values
         return _add(self.buf, self._hist, self._state, y, self.refresh)
+
+    def add_with(self, other: 'NoiseFloor', t_s: float, values: tuple,
+                 other_values: tuple) -> tuple[float, float]:
+        """:meth:`add` of this sensor and another sampled at the same time (the IMU's
+        accelerometer and gyro), in one compiled call; tuples of Python floats. Returns
+        both measured sigmas."""
+        for nf in (self, other):
+            if nf._t is None or not (0.0 < t_s - nf._t <= nf.gap):
+                nf._state[_HN] = 0.0
+            nf._t = t_s
+        return _add_two(self.buf, self._hist, self._state, values, self.refresh,
+                        other.buf, other._hist, other._state, other_values, other.refresh)
 
     @property
     def n(self) -> int:
