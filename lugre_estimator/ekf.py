@@ -1066,15 +1066,21 @@ def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
 @kernel
 def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
                            yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg,
-                           fz_static, q_on, q_off, gate):
+                           fz_static, q_on, q_off, gate, trapezoid, ax_held):
     """The IMU update's load-transfer inputs and its innovation in one call: the
     bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
     through the body's second-order lag (lt_new, from lt), the held inputs with the
     loads' accelerations replaced (u_try), then _imu_innovation on them. Into the
     buffers acc_new, lt_new, u_try, S, y and K (the gain); returns the NIS, theta's
     lateral load weight of the model's forces and loads (_lateral_load_weight with
-    fz_static, q_on, q_off) and the model's a_x plus the innovation clipped at the gate
-    (NIS ``gate``; nan if either is not finite). acc_f, lt and u are left as they are."""
+    fz_static, q_on, q_off), the model's a_x plus the innovation clipped at the gate
+    (NIS ``gate``; nan if either is not finite), vx's trapezoid share (with
+    ``trapezoid``: half of a_x's change from the held ax_held over dt, added to x[0]
+    first; LugreEstimator.imu) and the two accelerations' innovations over their sigmas,
+    clipped to +-10 (nan if not finite; _watch_innovation). acc_f, lt and u are left as
+    they are."""
+    dvx = 0.5 * (ax - ax_held) * dt if trapezoid and dt > 0.0 else 0.0
+    x[0] += dvx
     acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
     acc_new[1] = acc_f[1] + 0.5 * ((ay - x[13]) - acc_f[1])
     lt_new[:, :] = lt
@@ -1092,7 +1098,10 @@ def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax
     if math.isfinite(y[0]) and math.isfinite(hx[0]):
         lim = math.sqrt(gate * S[0, 0])
         rec = hx[0] + min(max(y[0], -lim), lim)
-    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0], rec
+    z0, z1 = y[0] / math.sqrt(S[0, 0]), y[1] / math.sqrt(S[1, 1])
+    z0 = min(max(z0, -10.0), 10.0) if z0 == z0 else math.nan
+    z1 = min(max(z1, -10.0), 10.0) if z1 == z1 else math.nan
+    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0], rec, dvx, z0, z1
 
 
 @kernel
@@ -1546,6 +1555,19 @@ def _past_peak(x, u, VP, fw, fz, r_w, mu_mean, slip_stiffness):
         kap = (u[i] * r_w - v) / max(abs(v), 1.0)
         worst = max(worst, min(max((abs(kap) / k_lin - a) / a, 0.0), 1.0))
     return worst
+
+
+@kernel
+def _theta_floor(x, need, thetas, speeds, kxs, table, lf, kx, drive, theta_max):
+    """LugreEstimator._theta_lower_bound's projection, in place: theta up to where the
+    published peak (_interp_peak at theta times the load factor lf, the current speed,
+    the stiffness scale kx and the driving share ``drive``) reaches ``need``, by one
+    Newton step on the table's slope; at most theta_max."""
+    th = x[11]
+    mu, dmu = _interp_peak(thetas, speeds, kxs, table, th * lf, abs(x[0]), kx, drive)
+    dmu *= lf
+    if mu < need and dmu > 0:
+        x[11] = min(th + (need - mu) / dmu, theta_max)
 
 
 @kernel
@@ -2087,6 +2109,7 @@ class LugreEstimator:
         self._PC = self._pack_publish()
         self._WC = self._pack_wheel_update()
         self._innov_f = (0.0, 0.0)        # _watch_innovation's fading z-scores (a_x, a_y)
+        self._vx_trapezoid = bool(self.tu.vx_from_imu)   # (imu: vx by the trapezoid)
 
     # ---- inputs ----------------------------------------------------------------------
 
@@ -2645,16 +2668,6 @@ class LugreEstimator:
         dt_imu = (t_ns - self._t_ns) * 1e-9
         self._predict_to(t_ns)
         kf = self.kf
-        # vx integrates the accelerometer (vx_from_imu) by the trapezoid of consecutive
-        # accepted samples: the prediction held the last one over the interval, and half
-        # of this one's change is added here, before the innovation, and taken back if
-        # the sample is gated. (Each interval had held the sample before the previous
-        # one, as the prediction copies its inputs before the update sets them: a lag
-        # of one and a half samples, 0.04 m/s behind after a 0.8 g braking onset, which
-        # the tyre states then took.)
-        dvx = 0.5 * (ax - self._u_prev[7]) * dt_imu \
-            if self.tu.vx_from_imu and dt_imu > 0.0 else 0.0
-        kf.x[VX] += dvx
         p_theta = float(kf.P[TH, TH])
         # Load-transfer inputs: bias-corrected, lightly low-passed specific forces. Only a
         # measurement that passes the gate may move them (and the |a|/g bound on mu).
@@ -2669,13 +2682,21 @@ class LugreEstimator:
         H, hx = self._H, self._hx
         # Its outputs go to buffers (a fresh gain each cycle: _update scales it in place).
         acc_new, lt_new, u_try, S, y, Kg = self._imu_buf
-        # and theta's lateral load weight (_lateral_load_weight) of its forces and loads
-        nis, self._lat_load_w, rec_ax = _imu_inputs_innovation(
+        # and theta's lateral load weight (_lateral_load_weight) of its forces and loads.
+        # vx integrates the accelerometer (vx_from_imu) by the trapezoid of consecutive
+        # accepted samples: the prediction held the last one over the interval, and half
+        # of this one's change (dvx) is added first, before the innovation, and taken
+        # back if the sample is gated. (Each interval had held the sample before the
+        # previous one, as the prediction copies its inputs before the update sets them:
+        # a lag of one and a half samples, 0.04 m/s behind after a 0.8 g braking onset,
+        # which the tyre states then took.)
+        nis, self._lat_load_w, rec_ax, dvx, z0, z1 = _imu_inputs_innovation(
             kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
             2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
-            self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off, self.tu.gate_nis)
+            self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off, self.tu.gate_nis,
+            self._vx_trapezoid, self._u_prev.item(7))
         self.last_nis = nis
         self._pp_w = self._past_peak_weight(y, ax)
         # The newest a_x residual for the reconciliation of the published forces (gated
@@ -2687,7 +2708,7 @@ class LugreEstimator:
         self.counters.nis_count += 1
         # Gated innovations count too: a persistent run of them is a changed road, not a
         # string of outliers (each is clipped, so that one spike cannot reopen theta).
-        self._watch_innovation(y, S)
+        self._watch_innovation(z0, z1)
         # Divergence watch: a fading average (0.25 s) of the NIS far beyond its 3 dof.
         a = min(max(dt_imu, 0.0) / 0.25, 1.0)
         self._nis_f += a * (min(nis, 100.0) - self._nis_f) if math.isfinite(nis) else 0.0
@@ -3402,17 +3423,18 @@ class LugreEstimator:
             self._steer_recovered is not None and self._t_ns is not None
             and (self._t_ns - self._steer_recovered) * 1e-9 < 1.0)
 
-    def _watch_innovation(self, y, S) -> None:
+    def _watch_innovation(self, z0: float, z1: float) -> None:
         """A persistent innovation while the tyres work near their limit means the road
-        has changed: reopen theta's variance so that it can follow (fading memory)."""
+        has changed: reopen theta's variance so that it can follow (fading memory). z0,
+        z1: the a_x and a_y innovations over their sigmas, clipped to +-10."""
         if self._pp_w < 1.0:
             # theta learns nothing in this spell past the peak (_past_peak_weight): the
             # innovations are the model's there, not a changed road's (reopened then,
             # theta fell to half the road's on the sport car's snow braking).
             return
         f0, f1 = self._innov_f
-        f0 += 0.08 * (min(max(y.item(0) / math.sqrt(S.item(0, 0)), -10.0), 10.0) - f0)
-        f1 += 0.08 * (min(max(y.item(1) / math.sqrt(S.item(1, 1)), -10.0), 10.0) - f1)
+        f0 += 0.08 * (z0 - f0)
+        f1 += 0.08 * (z1 - f1)
         self._innov_f = (f0, f1)
         if max(abs(f0), abs(f1)) > 1.5 and self._theta_weight() > 0.5:
             kf = self.kf
@@ -3509,12 +3531,8 @@ class LugreEstimator:
         need = self._mu_need()
         if need <= 0.05:
             return
-        th = self.kf.x[TH]
-        mu, dmu = _interp_peak(*self._peak_tab, th * self._lf_pub, abs(self.kf.x[VX]),
-                               self._peak_kx(), self._d_theta)
-        dmu *= self._lf_pub
-        if mu < need and dmu > 0:
-            self.kf.x[TH] = min(th + (need - mu) / dmu, self.tu.theta_max)
+        _theta_floor(self.kf.x, need, *self._peak_tab, self._lf_pub, self._peak_kx(),
+                     self._d_theta, self.tu.theta_max)
 
     def velocity(self, t_ns: int, vx: float, vy: float) -> None:
         """Take a ground-velocity measurement (body frame at the CG), m/s.
