@@ -506,7 +506,7 @@ def _noise_split(f, prior, s2, p2):
 @kernel
 def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s2, prior, p2):
     """The sensor-noise variances s2, the prior split and its variances p2 of
-    LugreEstimator._split_inputs (free: the free-rolling axle, -1 none)."""
+    _split_by_noise (free: the free-rolling axle, -1 none)."""
     v = max(abs(vx), 0.1)
     total = 0.0
     for i in range(4):
@@ -530,8 +530,25 @@ def _split_prior(fx, fz, sw, k_slip, vx, r_w, inertia, wdot, rel, floor, free, s
 
 @kernel
 def _split_by_noise(fx, fz, TU, k_slip, vx, r_w, inertia, w, rel, floor, free, s2, prior, p2):
-    """_split_prior (the wheels' speed sigmas from TU, their rates from the pre-filter
-    state w) and _noise_split in one call."""
+    """The published Fx split weighed against the sensors' noise (in _publish; k_slip
+    the model's linear slip stiffness): _split_prior (the wheels' speed sigmas from TU,
+    their rates from the pre-filter state w) and _noise_split in one call.
+
+    A wheel's modelled force follows its slip, and at low speed a slip is mostly the
+    wheel-speed sensor's noise: sigma_F = k_i sigma_w r / vx, with k_i the model's
+    linear slip stiffness and sigma_w the wheel's pre-filtered speed sigma (at
+    2.4 m/s a 0.015 rad/s error is 0.2 % slip, 5 % of the load). Against it stands
+    a prior split of the same (IMU-anchored) sum: between the axles by their loads,
+    within an axle alike (one brake pressure, one open differential), a free-rolling
+    axle's wheels (driven_wheels, while propelled) taking only their spin-up,
+    -J w'/r; its sigma is split_prior_rel of each share plus split_prior_abs of the
+    load. Each wheel takes the variance-weighted mean of the two, and the sum is put
+    back as the constrained Gaussian estimate puts it (by each mean's variance). Where
+    the car is propelled and its driven axle unknown, no split is a prior and the
+    model's stands (_publish). At speed the model's sigma is a fraction of the prior's
+    and nothing much moves; in the slow tail of a braking, where the wheels coast with
+    no force, most of the per-wheel error went (61 % of the mean square of the Table 1
+    car's wet braking, front left)."""
     _split_prior(fx, fz, TU[T_SWI:T_SWI + 4], k_slip, vx, r_w, inertia, w[:, 1], rel, floor,
                  free, s2, prior, p2)
     _noise_split(fx, prior, s2, p2)
@@ -1747,7 +1764,7 @@ def _fx_share(fz, free):
 
 @kernel
 def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, rec_f,
-             noise_accel, free, split_on, k_slip, w, s2, prior, p2, thetas, speeds, kxs, table,
+             noise_accel, free, a_x, w, s2, prior, p2, thetas, speeds, kxs, table,
              v_theta, drive, peak_kx, u_theta, need, past, ridge, eq_on, eq_dt, eps, eq_hold,
              mu_prev, eq, PC, out):
     """The published estimate's arithmetic (LugreEstimator.estimate) in one call: the
@@ -1784,7 +1801,9 @@ def _publish(x, u, VP, TP, TU, hx, H, fzb, fwb, zh, P, rec_on, rec_dt, rec_ax, r
     # The filter's own view of how hard the tyres work is taken before the published
     # split is weighed against the sensors' noise.
     fx_filter = fx.copy()
-    if split_on:
+    # (no prior split while propelled with the driven axle unknown: _split_by_noise)
+    if split_rel > 0.0 and not (free < 0 and a_x > FREE_ROLL_ACCEL * V.G):
+        k_slip = max(x[14], 0.1) * slip_stiffness
         _split_by_noise(fx, fz, TU, k_slip, x[0], r_w, inertia, w, split_rel, split_abs,
                         free, s2, prior, p2)
     ws = _ramp(x[0], split_speed)
@@ -3652,29 +3671,6 @@ class LugreEstimator:
         on = self.tu.force_reconcile_rel > 0.0 and self._rec_ax is not None
         return on, dt, (self._rec_ax if on else 0.0)
 
-    def _split_inputs(self, free: int):
-        """(on, the model's linear slip stiffness) of the published Fx split weighed
-        against the sensors' noise (in _publish).
-
-        A wheel's modelled force follows its slip, and at low speed a slip is mostly the
-        wheel-speed sensor's noise: sigma_F = k_i sigma_w r / vx, with k_i the model's
-        linear slip stiffness and sigma_w the wheel's pre-filtered speed sigma (at
-        2.4 m/s a 0.015 rad/s error is 0.2 % slip, 5 % of the load). Against it stands
-        a prior split of the same (IMU-anchored) sum: between the axles by their loads,
-        within an axle alike (one brake pressure, one open differential), a free-rolling
-        axle's wheels (driven_wheels, while propelled) taking only their spin-up,
-        -J w'/r; its sigma is split_prior_rel of each share plus split_prior_abs of the
-        load. Each wheel takes the variance-weighted mean of the two, and the sum is put
-        back as the constrained Gaussian estimate puts it (by each mean's variance). Where
-        the car is propelled and its driven axle unknown, no split is a prior and the
-        model's stands. At speed the model's sigma is a fraction of the prior's and
-        nothing much moves; in the slow tail of a braking, where the wheels coast with no
-        force, most of the per-wheel error went (61 % of the mean square of the Table 1
-        car's wet braking, front left)."""
-        on = self.tu.split_prior_rel > 0.0 and not (
-            free < 0 and self._acc_f[0] > FREE_ROLL_ACCEL * V.G)
-        return on, max(float(self.kf.x[KX]), 0.1) * self._slip_stiffness
-
     def _equal_axle_inputs(self):
         """(on, dt since the last) of the axles' equal-torque weights (_axle_gates, in
         _publish): per axle (front, rear), how far the published Fx pair is shared as one
@@ -3712,7 +3708,7 @@ class LugreEstimator:
     def estimate(self, t_ns: int) -> Estimate:
         """The published estimate (_publish's arithmetic, in one compiled call): the
         model's forces reconciled with the IMU (_reconcile_inputs), their split weighed
-        against the sensors' noise (_split_inputs) and, below split_speed, falling back
+        against the sensors' noise (_split_by_noise) and, below split_speed, falling back
         towards the load split of the IMU-anchored sums (the wheels' slips are then
         mostly sensor noise: 0.01 rad/s is 1 % slip at 0.3 m/s), fully at half that
         speed, a propelled car with a known driven axle driving on that axle alone.
@@ -3744,13 +3740,12 @@ class LugreEstimator:
         free = self._free_axle()
         rec_on, rec_dt, rec_ax = self._reconcile_inputs(t_ns)
         eq_on, eq_dt = self._equal_axle_inputs()
-        split_on, k_slip = self._split_inputs(free)
         s2, prior, p2 = self._split_work
         out = np.empty(25)
         (self._rec_f, self._util, mu, mu_sigma, util, theta_sigma, self._mu_mean) = _publish(
             x, self._u, self.VP, self.TP, self.TU, self._hx, self._H, self._fz, self._fw,
             self._zh, np.ascontiguousarray(kf.P), rec_on, rec_dt, rec_ax, self._rec_f,
-            self.noise_std['accel'], free, split_on, k_slip, self._w, s2, prior, p2,
+            self.noise_std['accel'], free, self._acc_f.item(0), self._w, s2, prior, p2,
             *self._peak_tab, self._v_theta, self._d_theta, self._peak_kx(), self._u_theta,
             self._mu_need(), PAST_PEAK_SIGMA * self._p_theta, self._r_theta, eq_on, eq_dt,
             self._w_eps, self._eq_hold, self._mu_mean, self._eq, self._PC, out)
