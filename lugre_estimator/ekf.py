@@ -644,6 +644,17 @@ def _wheel_tp(TPn, kx, ky, fz):
     return _scaled(TPn, kx * lx, ky * ly), lx, ly
 
 
+@kernel
+def _wheel_tp_into(TPn, kx, ky, fz, out):
+    """_wheel_tp into the buffer ``out`` (a wheel loop's one array instead of one a
+    wheel): (out, the two load factors)."""
+    lx, ly = _stiffness_load(TPn, fz)
+    out[:] = TPn
+    out[K.S0X] *= kx * lx
+    out[K.S0Y] *= ky * ly
+    return out, lx, ly
+
+
 #: the car's longitudinal acceleration above which theta's information counts as from
 #: driving tyres, m/s^2 (0.05 g)
 DRIVE_ACCEL = 0.05 * V.G
@@ -698,6 +709,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
     sfy = 0.0
     smz = 0.0
     dbody = np.zeros((3, N_STATE))      # d(sum Fx^b, sum Fy^b, Mz) / dx through the new z
+    tpb = np.empty(TPn.size)            # each wheel's parameters in turn
     for i in range(4):
         d0 = u0[4] if i < 2 else 0.0
         d1 = u1[4] if i < 2 else 0.0
@@ -707,7 +719,7 @@ def _predict(x, u0, u1, dt, VP, TP, TU, x_out, F, Q, fz, SA, TN, TD, PG):
         pg = PG[i]
         lf = _load_factor(fz[i], TU)
         thi = th * lf                                 # this wheel's friction scale
-        TP, lkx, lky = _wheel_tp(TPn, kxs, kys, fz[i])   # this wheel's stiffness
+        TP, lkx, lky = _wheel_tp_into(TPn, kxs, kys, fz[i], tpb)   # this wheel's stiffness
         TPxp = TPyp = TP
         if SA[0] > 0.5:            # romano2023: the stiffness derivatives are differences
             TPxp = _scaled(TPn, (kxs + ek) * lkx, kys * lky)
@@ -909,8 +921,9 @@ def _imu_model(x, u, VP, TP, hx, H, fz, fw):
     m = VP[V.M]
     H[:, :] = 0.0
     sfx, sfy = 0.0, 0.0
+    tpb = np.empty(TPn.size)
     for i in range(4):
-        TP, lkx, lky = _wheel_tp(TPn, x[14], x[15], fz[i])
+        TP, lkx, lky = _wheel_tp_into(TPn, x[14], x[15], fz[i], tpb)
         d = u[4] if i < 2 else 0.0
         c, s = math.cos(d), math.sin(d)
         vrx, vry, _ = V.k_relative_velocity(vx, vy, r, d, u[i], i, VP)
@@ -1341,8 +1354,9 @@ def _aligning_step(x, u, zh, dt, VP, TP, TU):
     """Advance the aligning-moment states zhat_y of the four wheels (open loop)."""
     fz = np.empty(4)
     V.k_normal_loads(u[5], u[6], VP, fz)
+    tpb = np.empty(TP.size)
     for i in range(4):
-        TPk = _wheel_tp(TP, x[14], x[15], fz[i])[0]
+        TPk = _wheel_tp_into(TP, x[14], x[15], fz[i], tpb)[0]
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
         zh[i] = K.step_h(x[7 + i], zh[i], vrx, vry, wr, dt, x[11] * _load_factor(fz[i], TU),
@@ -1352,8 +1366,9 @@ def _aligning_step(x, u, zh, dt, VP, TP, TU):
 @kernel
 def _aligning_moments(x, u, zh, fz, VP, TP, TU, mz):
     """Aligning moments (61) of the four wheels, N m."""
+    tpb = np.empty(TP.size)
     for i in range(4):
-        TPk = _wheel_tp(TP, x[14], x[15], fz[i])[0]
+        TPk = _wheel_tp_into(TP, x[14], x[15], fz[i], tpb)[0]
         d = u[4] if i < 2 else 0.0
         vrx, vry, wr = V.k_relative_velocity(x[0], x[1], x[2], d, u[i], i, VP)
         mz[i] = K.forces(x[3 + i], x[7 + i], zh[i], vrx, vry, wr, fz[i],
