@@ -2061,6 +2061,10 @@ class LugreEstimator:
         # the wheels' pre-filters (spin rate and its rate; covariances; fading NIS), set
         # by the first wheel message
         self._w, self._wP, self._w_eps = np.zeros((4, 2)), np.zeros((4, 2, 2)), np.ones(4)
+        # and their constants: the jerk noises, the onset catch and its least spin rate
+        self._wf_consts = (self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
+                           self.tu.wheel_onset_catch > 0.5,
+                           self.tu.wheel_onset_min_speed / self.vp.wheel_radius)
         self._eq_hold = np.ones(2)        # _axle_gates' gates, held
         self._eq = np.zeros(2)
         self._eq_t = 0
@@ -2191,10 +2195,9 @@ class LugreEstimator:
         else:
             dt = max((t_ns - self._w_t) * 1e-9, 0.0)
             self._w_t = t_ns
-            if _wheel_filter(self._w, self._wP, omega, dt, sw2,
-                             self.tu.wheel_jerk_steady_std ** 2, self.tu.wheel_jerk_std ** 2,
-                             self._w_eps, self.TU, T_SWI, self.tu.wheel_onset_catch > 0.5,
-                             self.tu.wheel_onset_min_speed / self.vp.wheel_radius
+            q_steady, q_manoeuvre, catch, catch_omega = self._wf_consts
+            if _wheel_filter(self._w, self._wP, omega, dt, sw2, q_steady, q_manoeuvre,
+                             self._w_eps, self.TU, T_SWI, catch, catch_omega
                              ) > VX_SMOOTH_BRAKING_EPS:
                 self._w_manoeuvre_t = t_ns
             if self._pull_on and dt > 0.0:

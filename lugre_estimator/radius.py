@@ -61,6 +61,8 @@ SLOPE_PRIOR_STD = 1e-6
 SLOPE_SAMPLE_STD = 5e-4
 #: a learned slope is used once it rests on this many turning samples (0.2 s at 100 Hz)
 SLOPE_MIN_SAMPLES = 20
+#: the regression's ridge, (SLOPE_SAMPLE_STD / SLOPE_PRIOR_STD)^2
+_SLOPE_RIDGE = (SLOPE_SAMPLE_STD / SLOPE_PRIOR_STD) ** 2
 #: the common radius from a ground speed: prior one-sigma of its log (a tyre's effective
 #: rolling radius against its nominal one: about 1 %), the uncertainty of a calm wheel's
 #: slip from its estimated force, and the floor of its one-sigma (radii drift with
@@ -258,10 +260,10 @@ class RadiusCalibration:
         """The learned effective rolling radius against load, m/N (0 until
         SLOPE_MIN_SAMPLES turning samples): the posterior mean of the regression with
         its prior N(0, SLOPE_PRIOR_STD^2)."""
-        if self.state[_NS] < SLOPE_MIN_SAMPLES:
+        st = self.state                   # (read every wheel message: Python floats)
+        if st.item(_NS) < SLOPE_MIN_SAMPLES:
             return 0.0
-        ridge = (SLOPE_SAMPLE_STD / SLOPE_PRIOR_STD) ** 2
-        return float(self.state[_SXY] / (self.state[_SXX] + ridge))
+        return st.item(_SXY) / (st.item(_SXX) + _SLOPE_RIDGE)
 
     def slope_update(self, omega, v_centre, fz, fx_axle, radius: float) -> bool:
         """One turning sample for the radius against load: ``omega`` the measured spins
