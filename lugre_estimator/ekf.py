@@ -453,8 +453,11 @@ def _wheel_bias(x, P, ax, w, wP, w_eps, acc_f, steer, rw, noise2, theta_min, the
 
 
 @kernel
-def _all_finite(x, P):
-    """Whether the state and its covariance are all finite (compiled: every cycle)."""
+def _all_finite(x, P, vx_var_max=math.inf):
+    """Whether the state and its covariance are all finite and vx's variance at most
+    ``vx_var_max`` (compiled: every cycle)."""
+    if not P[0, 0] <= vx_var_max:
+        return False
     for v in x:
         if not math.isfinite(v):
             return False
@@ -1096,7 +1099,7 @@ def _imu_innovation(x, u, VP, TP, P, R, ax, ay, yaw_rate, hx, H, fz, fw):
 @kernel
 def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax, ay,
                            yaw_rate, hx, H, fz, fw, acc_new, lt_new, u_try, S, y, Kg,
-                           fz_static, q_on, q_off, gate, trapezoid, ax_held):
+                           fz_static, q_on, q_off, gate, trapezoid, ax_held, nis_f):
     """The IMU update's load-transfer inputs and its innovation in one call: the
     bias-corrected specific forces, lightly low-passed (acc_new), their elastic share
     through the body's second-order lag (lt_new, from lt), the held inputs with the
@@ -1107,8 +1110,9 @@ def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax
     (NIS ``gate``; nan if either is not finite), vx's trapezoid share (with
     ``trapezoid``: half of a_x's change from the held ax_held over dt, added to x[0]
     first; LugreEstimator.imu) and the two accelerations' innovations over their sigmas,
-    clipped to +-10 (nan if not finite; _watch_innovation). acc_f, lt and u are left as
-    they are."""
+    clipped to +-10 (nan if not finite; _watch_innovation), and the divergence watch's
+    fading NIS (from ``nis_f``: a 0.25 s fading average of the NIS, at most 100 a sample,
+    LugreEstimator.imu). acc_f, lt and u are left as they are."""
     dvx = 0.5 * (ax - ax_held) * dt if trapezoid and dt > 0.0 else 0.0
     x[0] += dvx
     acc_new[0] = acc_f[0] + 0.5 * ((ax - x[12]) - acc_f[0])
@@ -1131,7 +1135,10 @@ def _imu_inputs_innovation(x, u, acc_f, lt, share, dt, w, zeta, VP, TP, P, R, ax
     z0, z1 = y[0] / math.sqrt(S[0, 0]), y[1] / math.sqrt(S[1, 1])
     z0 = min(max(z0, -10.0), 10.0) if z0 == z0 else math.nan
     z1 = min(max(z1, -10.0), 10.0) if z1 == z1 else math.nan
-    return nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0], rec, dvx, z0, z1
+    if math.isfinite(nis):
+        nis_f += min(max(dt, 0.0) / 0.25, 1.0) * (min(nis, 100.0) - nis_f)
+    return (nis, _lateral_load_weight(fw, fz, fz_static, q_on, q_off)[0], rec, dvx, z0, z1,
+            nis_f)
 
 
 @kernel
@@ -2727,13 +2734,13 @@ class LugreEstimator:
         # previous one, as the prediction copies its inputs before the update sets them:
         # a lag of one and a half samples, 0.04 m/s behind after a 0.8 g braking onset,
         # which the tyre states then took.)
-        nis, self._lat_load_w, rec_ax, dvx, z0, z1 = _imu_inputs_innovation(
+        nis, self._lat_load_w, rec_ax, dvx, z0, z1, nis_f = _imu_inputs_innovation(
             kf.x, self._u, self._acc_f, self._lt, share, dt_imu,
             2.0 * math.pi * self.tu.load_transfer_freq, self.tu.load_transfer_damping,
             self.VP, self.TP, np.ascontiguousarray(kf.P), self._R_imu, ax, ay, yaw_rate, hx,
             H, self._fz, self._fw, acc_new, lt_new, u_try, S, y, Kg, self._fz_static,
             self.tu.theta_lateral_load_on, self.tu.theta_lateral_load_off, self.tu.gate_nis,
-            self._vx_trapezoid, self._u_prev.item(7))
+            self._vx_trapezoid, self._u_prev.item(7), self._nis_f)
         self.last_nis = nis
         self._pp_w = self._past_peak_weight(y, ax)
         # The newest a_x residual for the reconciliation of the published forces (gated
@@ -2747,9 +2754,8 @@ class LugreEstimator:
         # string of outliers (each is clipped, so that one spike cannot reopen theta).
         self._watch_innovation(z0, z1)
         # Divergence watch: a fading average (0.25 s) of the NIS far beyond its 3 dof.
-        a = min(max(dt_imu, 0.0) / 0.25, 1.0)
-        self._nis_f += a * (min(nis, 100.0) - self._nis_f) if math.isfinite(nis) else 0.0
-        if self._nis_f > self.tu.divergence_nis:
+        self._nis_f = nis_f
+        if nis_f > self.tu.divergence_nis:
             self._recover(t_ns, yaw_rate, 'persistent_innovation')
             return self.estimate(t_ns)
         if nis > self.tu.gate_nis or not math.isfinite(nis):
@@ -2782,8 +2788,7 @@ class LugreEstimator:
         self._standstill_update()
         self._track_theta_speed(p_theta)
         P = self.kf.P
-        if not _all_finite(self.kf.x, P) or \
-                P[VX, VX] > self.tu.divergence_vx_std ** 2:
+        if not _all_finite(self.kf.x, P, self.tu.divergence_vx_std ** 2):
             self._recover(t_ns, yaw_rate, 'covariance')
             return self.estimate(t_ns)
         e = self.estimate(t_ns)
