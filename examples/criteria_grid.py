@@ -12,7 +12,8 @@ and on the car's own tyre (lugre-fit), for each noise seed of the simulator: 90 
 seed. Prints, per criterion, how many runs miss it on each seed, then every run that
 misses one on some seed, with the range of its figures over the seeds. The criteria, as
 python -m lugre_estimator.evaluate scores them: the worst wheel's Fx RMS <= 3 % of its
-mean load after the first second; the truth within 2 sigma >= 90 % of the time; the
+mean load after the first second; wherever the model-free split's (evaluate.baseline)
+is over 3 % of a wheel's load, the estimator's at most half of it; the truth within 2 sigma >= 90 % of the time; the
 median signed mu error while the tyres work hard <= +0.05; the median sigma / mu there
 <= 0.3. The shipped tables are seed 0; the hidden evaluation has its own noise.
 --velocity gives every run the optional ground speed (evaluate --velocity: 10 Hz, 0.05
@@ -37,12 +38,24 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TIRS = {'mf61': os.path.join(ROOT, 'test', 'data', 'mf61_205_55R16.tir'),
         'pac2002': os.path.join(ROOT, 'test', 'data', 'pac2002_225_45R17.tir')}
 CARS = ('table1', 'sport', 'touring', 'mf61', 'pac2002')
+#: criterion -> (its short name in the runs' table, the test of one run's figures)
 CRITERIA = {
-    'Fx <= 3 % of Fz': lambda s: s['fx'] <= 0.03,
-    'truth within 2 sigma >= 90 %': lambda s: s['cover'] >= 0.9,
-    'errs low: median error <= +0.05': lambda s: not s['err'] > 0.05,
-    'sigma <= 0.3 mu': lambda s: not s['sig'] > 0.3,
+    'Fx <= 3 % of Fz': ('Fx', lambda s: s['fx'] <= 0.03),
+    'Fx <= half the model-free split\'s where that is over 3 %':
+        ('half', lambda s: s['half'] <= 0.5),
+    'truth within 2 sigma >= 90 %': ('truth within 2 sigma', lambda s: s['cover'] >= 0.9),
+    'errs low: median error <= +0.05': ('errs low', lambda s: not s['err'] > 0.05),
+    'sigma <= 0.3 mu': ('sigma', lambda s: not s['sig'] > 0.3),
 }
+
+
+def half_ratio(fx_err, fx_base) -> float:
+    """Issue 3's comparison with the model-free split: the largest ratio of a wheel's
+    Fx error to the model-free split's, over the wheels where the latter is over 3 % of
+    Fz (0 if none is): at most 0.5 meets it."""
+    over = np.asarray(fx_base) > 0.03
+    return float(np.max(np.asarray(fx_err)[over] / np.asarray(fx_base)[over])) \
+        if over.any() else 0.0
 
 
 def car_of(name, damper):
@@ -66,7 +79,8 @@ def one(job):
                        noise=noise, velocity=velocity, **extra)
     _, ests, wall = run_estimator(run, tyre=tp, tuning=tuning)
     s = score(run, ests, wall)
-    figures = dict(fx=float(np.max(s['fx_err'])), cover=float(s['mu_cover']),
+    figures = dict(fx=float(np.max(s['fx_err'])), half=half_ratio(s['fx_err'], s['fx_base']),
+                   cover=float(s['mu_cover']),
                    err=float(s['mu_err_hard']), sig=float(s['sig_hard']))
     return (name, own, scenario, seed), figures
 
@@ -139,24 +153,25 @@ def main(argv=None):
     print(f'{len(runs)} runs per seed, seeds {seeds}\n')
     print('| criterion | ' + ' | '.join(f'seed {s}' for s in seeds) + ' |')
     print('| --- |' + ' --- |' * len(seeds))
-    for name, ok in CRITERIA.items():
+    for name, (_, ok) in CRITERIA.items():
         miss = [sum(not ok(res[r + (s,)]) for r in runs) for s in seeds]
         print(f'| {name} | ' + ' | '.join(str(m) for m in miss) + ' |')
-    print('\n| car | tyre | scenario | misses | worst-wheel Fx, % | within 2 sigma | '
-          'median error, working hard |')
-    print('| --- | --- | --- | --- | --- | --- | --- |')
+    print('\n| car | tyre | scenario | misses | worst-wheel Fx, % | Fx over the model-free '
+          'split\'s | within 2 sigma | median error, working hard |')
+    print('| --- | --- | --- | --- | --- | --- | --- | --- |')
     for r in runs:
         vals = [res[r + (s,)] for s in seeds]
-        missed = [n.split(':')[0].split(' <=')[0].split(' >=')[0] for n, ok in CRITERIA.items()
-                  if any(not ok(v) for v in vals)]
+        missed = [short for short, ok in CRITERIA.values() if any(not ok(v) for v in vals)]
         if not missed:
             continue
         fx = [100 * v['fx'] for v in vals]
+        half = [v['half'] for v in vals]
         cv = [v['cover'] for v in vals]
         er = [v['err'] for v in vals]
         err = '-' if np.all(np.isnan(er)) else f'{np.nanmin(er):+.3f} to {np.nanmax(er):+.3f}'
         print(f'| {r[0]} | {"own" if r[1] else "Table 2"} | {r[2]} | {", ".join(missed)} | '
-              f'{min(fx):.1f}-{max(fx):.1f} | {min(cv):.3f}-{max(cv):.3f} | {err} |')
+              f'{min(fx):.1f}-{max(fx):.1f} | {min(half):.2f}-{max(half):.2f} | '
+              f'{min(cv):.3f}-{max(cv):.3f} | {err} |')
     return 0
 
 

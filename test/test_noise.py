@@ -169,7 +169,8 @@ def test_the_grid_simulates_the_imu_bias_asked(monkeypatch):
     monkeypatch.setattr(criteria_grid.sim, 'simulate', spy)
     monkeypatch.setattr(criteria_grid, 'run_estimator', lambda run, **kw: (None, [], 0.0))
     monkeypatch.setattr(criteria_grid, 'score', lambda run, ests, wall: dict(
-        fx_err=np.zeros(4), mu_cover=1.0, mu_err_hard=0.0, sig_hard=0.0))
+        fx_err=np.zeros(4), fx_base=np.zeros(4), mu_cover=1.0, mu_err_hard=0.0,
+        sig_hard=0.0))
     scenario = 'traction_low_speed'            # no drive torque for its first second
     for bias in ((-0.3, 0.2, -0.003), None):
         criteria_grid.one(('table1', False, scenario, 0, None, False, None, None, bias,
