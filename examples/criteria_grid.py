@@ -13,12 +13,13 @@ seed. Prints, per criterion, how many runs miss it on each seed, then every run 
 misses one on some seed, with the range of its figures over the seeds. The criteria, as
 python -m lugre_estimator.evaluate scores them: the worst wheel's Fx RMS <= 3 % of its
 mean load after the first second; wherever the model-free split's (evaluate.baseline)
-is over 3 % of a wheel's load, the estimator's at most half of it; the truth within 2 sigma >= 90 % of the time; the
-median signed mu error while the tyres work hard <= +0.05; the median sigma / mu there
-<= 0.3. The shipped tables are seed 0; the hidden evaluation has its own noise.
---velocity gives every run the optional ground speed (evaluate --velocity: 10 Hz, 0.05
-m/s); --set runs the estimator with some of its tuning (the parameters file's
-estimator block, docs/parameters.md) set otherwise, e.g. --set stiffness_init_std=0.1.
+is over 3 % of a wheel's load, the estimator's at most half of it; the truth within 2
+sigma >= 90 % of the time; the median signed mu error while the tyres work hard <= +0.05;
+the median sigma / mu there <= 0.3. The shipped tables are seed 0; the hidden evaluation
+has its own noise. --velocity gives every run the optional ground speed (evaluate
+--velocity: 10 Hz, 0.05 m/s); --set runs the estimator with some of its tuning (the
+parameters file's estimator block, docs/parameters.md) set otherwise, e.g. --set
+stiffness_init_std=0.1.
 """
 import argparse
 import dataclasses
