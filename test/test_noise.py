@@ -182,6 +182,26 @@ def test_the_grid_simulates_the_imu_bias_asked(monkeypatch):
         assert m[:, 5].mean() == pytest.approx(want[2], abs=5e-4)
 
 
+def test_the_grid_compares_with_the_model_free_split_as_issue_3_asks(monkeypatch):
+    """Issue 3: wherever the model-free split's per-wheel Fx error exceeds 3 % of Fz, the
+    estimator's must be at most half of it. Only those wheels count (a wheel the split
+    gets within 3 % sets no bound), and the worst of their ratios decides."""
+    import os
+    monkeypatch.syspath_prepend(os.path.join(os.path.dirname(os.path.dirname(__file__)),
+                                             'examples'))
+    import criteria_grid
+    _, ok = criteria_grid.CRITERIA['Fx <= half the model-free split\'s where that is over 3 %']
+    est = [0.010, 0.020, 0.020, 0.040]
+    # Only the second wheel's split is over 3 % (0.03 itself is not): 0.02 / 0.05.
+    ratio = criteria_grid.half_ratio(est, [0.020, 0.050, 0.030, 0.020])
+    assert ratio == pytest.approx(0.4) and ok({'half': ratio})
+    # The third over it too: 0.02 / 0.031 = 0.65 misses.
+    ratio = criteria_grid.half_ratio(est, [0.020, 0.050, 0.031, 0.020])
+    assert ratio == pytest.approx(0.020 / 0.031) and not ok({'half': ratio})
+    # No wheel over 3 %: nothing to compare, met whatever the estimator's error.
+    assert criteria_grid.half_ratio(est, [0.02, 0.02, 0.02, 0.02]) == 0.0
+
+
 def test_the_grid_gives_the_ground_speed_and_the_tuning_asked(monkeypatch):
     """criteria_grid --velocity gives each run the optional ground speed (10 Hz over the
     run, as evaluate --velocity) and --set the estimator's tuning, checked as a parameters
