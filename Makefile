@@ -11,6 +11,7 @@ $(STAMP): requirements.txt setup.py
 	$(BIN)/python -m pip install --upgrade "pip>=23.2" >/dev/null
 	$(BIN)/python -m pip install -q -r requirements.txt
 	$(BIN)/python -m pip install -q --no-deps -e .
+	$(BIN)/python -m lugre_estimator.warmup
 	rm -f $(VENV)/.installed-*; touch $@
 
 venv: $(STAMP)
