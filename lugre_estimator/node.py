@@ -29,7 +29,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 
-from . import convert
+from . import convert, warmup
 from .params import FilterTuning, ParameterError, TyreParams, VehicleParams, is_choice
 from .replay import DEFAULT_TOPICS
 from .runner import EstimatorRunner
@@ -156,7 +156,7 @@ class LugreEstimatorNode(Node):
         self.runner = EstimatorRunner(sets['vehicle'], sets['tyre'], sets['estimator'],
                                       self.get_name(), decimation, stale)
         self.runner.diagnostics_in_stream = False
-        self._warm_up(sets)
+        self._warm_up(sets, self.get_logger())
         reliable = QoSProfile(depth=10)
         self._pubs = {topic: self.create_publisher(OUTPUT_TYPES[typ], topic, reliable)
                       for topic, typ in self.runner.topics.items()}
@@ -174,9 +174,18 @@ class LugreEstimatorNode(Node):
         self.published = 0
 
     @staticmethod
-    def _warm_up(sets):
+    def _warm_up(sets, log):
         """Run the compiled kernels once, so that the first real message does not wait
-        for them to load (a best-effort queue would drop what arrives meanwhile)."""
+        for them to load (a best-effort queue would drop what arrives meanwhile). From a
+        cold cache (the first start after installing without make, or after a kernel
+        module changed) every path is compiled first, the optional inputs' too
+        (lugre_estimator.warmup, about a minute): otherwise the first wheel-torque or
+        ground-speed message, or the first launch, would compile its kernels mid-drive."""
+        if warmup.cache_is_cold():
+            log.warning('compiling the filter\'s kernels before subscribing (a cold cache: '
+                        'about a minute; "python -m lugre_estimator.warmup" does it ahead '
+                        'of time)')
+            log.info(f'kernels compiled in {warmup.warm_up():.0f} s')
         import numpy as np
         from .ekf import LugreEstimator
         est = LugreEstimator(sets['vehicle'], sets['tyre'], sets['estimator'])

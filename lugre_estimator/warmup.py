@@ -35,6 +35,17 @@ RUNS = (('mu_drop_brake', dict(torques=True, velocity=True), 4.0),
         ('step_steer', dict(velocity=True), 2.5))
 
 
+def cache_is_cold() -> bool:
+    """Whether numba has no cached code yet for the filter's prediction, the kernel that
+    calls most of the others: the next run would compile them all. False when that
+    cannot be told (the cache's layout is numba's own; requirements.txt pins numba)."""
+    try:
+        from .ekf import _predict_cycle
+        return not os.path.exists(_predict_cycle._cache._cache_file._index_path)
+    except (AttributeError, OSError):
+        return False
+
+
 def warm_up(stream=None) -> float:
     """Replay RUNS through lugre-replay's path (its output discarded); the seconds it
     took. From a warm cache a few seconds, from a cold one about a minute."""

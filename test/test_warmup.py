@@ -44,3 +44,18 @@ def test_the_warm_up_compiles_every_kernel_the_demo_bags_use():
                          timeout=600, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == '', 'compiled after the warm-up:\n' + out.stdout
+
+
+def test_a_cold_cache_is_told_from_a_warm_one(tmp_path):
+    """The node compiles every path before it subscribes when the cache is cold
+    (warmup.cache_is_cold): a copy of the package without its __pycache__ is cold, the
+    installed one, warmed by make, is not."""
+    import shutil
+    shutil.copytree(os.path.join(ROOT, 'lugre_estimator'), tmp_path / 'lugre_estimator',
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    ask = 'from lugre_estimator import warmup; print(warmup.cache_is_cold())'
+    for where, cold in ((str(tmp_path), 'True'), (ROOT, 'False')):
+        out = subprocess.run([sys.executable, '-c', ask], capture_output=True, text=True,
+                             timeout=120, cwd=where, env={**os.environ, 'PYTHONPATH': where})
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert out.stdout.strip() == cold, (where, out.stdout)
