@@ -171,6 +171,11 @@ def main(argv=None):
     except ParameterError as exc:
         print(f'lugre-replay: {exc}', file=sys.stderr)
         return 2
+    from .warmup import cache_is_cold
+    if not args.quiet and cache_is_cold():
+        print('lugre-replay: compiling the filter\'s kernels first (a cold cache: about a '
+              'minute; "python -m lugre_estimator.warmup" does it ahead of time)',
+              file=sys.stderr, flush=True)
     inputs = []
     for p in args.inputs:
         if os.path.isdir(p) and not os.path.exists(os.path.join(p, 'metadata.yaml')):

@@ -59,3 +59,16 @@ def test_a_cold_cache_is_told_from_a_warm_one(tmp_path):
                              timeout=120, cwd=where, env={**os.environ, 'PYTHONPATH': where})
         assert out.returncode == 0, out.stderr[-2000:]
         assert out.stdout.strip() == cold, (where, out.stdout)
+
+
+def test_a_replay_on_a_cold_cache_says_it_compiles_first(tmp_path, monkeypatch, capsys):
+    """lugre-replay tells why its first run is slow (a cold cache), and is quiet about it
+    with --quiet or a warm cache."""
+    from lugre_estimator import warmup
+    from lugre_estimator.replay import main
+    bag = os.path.join(ROOT, 'bags', 'step_steer.mcap')
+    for cold, quiet, told in ((True, False, True), (True, True, False), (False, False, False)):
+        monkeypatch.setattr(warmup, 'cache_is_cold', lambda cold=cold: cold)
+        args = [bag, '--output', str(tmp_path / 'out.mcap')] + (['--quiet'] if quiet else [])
+        assert main(args) == 0
+        assert ('compiling the filter\'s kernels first' in capsys.readouterr().err) == told
