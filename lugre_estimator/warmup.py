@@ -50,6 +50,7 @@ def warm_up(stream=None) -> float:
     """Replay RUNS through lugre-replay's path (its output discarded); the seconds it
     took. From a warm cache a few seconds, from a cold one about a minute."""
     t0 = time.perf_counter()
+    cold = cache_is_cold()
     scenarios = sim.scenarios()
     with tempfile.TemporaryDirectory(prefix='lugre_warmup_') as tmp:
         for name, options, seconds in RUNS:
@@ -61,7 +62,8 @@ def warm_up(stream=None) -> float:
                    stream=io.StringIO())
     wall = time.perf_counter() - t0
     if stream is not None:
-        print(f'lugre_estimator: kernels compiled and cached in {wall:.0f} s', file=stream)
+        done = 'compiled and cached' if cold else 'already in the cache, checked'
+        print(f'lugre_estimator: kernels {done} in {wall:.0f} s', file=stream)
     return wall
 
 
