@@ -179,11 +179,12 @@ class LugreEstimatorNode(Node):
         for them to load (a best-effort queue would drop what arrives meanwhile). From a
         cold cache (the first start after installing without make, or after a kernel
         module changed) every path is compiled first, the optional inputs' too
-        (lugre_estimator.warmup, about a minute): otherwise the first wheel-torque or
-        ground-speed message, or the first launch, would compile its kernels mid-drive."""
+        (lugre_estimator.warmup, 80-85 s on a two-core host): otherwise the first
+        wheel-torque or ground-speed message, or the first launch, would compile its
+        kernels mid-drive."""
         if warmup.cache_is_cold():
             log.warning('compiling the filter\'s kernels before subscribing (a cold cache: '
-                        'about a minute; "python -m lugre_estimator.warmup" does it ahead '
+                        'a minute or more; "python -m lugre_estimator.warmup" does it ahead '
                         'of time)')
             log.info(f'kernels compiled in {warmup.warm_up():.0f} s')
         import numpy as np

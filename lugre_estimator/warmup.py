@@ -1,11 +1,12 @@
 """Compile the estimator's kernels into numba's disk cache before the first real run:
 ``python -m lugre_estimator.warmup`` (``make`` runs it once after installing).
 
-On a cold cache the first run compiles every kernel. That takes about a minute on a
-two-core host, and meanwhile a live node publishes nothing and a replay looks hung.
-This module replays short simulated runs through the same path that ``lugre-replay``
-and the node take: MCAP decoding, the runner's checks, the filter and the output
-messages. Every optional input is included. After it, both start from the cache.
+On a cold cache the first run compiles every kernel: a replay took 57 s on a two-core
+host, and this warm-up, which reaches every path, 80-85 s. Meanwhile a live node
+publishes nothing and a replay looks hung. This module replays short simulated runs
+through the same path that ``lugre-replay`` and the node take: MCAP decoding, the
+runner's checks, the filter and the output messages. Every optional input is included.
+After it, both start from the cache.
 
 The cache sits in the package's ``__pycache__`` and is dropped whenever a kernel
 module changes (``_jit``). Run this again after such an edit, or after installing the
@@ -48,7 +49,7 @@ def cache_is_cold() -> bool:
 
 def warm_up(stream=None) -> float:
     """Replay RUNS through lugre-replay's path (its output discarded); the seconds it
-    took. From a warm cache a few seconds, from a cold one about a minute."""
+    took. From a warm cache a few seconds, from a cold one 80-85 s on a two-core host."""
     t0 = time.perf_counter()
     cold = cache_is_cold()
     scenarios = sim.scenarios()
